@@ -1,0 +1,1 @@
+"""File formats between stages (the stage contract, documented in datasets/README.md)."""

@@ -1,0 +1,1 @@
+"""Robot description (config), its Pinocchio model and its posture envelope."""

@@ -1,0 +1,187 @@
+"""Locate a robot's URDF and meshes, and load it into Pinocchio (kinematics) or hand a
+PyBullet-ready URDF to ``sim/``.
+
+URDFs written ``PACKAGE://path`` are resolved inside an installed distribution's share folder
+(``example-robot-data`` installs under ``site-packages/cmeel.prefix/share/``), never fetched.
+"""
+
+from __future__ import annotations
+
+import functools
+import hashlib
+import importlib.metadata
+import os
+import re
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import ConfigError, VoxwalkError
+from .config import RobotConfig
+
+
+@functools.lru_cache(maxsize=None)
+def share_dir(package: str) -> Path:
+    """The ``share/<package>`` folder of an installed pip distribution (cmeel layout)."""
+    try:
+        dist = importlib.metadata.distribution(package)
+    except importlib.metadata.PackageNotFoundError:
+        raise ConfigError(f"robot URDF needs the pip package {package!r}, which is not installed") from None
+    for f in dist.files or []:
+        parts = Path(f).parts
+        if "share" in parts:
+            i = parts.index("share")
+            if i + 1 < len(parts) and parts[i + 1] == package:
+                return Path(dist.locate_file(Path(*parts[: i + 2]))).resolve()
+    raise ConfigError(f"pip package {package!r} has no share/{package} folder")
+
+
+def resolve_urdf(cfg: RobotConfig) -> tuple[Path, list[Path]]:
+    """(URDF path, package dirs for ``package://`` mesh references)."""
+    m = re.match(r"^([A-Za-z0-9_.\-]+)://(.+)$", cfg.urdf)
+    if m:
+        share = share_dir(m.group(1))
+        path = share / m.group(2)
+        pkg_dirs = [share.parent]
+    else:
+        path = Path(cfg.urdf)
+        if not path.is_absolute() and cfg.source:
+            path = Path(cfg.source).parent / path
+        pkg_dirs = [path.parent]
+    if not path.is_file():
+        raise ConfigError(f"{cfg.source or cfg.name}: urdf: no such file {path}")
+    return path, pkg_dirs
+
+
+def pybullet_urdf(cfg: RobotConfig) -> Path:
+    """A copy of the URDF with ``package://`` mesh paths made absolute (PyBullet cannot
+    resolve them), cached under the system temp folder by content hash."""
+    path, pkg_dirs = resolve_urdf(cfg)
+    text = path.read_text()
+
+    def sub(m: re.Match) -> str:
+        rel = m.group(1)
+        for d in pkg_dirs:
+            cand = d / rel
+            if cand.exists():
+                return f'filename="{cand}"'
+        raise ConfigError(f"{path}: mesh package://{rel} not found under {', '.join(map(str, pkg_dirs))}")
+
+    out = re.sub(r'filename="package://([^"]+)"', sub, text)
+    digest = hashlib.sha1(out.encode()).hexdigest()[:12]
+    cache = Path(os.environ.get("VOXWALK_CACHE", Path(tempfile.gettempdir()) / "voxwalk-cache")) / "urdf"
+    cache.mkdir(parents=True, exist_ok=True)
+    dst = cache / f"{path.stem}-{digest}.urdf"
+    if not dst.exists():
+        tmp = dst.with_suffix(f".tmp{os.getpid()}")
+        tmp.write_text(out)
+        os.replace(tmp, dst)
+    return dst
+
+
+class RobotModel:
+    """Pinocchio model of a robot with a free-flyer base, plus name-based helpers."""
+
+    def __init__(self, cfg: RobotConfig):
+        import pinocchio as pin
+
+        self.cfg = cfg
+        urdf, pkg_dirs = resolve_urdf(cfg)
+        self.urdf_path = urdf
+        self.model = pin.buildModelFromUrdf(str(urdf), pin.JointModelFreeFlyer())
+        self.data = self.model.createData()
+        try:
+            self.collision_model = pin.buildGeomFromUrdf(self.model, str(urdf), pin.GeometryType.COLLISION,
+                                                         package_dirs=[str(d) for d in pkg_dirs])
+        except Exception as e:  # meshes missing: kinematics still usable
+            raise ConfigError(f"{urdf}: cannot load collision meshes ({e})") from None
+        missing = [j for j in cfg.joints.all_joints() if not self.model.existJointName(j)]
+        if missing:
+            raise ConfigError(
+                f"{cfg.source or cfg.name}: joints: {missing[0]!r} is not a joint of {urdf.name}"
+                f" ({len(missing)} missing roles)")
+        for frame in (cfg.left_sole_frame, cfg.right_sole_frame, cfg.rig.parent_link, cfg.base_link):
+            if not self.model.existFrame(frame):
+                raise ConfigError(f"{cfg.source or cfg.name}: frame {frame!r} is not in {urdf.name}")
+        for table in ("standard_posture", "folded_arms"):
+            for j in getattr(cfg, table):
+                if not self.model.existJointName(j):
+                    raise ConfigError(f"{cfg.source or cfg.name}: {table}.{j}: not a joint of {urdf.name}")
+
+    # --- configuration vectors -------------------------------------------------------------
+    def idx_q(self, joint: str) -> int:
+        return self.model.joints[self.model.getJointId(joint)].idx_q
+
+    def idx_v(self, joint: str) -> int:
+        return self.model.joints[self.model.getJointId(joint)].idx_v
+
+    def neutral(self) -> np.ndarray:
+        import pinocchio as pin
+
+        return pin.neutral(self.model)
+
+    def set_joints(self, q: np.ndarray, angles: dict[str, float]) -> np.ndarray:
+        q = np.array(q, dtype=np.float64)
+        for j, a in angles.items():
+            q[self.idx_q(j)] = a
+        return q
+
+    def standard_q(self, extra: dict[str, float] | None = None) -> np.ndarray:
+        """Standard posture with the base placed so that the lower sole touches z = 0 and the
+        feet are centred on the origin."""
+        q = self.set_joints(self.neutral(), dict(self.cfg.standard_posture))
+        if extra:
+            q = self.set_joints(q, extra)
+        return self.place_on_floor(q)
+
+    def place_on_floor(self, q: np.ndarray) -> np.ndarray:
+        q = np.array(q)
+        q[:3] = 0.0
+        q[3:7] = [0, 0, 0, 1]
+        lf, rf = self.frame_pose(q, self.cfg.left_sole_frame), self.frame_pose(q, self.cfg.right_sole_frame)
+        mid = 0.5 * (lf[:3, 3] + rf[:3, 3])
+        q[0] -= mid[0]
+        q[1] -= mid[1]
+        q[2] -= min(lf[2, 3], rf[2, 3])
+        return q
+
+    # --- kinematics -------------------------------------------------------------------------
+    def frame_pose(self, q: np.ndarray, frame: str) -> np.ndarray:
+        """``world_from_frame`` (4x4) at configuration ``q``."""
+        import pinocchio as pin
+
+        pin.forwardKinematics(self.model, self.data, q)
+        fid = self.model.getFrameId(frame)
+        pin.updateFramePlacement(self.model, self.data, fid)
+        return np.asarray(self.data.oMf[fid].homogeneous).copy()
+
+    def com(self, q: np.ndarray) -> np.ndarray:
+        import pinocchio as pin
+
+        return np.asarray(pin.centerOfMass(self.model, self.data, q)).copy()
+
+    def world_from_rig(self, q: np.ndarray) -> np.ndarray:
+        return self.frame_pose(q, self.cfg.rig.parent_link) @ self.cfg.rig.parent_from_rig()
+
+    @property
+    def mass_kg(self) -> float:
+        import pinocchio as pin
+
+        return float(pin.computeTotalMass(self.model))
+
+
+_MODELS: dict[str, RobotModel] = {}
+
+
+def load_model(cfg: RobotConfig) -> RobotModel:
+    """Build (or reuse, keyed by the config's content) the Pinocchio model of ``cfg``."""
+    key = repr(cfg)
+    if key not in _MODELS:
+        _MODELS[key] = RobotModel(cfg)
+    return _MODELS[key]
+
+
+def check_joint_roles(cfg: RobotConfig) -> None:
+    """Raise a clear error if the robot lacks a joint role the planner or walker needs."""
+    load_model(cfg)
