@@ -1,0 +1,170 @@
+"""``plan.json``: step information from the planner to the walking pattern generator.
+
+Schema (version 1; all lengths in metres, angles in radians, durations in seconds, world frame
+x forward / y left / z up)::
+
+    {
+      "format": "voxwalk-plan", "version": 1,
+      "robot": "talos",
+      "start": {"x_m": 0.0, "y_m": 0.0, "yaw_rad": 0.0},       # feet centre at the start
+      "initial_waist_height_m": 1.019,
+      "steps": [
+        {
+          "index": 0,
+          "swing_foot": "left" | "right",                          # the foot that moves
+          "foot": {"x_m": .., "y_m": .., "yaw_rad": ..},           # where the swing foot lands
+          "single_support_s": 0.8, "double_support_s": 0.2,
+          "waist_height_m": 1.01,      # base (pelvis) height above the floor during this step
+          "torso_yaw_rad": 0.0,        # waist twist
+          "torso_pitch_rad": 0.0,
+          "arms": "standard" | "folded",
+          "neck_pitch_rad": 0.13,      # view-direction control, eq. (8)-(10), positive = down
+          "step_length_m": 0.2,
+          # planner's evidence (optional for hand-written walk specs):
+          "free_height_m": 1.5, "free_width_m": 1.0,
+          "robot_height_m": 1.45, "robot_width_m": 0.72
+        }, ...
+      ],
+      "stop": null | {"x_m": .., "reason": ".."}               # where and why the plan ends early
+    }
+
+The step list ends with a closing step that brings the feet together.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any, Literal
+
+from ..errors import VoxwalkError
+from .atomic import atomic_write_json
+
+PLAN_FORMAT = "voxwalk-plan"
+PLAN_VERSION = 1
+
+
+@dataclass(frozen=True)
+class Pose2D:
+    x_m: float
+    y_m: float
+    yaw_rad: float = 0.0
+
+
+@dataclass(frozen=True)
+class Step:
+    index: int
+    swing_foot: Literal["left", "right"]
+    foot: Pose2D
+    single_support_s: float
+    double_support_s: float
+    waist_height_m: float
+    torso_yaw_rad: float = 0.0
+    torso_pitch_rad: float = 0.0
+    arms: Literal["standard", "folded"] = "standard"
+    neck_pitch_rad: float = 0.0
+    step_length_m: float = 0.0
+    free_height_m: float | None = None
+    free_width_m: float | None = None
+    robot_height_m: float | None = None
+    robot_width_m: float | None = None
+
+
+@dataclass(frozen=True)
+class Stop:
+    x_m: float
+    reason: str
+
+
+@dataclass(frozen=True)
+class Plan:
+    robot: str
+    start: Pose2D
+    initial_waist_height_m: float
+    steps: tuple[Step, ...]
+    stop: Stop | None = None
+    extra: dict[str, Any] = field(default_factory=dict)  # free-form provenance (map, config)
+
+    def to_json(self) -> dict:
+        d = {"format": PLAN_FORMAT, "version": PLAN_VERSION, "robot": self.robot,
+             "start": asdict(self.start), "initial_waist_height_m": self.initial_waist_height_m,
+             "steps": [asdict(s) for s in self.steps], "stop": asdict(self.stop) if self.stop else None}
+        d.update(self.extra)
+        return d
+
+    def save(self, path: str | Path) -> Path:
+        return atomic_write_json(path, self.to_json())
+
+
+_STEP_REQUIRED = ("index", "swing_foot", "foot", "single_support_s", "double_support_s", "waist_height_m")
+
+
+def _pose(d: Any, where: str) -> Pose2D:
+    if not isinstance(d, dict) or "x_m" not in d or "y_m" not in d:
+        raise VoxwalkError(f"{where}: expected an object with x_m, y_m (and yaw_rad)")
+    try:
+        return Pose2D(float(d["x_m"]), float(d["y_m"]), float(d.get("yaw_rad", 0.0)))
+    except (TypeError, ValueError):
+        raise VoxwalkError(f"{where}: x_m, y_m, yaw_rad must be numbers") from None
+
+
+def plan_from_json(data: Any, source: str = "plan.json") -> Plan:
+    """Validate and convert a plan.json object; errors name the file and the step."""
+    if not isinstance(data, dict) or data.get("format") != PLAN_FORMAT:
+        raise VoxwalkError(f"{source}: format: expected {PLAN_FORMAT!r}")
+    if data.get("version") != PLAN_VERSION:
+        raise VoxwalkError(f"{source}: version: expected {PLAN_VERSION}, got {data.get('version')!r}")
+    steps_in = data.get("steps")
+    if not isinstance(steps_in, list):
+        raise VoxwalkError(f"{source}: steps: expected a list")
+    names = {f for f in Step.__dataclass_fields__}
+    steps = []
+    for k, s in enumerate(steps_in):
+        where = f"{source}: steps[{k}]"
+        if not isinstance(s, dict):
+            raise VoxwalkError(f"{where}: expected an object")
+        missing = [f for f in _STEP_REQUIRED if f not in s]
+        if missing:
+            raise VoxwalkError(f"{where}: missing {missing[0]!r}")
+        unknown = [f for f in s if f not in names]
+        if unknown:
+            raise VoxwalkError(f"{where}: unknown key {unknown[0]!r}")
+        if s["swing_foot"] not in ("left", "right"):
+            raise VoxwalkError(f"{where}.swing_foot: expected 'left' or 'right', got {s['swing_foot']!r}")
+        if s.get("arms", "standard") not in ("standard", "folded"):
+            raise VoxwalkError(f"{where}.arms: expected 'standard' or 'folded', got {s['arms']!r}")
+        kw = dict(s)
+        kw["foot"] = _pose(s["foot"], f"{where}.foot")
+        try:
+            for f in ("single_support_s", "double_support_s", "waist_height_m", "torso_yaw_rad",
+                      "torso_pitch_rad", "neck_pitch_rad", "step_length_m"):
+                if f in kw:
+                    kw[f] = float(kw[f])
+        except (TypeError, ValueError):
+            raise VoxwalkError(f"{where}: {f}: expected a number, got {kw[f]!r}") from None
+        if kw["single_support_s"] <= 0 or kw["double_support_s"] < 0:
+            raise VoxwalkError(f"{where}: expected single_support_s > 0 and double_support_s >= 0")
+        if kw["waist_height_m"] <= 0:
+            raise VoxwalkError(f"{where}.waist_height_m: expected a positive height, got {kw['waist_height_m']}")
+        steps.append(Step(**kw))
+    stop = data.get("stop")
+    if stop is not None:
+        if not isinstance(stop, dict) or "x_m" not in stop or "reason" not in stop:
+            raise VoxwalkError(f"{source}: stop: expected null or an object with x_m and reason")
+        stop = Stop(float(stop["x_m"]), str(stop["reason"]))
+    known = {"format", "version", "robot", "start", "initial_waist_height_m", "steps", "stop"}
+    return Plan(robot=str(data.get("robot", "")), start=_pose(data.get("start", {"x_m": 0, "y_m": 0}), f"{source}: start"),
+                initial_waist_height_m=float(data.get("initial_waist_height_m", 0.0)), steps=tuple(steps),
+                stop=stop, extra={k: v for k, v in data.items() if k not in known})
+
+
+def load_plan(path: str | Path) -> Plan:
+    path = Path(path)
+    try:
+        data = json.loads(path.read_text())
+    except FileNotFoundError:
+        raise VoxwalkError(f"{path}: no such plan file") from None
+    except json.JSONDecodeError as e:
+        raise VoxwalkError(f"{path}: not valid JSON (line {e.lineno}: {e.msg})") from None
+    return plan_from_json(data, str(path))
