@@ -6,7 +6,7 @@ Layout (documented in ``datasets/README.md``)::
       dataset.json       {"format": "voxwalk-dataset", "version": 1, "num_frames": N, ...}
       rig.json           intrinsics K (3x3, px), image size, distortion, rig_from_cam (4x4)
       frames.json        per frame: index, stamp_s, world_from_rig, world_from_cam{left,right,top}
-      left/000000.png    8-bit RGB images of each camera
+      left/000000.png    8-bit grey images of each camera (RGB also accepted by the reader)
       right/000000.png
       top/000000.png
       depth/000000.pfm   float32 z-depth [m] of the left camera, inf = no surface
@@ -20,6 +20,7 @@ a failed capture never leaves a half-written dataset under the final name.
 from __future__ import annotations
 
 import json
+import os
 import shutil
 import tempfile
 from pathlib import Path
@@ -28,7 +29,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import VoxwalkError
-from .atomic import atomic_write_image, atomic_write_json
+from .atomic import _umask, atomic_write_image, atomic_write_json
 from .pfm import read_pfm, write_pfm
 
 FORMAT = "voxwalk-dataset"
@@ -151,6 +152,7 @@ class DatasetWriter:
                 raise VoxwalkError(f"{self.root}: already holds {what}; pass --overwrite to replace it")
         self.root.parent.mkdir(parents=True, exist_ok=True)
         self.tmp = Path(tempfile.mkdtemp(prefix=f".{self.root.name}.partial-", dir=self.root.parent))
+        os.chmod(self.tmp, 0o777 & ~_umask())
         self.rig_json = rig_json
         self.meta = dict(meta or {})
         self.frames: list[dict] = []

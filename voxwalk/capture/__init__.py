@@ -1,0 +1,1 @@
+"""Simulated trinocular capture: PyBullet scenes -> voxwalk dataset folders (paper III-A)."""

@@ -1,0 +1,40 @@
+"""``voxwalk capture``: thin CLI over :func:`voxwalk.capture.pipeline.capture_dataset`."""
+
+from __future__ import annotations
+
+import click
+
+from ..config import resolve
+
+
+@click.command("capture")
+@click.option("--scene", "scene_name", required=True, help="Bundled scene name (gates, around_robot, ...) or YAML path.")
+@click.option("--out", "out_dir", required=True, type=click.Path(file_okay=False), help="Dataset folder to write.")
+@click.option("--robot", "robot_name", default="talos", show_default=True, help="Robot config name or YAML path.")
+@click.option("--trajectory", type=click.Choice(["scene", "straight", "circle", "random"]), default=None,
+              help="Camera path (default: the scene's).")
+@click.option("--frames", type=int, default=None, help="Number of frames (straight/random).")
+@click.option("--noise-std", type=float, default=None, help="Gaussian image noise [grey levels].")
+@click.option("--seed", type=int, default=None, help="Seed of the noise and random views.")
+@click.option("--config", "config_file", type=click.Path(dir_okay=False), default=None, help="Capture config YAML.")
+@click.option("--overwrite", is_flag=True, help="Replace an existing dataset in --out.")
+@click.option("--quiet", is_flag=True, help="No progress bar.")
+def capture_cmd(scene_name, out_dir, robot_name, trajectory, frames, noise_std, seed, config_file, overwrite, quiet):
+    """Render the trinocular head rig in a PyBullet scene into a dataset folder.
+
+    Writes left/right/top PNGs, the left camera's exact depth (PFM, metres), poses
+    (world_from_cam) and the rig calibration; see datasets/README.md.
+    """
+    from ..robot.config import load_robot
+    from ..scene import load_scene
+    from .pipeline import CaptureConfig, capture_dataset
+
+    scene = load_scene(scene_name)
+    robot = load_robot(robot_name)
+    cfg = resolve(CaptureConfig, config_file, {"trajectory": trajectory, "frames": frames,
+                                               "noise_std": noise_std, "seed": seed})
+    path = capture_dataset(scene, robot, cfg, out_dir, overwrite=overwrite, progress=not quiet)
+    click.echo(f"wrote {path}")
+
+
+COMMANDS = [capture_cmd]

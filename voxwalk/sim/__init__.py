@@ -1,0 +1,1 @@
+"""PyBullet: worlds from scenes, the head cameras, the humanoid, contact and fall monitors."""
