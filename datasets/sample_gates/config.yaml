@@ -1,0 +1,14 @@
+trajectory: scene
+frames: 3
+start_xy_m: null
+end_xy_m: null
+neck_pitch_deg: null
+view_height_m: null
+noise_std: 0.0
+seed: 0
+near_m: 0.05
+far_m: 40.0
+random_yaw_jitter_deg: 30.0
+random_elevation_jitter_deg: 20.0
+random_roll_jitter_deg: 15.0
+random_distance_jitter: 0.25
