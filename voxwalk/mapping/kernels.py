@@ -1,0 +1,225 @@
+"""Taichi kernels of single-view labelling (III-C) and accumulation (III-D).
+
+The rules are those of :mod:`voxwalk.mapping.reference` (the NumPy specification these kernels
+are tested against). The accumulated map lives in one ``uint32`` field, 4 bytes per voxel as in
+the paper: bits 0-3 the :class:`~voxwalk.mapping.grid.Label`, bits 4-17 CNT_o, bits 18-31 CNT_v
+(14-bit counters that saturate by halving both, see :data:`~voxwalk.mapping.reference.CNT_MAX`).
+
+Coordinates are computed in float32: the camera coordinates of voxel ``(i, j, k)`` are
+``A @ (i, j, k) + b`` with ``A = R_cam_from_world * resolution`` and
+``b = cam_from_world @ origin`` prepared in float64 on the host.
+"""
+
+# no "from __future__ import annotations": Taichi reads the kernels' annotations at definition
+
+import numpy as np
+import taichi as ti
+
+from ..backend import ensure_taichi
+from ..errors import VoxwalkError
+from ..geometry import invert
+from .config import MapConfig, STATE_BYTES_PER_VOXEL, check_memory
+from .grid import GridMap, GridSpec, Label
+from .reference import CNT_BITS, CNT_MAX, check_view_inputs
+
+_OOV = int(Label.OUT_OF_VIEW)
+_UNK = int(Label.UNKNOWN)
+_HID = int(Label.HIDDEN)
+_VAC = int(Label.VACANT)
+_OCC = int(Label.OCCUPIED)
+_OBS = int(Label.OBSERVED)
+_CMASK = CNT_MAX
+_VSHIFT = 4 + CNT_BITS
+_BIG = 3.0e38  # depth at or above this is "no range" (inf)
+
+
+@ti.func
+def _view_code(depth, p, fw, fh, fx, fy, cx, cy, res, zmin, zmax, inf_free):
+    """Eq. (3)-(4) and the III-C rule for one voxel at camera coordinates ``p`` [m]."""
+    code = _OOV
+    z = p[2]
+    if z > 0.0 and z >= zmin and z <= zmax:
+        iz = 1.0 / z
+        col = ti.floor(fx * p[0] * iz + cx + 0.5)
+        row = ti.floor(fy * p[1] * iz + cy + 0.5)
+        if col >= 0.0 and col < fw and row >= 0.0 and row < fh:
+            Z = depth[ti.cast(row, ti.i32), ti.cast(col, ti.i32)]
+            if Z >= _BIG:
+                code = _VAC if inf_free else _UNK
+            elif ti.abs(Z - z) < res:
+                code = _OCC
+            elif z < Z:
+                code = _VAC
+            else:
+                code = _HID
+    return code
+
+
+@ti.func
+def _accumulate_one(s, code):
+    """III-D update of one packed voxel state ``s`` (u32) by a view code; saturating counters."""
+    lab = ti.cast(s & ti.u32(15), ti.i32)
+    o = (s >> ti.u32(4)) & ti.u32(_CMASK)
+    v = s >> ti.u32(_VSHIFT)
+    if code == _OCC or code == _VAC:
+        lab = _OBS
+        if code == _OCC:
+            if o >= ti.u32(_CMASK):
+                o = (o + ti.u32(1)) >> ti.u32(1)
+                v = (v + ti.u32(1)) >> ti.u32(1)
+            o += ti.u32(1)
+        else:
+            if v >= ti.u32(_CMASK):
+                o = (o + ti.u32(1)) >> ti.u32(1)
+                v = (v + ti.u32(1)) >> ti.u32(1)
+            v += ti.u32(1)
+    elif code == _HID:
+        if lab != _OBS and lab != _UNK:
+            lab = _HID
+    elif code == _UNK:
+        if lab != _OBS:
+            lab = _UNK
+    return ti.cast(lab, ti.u32) | (o << ti.u32(4)) | (v << ti.u32(_VSHIFT))
+
+
+# Both kernels run one thread per (i, j) column and walk k serially, stepping the camera
+# coordinates incrementally (about 3x faster on a CPU than a 3D struct-for).
+
+@ti.kernel
+def _label_view_kernel(out: ti.template(), depth: ti.template(), A: ti.types.matrix(3, 3, ti.f32),
+                       b: ti.types.vector(3, ti.f32), fx: ti.f32, fy: ti.f32, cx: ti.f32, cy: ti.f32,
+                       res: ti.f32, zmin: ti.f32, zmax: ti.f32, inf_free: ti.i32):
+    h, w = depth.shape
+    fw = ti.cast(w, ti.f32)
+    fh = ti.cast(h, ti.f32)
+    step = ti.Vector([A[0, 2], A[1, 2], A[2, 2]])
+    for i, j in ti.ndrange(out.shape[0], out.shape[1]):
+        p0 = A @ ti.Vector([ti.cast(i, ti.f32), ti.cast(j, ti.f32), 0.0]) + b
+        for k in range(out.shape[2]):
+            p = p0 + ti.cast(k, ti.f32) * step
+            out[i, j, k] = ti.cast(_view_code(depth, p, fw, fh, fx, fy, cx, cy, res, zmin, zmax, inf_free), ti.u8)
+
+
+@ti.kernel
+def _accumulate_kernel(state: ti.template(), depth: ti.template(), A: ti.types.matrix(3, 3, ti.f32),
+                       b: ti.types.vector(3, ti.f32), fx: ti.f32, fy: ti.f32, cx: ti.f32, cy: ti.f32,
+                       res: ti.f32, zmin: ti.f32, zmax: ti.f32, inf_free: ti.i32):
+    h, w = depth.shape
+    fw = ti.cast(w, ti.f32)
+    fh = ti.cast(h, ti.f32)
+    step = ti.Vector([A[0, 2], A[1, 2], A[2, 2]])
+    for i, j in ti.ndrange(state.shape[0], state.shape[1]):
+        p0 = A @ ti.Vector([ti.cast(i, ti.f32), ti.cast(j, ti.f32), 0.0]) + b
+        for k in range(state.shape[2]):
+            p = p0 + ti.cast(k, ti.f32) * step
+            code = _view_code(depth, p, fw, fh, fx, fy, cx, cy, res, zmin, zmax, inf_free)
+            if code != _OOV:
+                state[i, j, k] = _accumulate_one(state[i, j, k], code)
+
+
+@ti.kernel
+def _set_state_kernel(state: ti.template(), packed: ti.types.ndarray(dtype=ti.u32, ndim=3)):
+    for i, j, k in state:
+        state[i, j, k] = packed[i, j, k]
+
+
+def pack_state(labels: np.ndarray, cnt_o: np.ndarray, cnt_v: np.ndarray) -> np.ndarray:
+    """(labels, CNT_o, CNT_v) -> uint32 packed state (counters must be <= CNT_MAX)."""
+    if cnt_o.max(initial=0) > CNT_MAX or cnt_v.max(initial=0) > CNT_MAX:
+        raise VoxwalkError(f"map counters: expected values <= {CNT_MAX} (14 bits)")
+    return (labels.astype(np.uint32) | (cnt_o.astype(np.uint32) << 4)
+            | (cnt_v.astype(np.uint32) << _VSHIFT))
+
+
+def unpack_state(packed: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """uint32 packed state -> labels uint8, CNT_o uint16, CNT_v uint16."""
+    p = np.asarray(packed, dtype=np.uint32)
+    return ((p & 15).astype(np.uint8), ((p >> 4) & CNT_MAX).astype(np.uint16),
+            (p >> _VSHIFT).astype(np.uint16))
+
+
+class MapAccumulator:
+    """An accumulated 3D grid map (III-D) in Taichi fields, allocated once.
+
+    ``integrate(depth_m, K, world_from_cam)`` adds one view: ``depth_m`` (H, W) z-depth [m] of the
+    camera (inf = no range), ``K`` its 3x3 intrinsics [px], ``world_from_cam`` its 4x4 pose
+    (OpenCV camera axes). ``to_gridmap()`` returns the NumPy :class:`GridMap`. The image size is
+    fixed by ``image_size=(W, H)`` or by the first frame.
+    """
+
+    bytes_per_voxel = STATE_BYTES_PER_VOXEL
+
+    def __init__(self, spec: GridSpec, cfg: MapConfig | None = None, image_size: tuple[int, int] | None = None):
+        self.cfg = cfg or MapConfig()
+        # The spec is authoritative for the grid; cfg gives the rules (band, p_thd, inf_as_free).
+        check_memory(spec, self.cfg.max_memory_mb)  # before allocating anything
+        ti = ensure_taichi()
+        self.spec = spec
+        self.state = ti.field(ti.u32, shape=spec.shape)
+        self._labels_out = None
+        self.depth = None
+        self.num_frames = 0
+        if image_size is not None:
+            self._alloc_depth(image_size[1], image_size[0])
+
+    # -- helpers --------------------------------------------------------------------------------
+    def _alloc_depth(self, h: int, w: int) -> None:
+        ti = ensure_taichi()
+        self.depth = ti.field(ti.f32, shape=(h, w))
+
+    def _prepare(self, depth_m, K, world_from_cam, name: str):
+        hw = None if self.depth is None else self.depth.shape
+        d, K, T = check_view_inputs(self.spec, depth_m, K, world_from_cam, expected_hw=hw, name=name)
+        if self.depth is None:
+            self._alloc_depth(*d.shape)
+        self.depth.from_numpy(np.ascontiguousarray(d))
+        cam_from_world = invert(T)
+        R, t = cam_from_world[:3, :3], cam_from_world[:3, 3]
+        A = (R * self.spec.resolution_m).astype(np.float32)
+        b = (R @ np.asarray(self.spec.origin_m) + t).astype(np.float32)
+        zmin, zmax = self.cfg.band_m
+        zmax = min(zmax, 3.0e38)
+        return (ti.Matrix(A.tolist()), ti.Vector(b.tolist()), float(K[0, 0]), float(K[1, 1]), float(K[0, 2]),
+                float(K[1, 2]), float(self.spec.resolution_m), float(zmin), float(zmax), int(self.cfg.inf_as_free))
+
+    # -- API ------------------------------------------------------------------------------------
+    def integrate(self, depth_m: np.ndarray, K: np.ndarray, world_from_cam: np.ndarray, name: str = "depth") -> None:
+        args = self._prepare(depth_m, K, world_from_cam, name)
+        _accumulate_kernel(self.state, self.depth, *args)
+        self.num_frames += 1
+
+    def label_view(self, depth_m: np.ndarray, K: np.ndarray, world_from_cam: np.ndarray,
+                   name: str = "depth") -> np.ndarray:
+        """Single-view labels (III-C) of one view, uint8 (nx, ny, nz); the accumulated state is unchanged."""
+        args = self._prepare(depth_m, K, world_from_cam, name)
+        if self._labels_out is None:
+            self._labels_out = ensure_taichi().field(ti.u8, shape=self.spec.shape)
+        _label_view_kernel(self._labels_out, self.depth, *args)
+        return self._labels_out.to_numpy()
+
+    def sync(self) -> None:
+        ensure_taichi().sync()
+
+    def reset(self) -> None:
+        self.state.fill(0)
+        self.num_frames = 0
+
+    def set_map(self, gm: GridMap) -> None:
+        """Load an existing map's labels and counters (e.g. to continue accumulating)."""
+        if tuple(gm.spec.shape) != tuple(self.spec.shape):
+            raise VoxwalkError(f"set_map: expected a map of shape {self.spec.shape}, got {gm.spec.shape}")
+        _set_state_kernel(self.state, np.ascontiguousarray(pack_state(gm.labels, gm.cnt_occupied, gm.cnt_vacant)))
+
+    def packed(self) -> np.ndarray:
+        return self.state.to_numpy()
+
+    def to_gridmap(self, p_thd: float | None = None) -> GridMap:
+        labels, o, v = unpack_state(self.packed())
+        return GridMap(self.spec, labels, o, v, self.cfg.p_thd if p_thd is None else p_thd)
+
+    @property
+    def memory_bytes(self) -> int:
+        n = self.spec.num_voxels * self.bytes_per_voxel
+        if self.depth is not None:
+            n += self.depth.shape[0] * self.depth.shape[1] * 4
+        return n
