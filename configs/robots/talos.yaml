@@ -37,16 +37,19 @@ standard_posture:
   leg_right_5_joint: -0.448041
   leg_right_6_joint: -0.001708
   torso_2_joint: 0.006761
-# Arms folded against the chest (upper arms down and in, elbows bent): used to narrow the body.
+# Arms folded in front of the body (shoulders swung forward and in, elbows bent): narrows Talos
+# to the width of its hips, 0.567 m (with the half-sitting arms it is 1.077 m wide). Found by a
+# seeded search over the arm joints, free of arm/body collisions, that minimised the posed
+# collision-geometry width (voxwalk.robot.envelope); the hands reach 0.46 m ahead of the feet.
 folded_arms:
-  arm_left_1_joint: 0.0
-  arm_left_2_joint: 0.05
-  arm_left_3_joint: 0.0
-  arm_left_4_joint: -2.0
-  arm_right_1_joint: 0.0
-  arm_right_2_joint: -0.05
-  arm_right_3_joint: 0.0
-  arm_right_4_joint: -2.0
+  arm_left_1_joint: -1.45
+  arm_left_2_joint: 0.37
+  arm_left_3_joint: -0.09
+  arm_left_4_joint: -0.68
+  arm_right_1_joint: 1.45
+  arm_right_2_joint: -0.37
+  arm_right_3_joint: 0.09
+  arm_right_4_joint: -0.68
 # Trinocular head rig as on HRP-2 (paper III-A): 616x472 px, 25.4 deg vertical FOV, left and right
 # cameras 144 mm apart, the top camera 70 mm above the left one. The rig origin is the left camera,
 # fixed to the head at the position of Talos's own RGB-D sensor (0.066, 0, 0.198 in head_2_link),
