@@ -1,0 +1,190 @@
+"""Sub-pixel fit and the paper's filters (III-B 1-7) on the WTA result.
+
+Every pixel gets a code: 0 = valid, otherwise the first filter (in :data:`FILTERS` order) that
+removed it. Filters are applied in that order; a pixel removed by one is not counted again.
+
+* border (not a paper filter): no candidate has its right pixel inside the image (x < d_min);
+* competitive, limit, min_sad, sharpness, texture: one Taichi kernel (:class:`PostFilter`) over
+  the matcher's fields, the competitive filter per scan line with a cell per right pixel;
+* spike: OpenCV's ``filterSpeckles`` (the same definition: 4-connected regions whose neighbours
+  differ by at most Spike_thd, removed when smaller than Spike_area), on disparities quantised
+  to 1/16 px; :func:`reference.spike_keep` is its NumPy reference.
+"""
+
+import numpy as np
+
+from ..backend import ensure_taichi
+from . import reference as ref
+from .config import FILTERS, StereoConfig
+
+CODE = {name: i + 1 for i, name in enumerate(FILTERS)}  # border 1 ... spike 7
+SPIKE_SCALE = 16
+
+
+def texture_fast(left: np.ndarray, w: int, vertical: bool = False) -> np.ndarray:
+    """Same as :func:`reference.texture_map` through OpenCV's box filter (float32)."""
+    import cv2
+
+    p = np.pad(left.astype(np.int16), 1, mode="edge")
+    g = np.abs(p[1:-1, 2:] - p[1:-1, :-2]).astype(np.float32)
+    if vertical:
+        g += np.abs(p[2:, 1:-1] - p[:-2, 1:-1]).astype(np.float32)
+    return cv2.boxFilter(g, cv2.CV_32F, (2 * w + 1, 2 * w + 1), normalize=True,
+                         borderType=cv2.BORDER_REPLICATE) * 0.5
+
+
+def quantise(disp: np.ndarray) -> np.ndarray:
+    return np.round(np.nan_to_num(disp, nan=0.0, posinf=0.0) * SPIKE_SCALE).astype(np.int16)
+
+
+def spike_fast(disp: np.ndarray, valid: np.ndarray, area_px: int, thd_px: float) -> np.ndarray:
+    """True where the spike filter keeps the pixel (OpenCV filterSpeckles on 1/16 px disparities)."""
+    import cv2
+
+    q = quantise(disp)
+    q[~valid] = -1 - SPIKE_SCALE  # never a valid quantised disparity (they are >= 0)
+    cv2.filterSpeckles(q, -1 - SPIKE_SCALE, area_px - 1, int(round(thd_px * SPIKE_SCALE)))
+    return valid & (q != -1 - SPIKE_SCALE)
+
+
+def filter_reference(costs: dict, dmin: int, cfg: StereoConfig, texture: np.ndarray | None) -> tuple:
+    """NumPy reference of :class:`PostFilter` + the spike filter: (disparity float32, code int32)."""
+    k, s0, sm1, sp1, kmax = costs["k"], costs["s0"], costs["s_m1"], costs["s_p1"], costs["kmax"]
+    w = cfg.window_half_px
+    code = np.zeros(k.shape, dtype=np.int32)
+
+    def mark(cond, name):
+        code[(code == 0) & cond] = CODE[name]
+
+    mark(k < 0, "border")
+    if cfg.competitive:
+        mark(~ref.competitive(k, s0, dmin), "competitive")
+    if cfg.limit:
+        mark((k == 0) | (k == kmax), "limit")
+    if cfg.min_sad:
+        mark(s0 > cfg.min_sad_thd * (2 * w + 1) ** 2, "min_sad")
+    if cfg.sharpness:
+        mark(ref.sharpness(s0, sm1, sp1) < cfg.sharp_thd, "sharpness")
+    if cfg.texture and texture is not None:
+        mark(texture < cfg.texture_thd, "texture")
+    if cfg.subpixel:
+        disp = ref.subpixel(k, s0, sm1, sp1, dmin)
+    else:
+        disp = np.where(k >= 0, dmin + k, np.nan).astype(np.float32)
+    if cfg.spike:
+        q = quantise(disp).astype(np.float64) / SPIKE_SCALE
+        keep = ref.spike_keep(q, code == 0, cfg.spike_area_px, cfg.spike_thd_px)
+        mark(~keep, "spike")
+    disp = np.where(code == 0, disp, np.nan).astype(np.float32)
+    return disp, code
+
+
+class PostFilter:
+    """Taichi kernel: sub-pixel fit, competitive, limit, min-SAD, sharpness and texture filters.
+
+    Works on the fields of a :class:`~voxwalk.stereo.sad.SadMatcher` (or arrays uploaded with
+    :meth:`run_arrays`); allocated once per image size.
+    """
+
+    def __init__(self, height_px: int, width_px: int):
+        ti = ensure_taichi()
+        H, W = int(height_px), int(width_px)
+        self.shape = (H, W)
+        self.k = ti.field(ti.i32, shape=(H, W))
+        self.s0 = ti.field(ti.i32, shape=(H, W))
+        self.sm1 = ti.field(ti.i32, shape=(H, W))
+        self.sp1 = ti.field(ti.i32, shape=(H, W))
+        self.tex = ti.field(ti.f32, shape=(H, W))
+        self.kmax = ti.field(ti.i32, shape=(H, W))
+        self.disp = ti.field(ti.f32, shape=(H, W))
+        self.code = ti.field(ti.i32, shape=(H, W))
+        self.cell_s = ti.field(ti.i32, shape=(H, W))
+        self.cell_x = ti.field(ti.i32, shape=(H, W))
+        disp, code, cell_s, cell_x = self.disp, self.code, self.cell_s, self.cell_x
+        C = CODE
+
+        @ti.kernel
+        def post(k: ti.template(), s0: ti.template(), sm1: ti.template(), sp1: ti.template(), kmaxf: ti.template(),
+                 tex: ti.template(),
+                 dmin: ti.i32, nd: ti.i32, use_comp: ti.i32, use_limit: ti.i32, use_minsad: ti.i32, sad_thd: ti.f32,
+                 use_sharp: ti.i32, sharp_thd: ti.f32, use_tex: ti.i32, tex_thd: ti.f32, use_sub: ti.i32):
+            for y in range(H):
+                # competitive filter: cell per right pixel holds the best (smallest SAD, first x)
+                for x in range(W):
+                    cell_s[y, x] = 2147483647
+                    cell_x[y, x] = -1
+                for x in range(W):
+                    kk = k[y, x]
+                    if kk >= 0:
+                        xr = x - dmin - kk
+                        if s0[y, x] < cell_s[y, xr]:
+                            cell_s[y, xr] = s0[y, x]
+                            cell_x[y, xr] = x
+                for x in range(W):
+                    kk = k[y, x]
+                    c = 0
+                    d = ti.cast(dmin + kk, ti.f32)
+                    if kk < 0:
+                        c = C["border"]
+                    else:
+                        a = sm1[y, x]
+                        b = s0[y, x]
+                        e = sp1[y, x]
+                        kmax = kmaxf[y, x]
+                        if use_comp and cell_x[y, x - dmin - kk] != x:
+                            c = C["competitive"]
+                        elif use_limit and (kk == 0 or kk == kmax):
+                            c = C["limit"]
+                        elif use_minsad and ti.cast(b, ti.f32) > sad_thd:
+                            c = C["min_sad"]
+                        else:
+                            n = 0.0
+                            mean = 0.0
+                            if a >= 0:
+                                n += 1.0
+                                mean += ti.cast(a, ti.f32)
+                            if e >= 0:
+                                n += 1.0
+                                mean += ti.cast(e, ti.f32)
+                            sharp = 0.0
+                            if n > 0.0 and mean > 0.0:
+                                sharp = 1.0 - ti.cast(b, ti.f32) / (mean / n)
+                            if use_sharp and sharp < sharp_thd:
+                                c = C["sharpness"]
+                            elif use_tex and tex[y, x] < tex_thd:
+                                c = C["texture"]
+                        if use_sub and a >= 0 and e >= 0:
+                            den = ti.cast(a, ti.f32) - 2.0 * ti.cast(b, ti.f32) + ti.cast(e, ti.f32)
+                            if den > 0.0:
+                                d += (ti.cast(a, ti.f32) - ti.cast(e, ti.f32)) / (2.0 * den)
+                    code[y, x] = c
+                    disp[y, x] = d if kk >= 0 else ti.math.nan
+
+        self._post = post
+
+    def run(self, k, s0, sm1, sp1, kmax, texture: np.ndarray | None, dmin: int, nd: int, cfg: StereoConfig):
+        """Filter from Taichi fields (k, s0, sm1, sp1, kmax); returns (disparity float32, code int32) before spike."""
+        w = cfg.window_half_px
+        use_tex = cfg.texture and texture is not None
+        if use_tex:
+            self.tex.from_numpy(np.ascontiguousarray(texture, dtype=np.float32))
+        self._post(k, s0, sm1, sp1, kmax, self.tex, int(dmin), int(nd), int(cfg.competitive), int(cfg.limit),
+                   int(cfg.min_sad), float(cfg.min_sad_thd * (2 * w + 1) ** 2), int(cfg.sharpness),
+                   float(cfg.sharp_thd), int(use_tex), float(cfg.texture_thd), int(cfg.subpixel))
+        return self.disp.to_numpy(), self.code.to_numpy()
+
+    def run_arrays(self, costs: dict, texture, dmin: int, nd: int, cfg: StereoConfig):
+        """Same as :meth:`run` from NumPy arrays (used by the trinocular matcher and the tests)."""
+        for f, key in ((self.k, "k"), (self.s0, "s0"), (self.sm1, "s_m1"), (self.sp1, "s_p1"), (self.kmax, "kmax")):
+            f.from_numpy(np.ascontiguousarray(costs[key], dtype=np.int32))
+        return self.run(self.k, self.s0, self.sm1, self.sp1, self.kmax, texture, dmin, nd, cfg)
+
+
+def finish(disp: np.ndarray, code: np.ndarray, cfg: StereoConfig) -> tuple[np.ndarray, np.ndarray]:
+    """Spike filter, then invalid pixels set to NaN: (disparity float32, code int32)."""
+    code = code.copy()
+    if cfg.spike:
+        keep = spike_fast(disp, code == 0, cfg.spike_area_px, cfg.spike_thd_px)
+        code[(code == 0) & ~keep] = CODE["spike"]
+    out = np.where(code == 0, disp, np.nan).astype(np.float32)
+    return out, code

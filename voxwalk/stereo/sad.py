@@ -1,0 +1,217 @@
+"""Taichi SAD + winner-take-all kernel (eq. 1), same definitions as :mod:`voxwalk.stereo.reference`.
+
+Layout (chosen from measurements on a 2-core CPU, see docs/stereo.md): the image is cut into
+``bands`` horizontal bands matched in parallel; inside a band the rows are processed in order
+with running sums, the way the paper's recursive correlation (Kagami et al.) and StereoBM do:
+
+* ``cs[band, x', k]`` = column sums of |L - R| over the 2w+1 rows of the window, updated per row
+  by adding the entering row and subtracting the leaving one (cost independent of w);
+* ``S[k]`` = the horizontal running sum of ``cs`` over 2w+1 columns, updated per pixel;
+* winner-take-all as a vector ``min`` over ``(S << bits) | k`` (one packed integer gives both
+  the minimum and its index, smallest k on ties), so the inner loops are plain vector ops.
+
+Disparities are the lanes of 8-wide int32 vectors. The right image is stored column-reversed
+in 8 shifted copies so that the 8 lanes ``R(x - d .. x - d - 7)`` of any pixel are one aligned
+vector load. Fields are allocated once per (image size, w, disparity range) in a
+:class:`SadMatcher` and reused across frames.
+"""
+
+
+import numpy as np
+
+from ..backend import ensure_taichi
+from ..errors import VoxwalkError
+from .reference import check_pair
+
+LANES = 8
+_BIG = 1 << 30
+
+
+class SadMatcher:
+    """SAD + WTA for one image size and disparity range; call :meth:`compute` per frame."""
+
+    def __init__(self, height_px: int, width_px: int, window_half_px: int, min_disparity_px: int,
+                 num_disparities: int, bands: int | None = None):
+        import os
+
+        ti = ensure_taichi()
+        H, W, w, dmin, nd = int(height_px), int(width_px), int(window_half_px), int(min_disparity_px), int(num_disparities)
+        if H < 1 or W < 1:
+            raise VoxwalkError(f"image size: expected at least 1x1 pixels, got {W}x{H}")
+        if dmin < 0 or nd < 2:
+            raise VoxwalkError(f"disparity range: expected min >= 0 and at least 2 disparities, got min {dmin}, {nd}")
+        if dmin >= W:
+            raise VoxwalkError(f"disparity range: the smallest disparity {dmin} px does not fit a {W} px wide image")
+        V = LANES
+        KB = (nd + V - 1) // V
+        bits = max(1, int(np.ceil(np.log2(KB * V))))
+        if (2 * w + 1) ** 2 * 255 * (1 << bits) >= _BIG:
+            raise VoxwalkError(f"window_half_px {w} with {nd} disparities: the packed SAD would overflow 32 bits")
+        NB = int(bands or os.cpu_count() or 1)
+        NB = max(1, min(NB, H))
+        self.shape = (H, W)
+        self.params = dict(w=w, dmin=dmin, nd=nd, bands=NB)
+        P = w + 1                      # row padding above and below
+        XS = W + 2 * w + 1             # column sums for x' = -w-1 .. W+w-1, index x' + w + 1
+        U0 = W - 1 + w                 # u = U0 - x' + k : index into the reversed right image
+        UB = (U0 + w + 1 + KB * V) // V + 2
+        self._P, self._XS, self._U0, self._UB, self._V, self._KB = P, XS, U0, UB, V, KB
+        f = ti.field
+        self.Lp = f(ti.i32, shape=(H + 2 * P, XS))
+        self.Rr = f(ti.i32, shape=(H + 2 * P, UB * V + V))
+        self.Rs = ti.Vector.field(V, ti.i32, shape=(V, H + 2 * P, UB))
+        self.cs = ti.Vector.field(V, ti.i32, shape=(NB, XS, KB))
+        self.Srow = ti.Vector.field(V, ti.i32, shape=(NB, KB))
+        self.Sfull = f(ti.i32, shape=(NB, W, KB * V))
+        self.kidx = ti.Vector.field(V, ti.i32, shape=KB)
+        self.k_out = f(ti.i32, shape=(H, W))
+        self.s0 = f(ti.i32, shape=(H, W))
+        self.sm1 = f(ti.i32, shape=(H, W))
+        self.sp1 = f(ti.i32, shape=(H, W))
+        self.kmax = f(ti.i32, shape=(H, W))
+        ki = np.arange(KB * V, dtype=np.int64).reshape(KB, V)
+        ki[ki >= nd] = _BIG
+        self.kidx.from_numpy(ki.astype(np.int32))
+        # column map of the reversed, edge-clamped right image (u -> right column)
+        kmax = np.minimum(nd - 1, np.arange(W) - dmin)
+        self._kmax = np.broadcast_to(np.where(kmax >= 0, kmax, -1), (H, W)).astype(np.int32)
+        self.kmax.from_numpy(self._kmax)
+        u = np.arange(UB * V + V)
+        self._rcols = np.clip(U0 - dmin - u, 0, W - 1)
+        self._build(ti, H, W, w, dmin, nd, NB, P, XS, U0, V, KB, bits)
+
+    def _build(self, ti, H, W, w, dmin, nd, NB, P, XS, U0, V, KB, bits):
+        Lp, Rr, Rs, cs, Srow, Sfull, kidx = self.Lp, self.Rr, self.Rs, self.cs, self.Srow, self.Sfull, self.kidx
+        k_out, s0, sm1, sp1 = self.k_out, self.s0, self.sm1, self.sp1
+        mask = (1 << bits) - 1
+
+        @ti.kernel
+        def build_shift():
+            for s, yp, blk in Rs:
+                v = ti.Vector.zero(ti.i32, V)
+                for j in ti.static(range(V)):
+                    v[j] = Rr[yp, blk * V + s + j]
+                Rs[s, yp, blk] = v
+
+        @ti.func
+        def ad(yp, xi, kb):
+            # |L(row, x') - R(row, x' - dmin - kb*V - j)|, lanes j; xi = x' + w + 1
+            u0 = U0 - (xi - w - 1)
+            return ti.abs(Lp[yp, xi] - Rs[u0 % V, yp, u0 // V + kb])
+
+        @ti.kernel
+        def init_bands():
+            ti.loop_config(block_dim=1)
+            for b in range(NB):
+                y0 = b * H // NB
+                for xi in range(XS):
+                    for kb in range(KB):
+                        acc = ti.Vector.zero(ti.i32, V)
+                        for yy in range(y0 - w, y0 + w + 1):
+                            acc += ad(yy + P, xi, kb)
+                        cs[b, xi, kb] = acc
+
+        @ti.kernel
+        def update_row(r: ti.i32):
+            # row r of every band: update the column sums (r > 0), then match the row
+            ti.loop_config(block_dim=1)
+            for b in range(NB):
+                y0 = b * H // NB
+                y1 = (b + 1) * H // NB
+                y = y0 + r
+                if y < y1:
+                    if r > 0:
+                        ya = y + w + P
+                        yr = y - w - 1 + P
+                        for xi in range(XS):
+                            u0 = U0 - (xi - w - 1)
+                            s = u0 % V
+                            blk = u0 // V
+                            la = Lp[ya, xi]
+                            lr = Lp[yr, xi]
+                            for kb in range(KB):
+                                cs[b, xi, kb] += ti.abs(la - Rs[s, ya, blk + kb]) - ti.abs(lr - Rs[s, yr, blk + kb])
+
+        @ti.kernel
+        def match_row(r: ti.i32):
+            ti.loop_config(block_dim=1)
+            for b in range(NB):
+                y0 = b * H // NB
+                y1 = (b + 1) * H // NB
+                y = y0 + r
+                if y < y1:
+                    for kb in range(KB):
+                        acc = ti.Vector.zero(ti.i32, V)
+                        for xi in range(2 * w + 1):
+                            acc += cs[b, xi, kb]
+                        Srow[b, kb] = acc
+                    for x in range(W):
+                        lim = x - dmin
+                        mv = ti.Vector([_BIG] * V, dt=ti.i32)
+                        for kb in range(KB):
+                            sv = Srow[b, kb] + cs[b, x + 2 * w + 1, kb] - cs[b, x, kb]
+                            Srow[b, kb] = sv
+                            for j in ti.static(range(V)):
+                                Sfull[b, x, kb * V + j] = sv[j]
+                            pk = (sv << bits) + kidx[kb]
+                            if kb * V + V - 1 > lim:
+                                for j in ti.static(range(V)):
+                                    if kb * V + j > lim:
+                                        pk[j] = _BIG
+                            mv = ti.min(mv, pk)
+                        m = mv[0]
+                        for j in ti.static(range(1, V)):
+                            m = ti.min(m, mv[j])
+                        if lim < 0:
+                            k_out[y, x] = -1
+                            s0[y, x] = -1
+                        else:
+                            k_out[y, x] = m & mask
+                            s0[y, x] = m >> bits
+                    for x in range(W):
+                        k = k_out[y, x]
+                        kmax = ti.min(nd - 1, x - dmin)
+                        a = -1
+                        c = -1
+                        if k >= 1:
+                            a = Sfull[b, x, k - 1]
+                        if k >= 0 and k + 1 <= kmax:
+                            c = Sfull[b, x, k + 1]
+                        sm1[y, x] = a
+                        sp1[y, x] = c
+
+        rows = (H + NB - 1) // NB
+
+        def sad():
+            init_bands()
+            for r in range(rows):
+                update_row(r)
+                match_row(r)
+
+        self._shift_kernel = build_shift
+        self._sad_kernel = sad
+
+    def upload(self, left: np.ndarray, right: np.ndarray) -> None:
+        check_pair(left, right)
+        if left.shape != self.shape:
+            raise VoxwalkError(f"left image: expected {self.shape[1]}x{self.shape[0]} (this matcher's size), "
+                               f"got {left.shape[1]}x{left.shape[0]}")
+        w, P = self.params["w"], self._P
+        lp = np.pad(left, ((P, P), (w + 1, w)), mode="edge").astype(np.int32)
+        rr = np.pad(right, ((P, P), (0, 0)), mode="edge")[:, self._rcols].astype(np.int32)
+        self.Lp.from_numpy(lp)
+        self.Rr.from_numpy(rr)
+
+    def compute(self, left: np.ndarray, right: np.ndarray) -> dict[str, np.ndarray]:
+        """k (-1 = border), s0, s_m1, s_p1 (int32 (H, W)), as :func:`reference.match_costs` (plus kmax)."""
+        self.upload(left, right)
+        self._shift_kernel()
+        self._sad_kernel()
+        return {"k": self.k_out.to_numpy(), "s0": self.s0.to_numpy(), "s_m1": self.sm1.to_numpy(),
+                "s_p1": self.sp1.to_numpy(), "kmax": self._kmax.copy()}
+
+    def run(self, left: np.ndarray, right: np.ndarray) -> None:
+        """Match and leave the result in the fields (k_out, s0, sm1, sp1, kmax) for :class:`PostFilter`."""
+        self.upload(left, right)
+        self._shift_kernel()
+        self._sad_kernel()
