@@ -1,0 +1,68 @@
+"""WalkConfig: every number of the walking stage, with units (defaults < --config YAML < flags)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from ..config import check, field
+
+
+@dataclass(frozen=True)
+class WalkConfig:
+    # pattern generator
+    dt_s: float = field(0.005, "control period of the pattern generator [s]")
+    preview_s: float = field(1.6, "ZMP preview horizon [s]")
+    q_e: float = field(1.0, "weight of the ZMP error in the preview cost")
+    r: float = field(1e-6, "weight of the CoM jerk in the preview cost")
+    vertical_correction: bool = field(True, "account for the CoM vertical acceleration in the ZMP")
+    initial_hold_s: float = field(1.0, "standing still before the first weight shift [s]")
+    initial_ds_s: float = field(1.0, "first weight shift onto the support foot [s]")
+    final_ds_s: float = field(1.0, "last weight shift back to the feet centre [s]")
+    final_hold_s: float = field(1.5, "standing still at the end [s]")
+    swing_clearance_m: float = field(0.05, "swing-foot lift [m]")
+    zmp_offset_x_m: float = field(0.0, "ZMP reference ahead of the sole frame [m]")
+    compensation: bool = field(True, "centre-of-mass compensation of the upper body (c_err)")
+    # kinematic limits checked before walking
+    min_waist_height_m: float = field(0.70, "lowest safe waist height [m]")
+    max_waist_height_m: float = field(1.04, "highest reachable waist height [m]")
+    max_step_length_m: float = field(0.40, "largest distance from the landing foot to the support foot [m]")
+    # simulator
+    sim_dt_s: float = field(0.001, "physics step [s]")
+    solver_iterations: int = field(50, "PyBullet constraint solver iterations")
+    position_gain: float = field(1.0, "PyBullet normalised position gain of the joints")
+    velocity_gain: float = field(1.0, "PyBullet normalised velocity gain of the joints")
+    force_scale: float = field(1.0, "motor force limit = URDF effort limit x this")
+    foot_friction: float = field(1.0, "sole friction coefficient")
+    contact_stiffness: float = field(0.0, "sole contact stiffness [N/m] (0 = rigid PyBullet default)")
+    contact_damping: float = field(0.0, "sole contact damping [N s/m]")
+    sim_urdf: str = field("", "URDF for the simulator (same joints); empty = the robot config's")
+    settle_s: float = field(0.3, "simulated standing before the pattern starts [s]")
+    # stabiliser (CoM / attitude feedback on top of the pattern)
+    stabilizer: bool = field(True, "ZMP/CoM/attitude feedback stabiliser")
+    k_com: float = field(0.0, "waist shift per metre of CoM error (CoM feedback)")
+    k_attitude: float = field(0.0, "waist counter-rotation per radian of body tilt")
+    k_ankle: float = field(0.0, "ankle angle per metre of ZMP error [rad/m] (damping control)")
+    ankle_leak_s: float = field(0.5, "time constant pulling the ankle correction back to 0 [s]")
+    # failure detection
+    fall_height_ratio: float = field(0.6, "fallen below this share of the planned waist height")
+    fall_tilt_rad: float = field(0.7, "fallen beyond this body roll/pitch [rad]")
+    zmp_min_force_n: float = field(30.0, "a foot carries weight above this normal force [N]")
+    # outputs
+    video: bool = field(True, "write video.mp4")
+    video_fps: int = field(10, "video frames per second of simulated time")
+    video_size_px: tuple[int, int] = field((320, 240), "video frame width, height [px]")
+    snapshot_every_s: float = field(2.5, "snapshot strip period [s]")
+    clearance_every_s: float = field(0.05, "scene clearance check period [s]")
+
+    def __post_init__(self):
+        check(self.dt_s > 0, "dt_s", "a positive period in seconds", self.dt_s)
+        check(self.sim_dt_s > 0 and abs(self.dt_s / self.sim_dt_s - round(self.dt_s / self.sim_dt_s)) < 1e-6,
+              "sim_dt_s", "a positive physics step dividing dt_s", self.sim_dt_s)
+        check(self.preview_s >= 2 * self.dt_s, "preview_s", "a horizon of at least two control periods",
+              self.preview_s)
+        check(self.solver_iterations >= 1, "solver_iterations", "a positive integer", self.solver_iterations)
+        check(0 < self.min_waist_height_m < self.max_waist_height_m, "min_waist_height_m",
+              "0 < min_waist_height_m < max_waist_height_m", self.min_waist_height_m)
+        check(self.max_step_length_m > 0, "max_step_length_m", "a positive length [m]", self.max_step_length_m)
+        check(self.video_fps >= 1, "video_fps", "a positive integer", self.video_fps)
+        check(self.swing_clearance_m >= 0, "swing_clearance_m", "a non-negative height [m]", self.swing_clearance_m)

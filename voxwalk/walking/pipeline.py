@@ -1,0 +1,259 @@
+"""``walk(plan, robot_cfg, walk_cfg, out_dir, scene=None)``: the whole-body pattern generator
+driving the robot in PyBullet, with monitoring, metrics and outputs.
+
+Outputs in ``out_dir``: result.json (figures; also summary.json), log.npz (time series),
+config.yaml (resolved walk config), plan.json (the steps walked), walking_com_zmp.png (CoM and ZMP vs
+time, Fig. 9 style), snapshots.png (strip every ``snapshot_every_s``), video.mp4 (optional).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from pathlib import Path
+
+import numpy as np
+from tqdm import tqdm
+
+from ..config import to_dict, write_config
+from ..formats.atomic import atomic_write_json, atomic_write_npz
+from ..formats.plan import Plan
+from ..robot.config import RobotConfig
+from ..robot.model import load_model
+from .config import WalkConfig
+from .stabilizer import Stabilizer
+from .wholebody import ArmMotion, WholeBodyGenerator, check_steps, initial_stance
+
+
+def _sole_poses(model, q):
+    """(x, y, yaw) of both sole frames at measured q."""
+    import pinocchio as pin
+
+    pm, data = model.model, model.data
+    pin.forwardKinematics(pm, data, q)
+    out = []
+    for frame in (model.cfg.left_sole_frame, model.cfg.right_sole_frame):
+        fid = pm.getFrameId(frame)
+        pin.updateFramePlacement(pm, data, fid)
+        M = data.oMf[fid]
+        out.append((float(M.translation[0]), float(M.translation[1]), math.atan2(M.rotation[1, 0], M.rotation[0, 0])))
+    return out
+
+
+def walk(plan: Plan, robot_cfg: RobotConfig, walk_cfg: WalkConfig, out_dir: str | Path | None = None,
+         scene=None, gui: bool = False, progress: bool = True, write_outputs: bool = True,
+         _log: str | None = None) -> dict:
+    """Walk ``plan`` in PyBullet; returns the result dict (also written as result.json)."""
+    import pybullet as pb
+
+    from ..sim import monitor
+    from ..sim.humanoid import Humanoid, HumanoidSimParams, add_plane, connect
+
+    cfg = walk_cfg
+    model = load_model(robot_cfg)
+    left0, right0, z0 = initial_stance(model, plan)
+    check_steps(plan.steps, left0, right0, cfg, source="plan")
+    arm_motion = ArmMotion.from_json(plan.extra.get("arm_motion"), "plan: arm_motion")
+    gen = WholeBodyGenerator(model, cfg, left0, right0, z0, arm_motion)
+    gen.add_steps(plan.steps)
+
+    cid = connect(gui, cfg.sim_dt_s, cfg.solver_iterations)
+    world = None
+    floor_ids: set[int] = set()
+    obstacle_ids: list[int] = []
+    scene_names: dict[int, str] = {}
+    try:
+        if scene is not None:
+            from ..sim.world import build_world  # the lead's scene builder
+
+            world = build_world(scene, cid)
+            scene_names = {bid: name for name, bid in world.body_ids.items()}
+            floor_ids = {bid for name, bid in world.body_ids.items() if "floor" in name or "ground" in name
+                         or "plane" in name}
+            obstacle_ids = [bid for bid in world.body_ids.values() if bid not in floor_ids]
+        if not floor_ids:
+            floor_ids = {add_plane(cid, cfg.foot_friction)}
+        hum = Humanoid(cid, model, HumanoidSimParams(cfg.position_gain, cfg.velocity_gain, cfg.force_scale,
+                                                     cfg.foot_friction, cfg.sim_urdf,
+                                                     cfg.contact_stiffness, cfg.contact_damping))
+        # start posture: the generator's first tick, then let it settle
+        q_start = gen.q.copy()
+        first = gen.tick()
+        q_start = first.q
+        hum.reset(q_start)
+        n_sub = int(round(cfg.dt_s / cfg.sim_dt_s))
+        for _ in range(int(round(cfg.settle_s / cfg.sim_dt_s))):
+            hum.command(q_start)
+            pb.stepSimulation(physicsClientId=cid)
+        stab = Stabilizer(cfg.k_com, cfg.k_attitude, cfg.k_ankle, cfg.ankle_leak_s, cfg.dt_s, cfg.stabilizer)
+        fall = monitor.FallDetector(cfg.fall_height_ratio, cfg.fall_tilt_rad)
+        legs = (robot_cfg.joints.left_leg, robot_cfg.joints.right_leg)
+        ankle_idx = [(model.idx_q(l[5]), model.idx_q(l[4])) for l in legs]  # (roll, pitch) q indices
+        L, W = robot_cfg.foot_length_m, robot_cfg.foot_width_m
+
+        renderer = None
+        if write_outputs and out_dir is not None:
+            from .plots import Recorder
+
+            renderer = Recorder(cid, hum.body, cfg, Path(out_dir))
+        log: dict[str, list] = {k: [] for k in (
+            "t_s", "com_ref_m", "com_meas_m", "zmp_ref_m", "zmp_model_m", "zmp_meas_m", "zmp_inside",
+            "zmp_margin_m", "rpy_rad", "base_m", "waist_cmd_m", "c_err_m", "left_foot_ref", "right_foot_ref",
+            "foot_force_n", "step_index", "ik_err_m", "contact_ref")}
+        collisions: dict[tuple[str, str], float] = {}
+        min_clear = math.inf
+        q_prev = q_start
+        tick = first
+        total = gen.pattern.timeline.n
+        pbar = tqdm(total=total, desc="walk", unit="tick", disable=not progress, leave=False)
+        t_wall0 = time.perf_counter()
+        t_render = 0.0
+        k = 0
+        x_start = np.array([plan.start.x_m, plan.start.y_m])
+        while True:
+            # --- simulate this tick (targets interpolated at the physics rate)
+            for i in range(n_sub):
+                a = (i + 1) / n_sub
+                hum.command((1 - a) * q_prev + a * tick.q)
+                pb.stepSimulation(physicsClientId=cid)
+            q_prev = tick.q
+            k += 1
+            # --- measure
+            s = tick.sample
+            q_meas = hum.q()
+            com_meas = model.com(q_meas)
+            rpy = hum.rpy()
+            cs = monitor.read_contacts(cid, hum.body, hum.link_names, hum.foot_links, floor_ids, scene_names)
+            soles = _sole_poses(model, q_meas)
+            rects = [monitor.foot_rectangle(*soles[j], L, W) for j, side in enumerate(("left", "right"))
+                     if cs.foot_force_n[side] > cfg.zmp_min_force_n]
+            inside, margin = False, float("nan")
+            if cs.zmp_m is not None and rects:
+                hull = monitor.convex_hull(np.vstack(rects))
+                margin = monitor.signed_distance_inside(cs.zmp_m, hull)
+                inside = margin >= 0
+            t_now = s.t_s
+            for pair in cs.scene_contacts:
+                collisions.setdefault(pair, t_now)
+            if obstacle_ids and k % max(1, int(round(cfg.clearance_every_s / cfg.dt_s))) == 0:
+                min_clear = min(min_clear, monitor.min_clearance(cid, hum.body, obstacle_ids))
+            log["t_s"].append(t_now)
+            log["com_ref_m"].append(s.com_m)
+            log["com_meas_m"].append(com_meas)
+            log["zmp_ref_m"].append(s.zmp_ref_m)
+            log["zmp_model_m"].append(s.zmp_model_m)
+            log["zmp_meas_m"].append(cs.zmp_m if cs.zmp_m is not None else [np.nan, np.nan])
+            log["zmp_inside"].append(inside)
+            log["zmp_margin_m"].append(margin)
+            log["rpy_rad"].append(rpy)
+            log["base_m"].append(q_meas[:3])
+            log["waist_cmd_m"].append(tick.waist_m)
+            log["c_err_m"].append(tick.c_err_m)
+            log["left_foot_ref"].append(s.left_foot)
+            log["right_foot_ref"].append(s.right_foot)
+            log["foot_force_n"].append([cs.foot_force_n["left"], cs.foot_force_n["right"]])
+            log["step_index"].append(s.step_index)
+            log["ik_err_m"].append(tick.ik_err_m)
+            log["contact_ref"].append(s.contact)
+            if renderer is not None:
+                t0 = time.perf_counter()
+                renderer.maybe_capture(t_now, q_meas[:3])
+                t_render += time.perf_counter() - t0
+            pbar.update(1)
+            if fall.update(t_now, float(q_meas[2]), s.waist_z_m, float(rpy[0]), float(rpy[1]), cs.other_floor_links):
+                break
+            if gen.done:
+                break
+            # --- next posture with stabiliser feedback
+            st = stab.update(s.com_m, com_meas, float(rpy[0]), float(rpy[1]), s.zmp_ref_m, cs.zmp_m)
+            tick = gen.tick(st.com_offset_m, st.waist_roll_rad, st.waist_pitch_rad)
+            if np.any(st.ankle_rp_rad):
+                for j, side in enumerate(("left", "right")):
+                    if tick.sample.contact[j]:
+                        tick.q[ankle_idx[j][0]] += st.ankle_rp_rad[0]
+                        tick.q[ankle_idx[j][1]] += st.ankle_rp_rad[1]
+        pbar.close()
+        wall_s = time.perf_counter() - t_wall0
+        sim_s = k * cfg.dt_s
+        if renderer is not None:
+            renderer.maybe_capture(sim_s, hum.q()[:3], force=True)
+    finally:
+        pb.disconnect(physicsClientId=cid)
+
+    arr = {key: np.asarray(v) for key, v in log.items()}
+    result = _metrics(arr, plan, x_start, fall, collisions, min_clear, obstacle_ids, sim_s, wall_s, t_render,
+                      gen.pattern.duration_s, cfg)
+    if _log:
+        np.savez(_log, **arr)
+    if write_outputs and out_dir is not None:
+        out = Path(out_dir)
+        out.mkdir(parents=True, exist_ok=True)
+        atomic_write_npz(out / "log.npz", **arr)
+        write_config(cfg, out / "config.yaml")
+        plan.save(out / "plan.json")
+        from .plots import plot_com_zmp
+
+        plot_com_zmp(arr, out / "walking_com_zmp.png", title=str(plan.extra.get("name", "")))
+        result["outputs"] = renderer.finish() if renderer is not None else {}
+        result["outputs"].update({"log": "log.npz", "plot": "walking_com_zmp.png", "config": "config.yaml"})
+        atomic_write_json(out / "result.json", result)
+        atomic_write_json(out / "summary.json", result)
+    return result
+
+
+def _rms(x: np.ndarray) -> float:
+    x = x[np.all(np.isfinite(x), axis=-1)] if x.ndim > 1 else x[np.isfinite(x)]
+    return float(np.sqrt(np.mean(np.sum(x**2, axis=-1) if x.ndim > 1 else x**2))) if len(x) else float("nan")
+
+
+def _max(x: np.ndarray) -> float:
+    n = np.linalg.norm(x, axis=-1) if x.ndim > 1 else np.abs(x)
+    n = n[np.isfinite(n)]
+    return float(n.max()) if len(n) else float("nan")
+
+
+def _metrics(a, plan, x_start, fall, collisions, min_clear, obstacle_ids, sim_s, wall_s, t_render, duration_s,
+             cfg) -> dict:
+    com_err = a["com_meas_m"][:, :2] - a["com_ref_m"][:, :2]
+    zmp_err = a["zmp_meas_m"] - a["zmp_ref_m"]
+    has_zmp = np.all(np.isfinite(a["zmp_meas_m"]), axis=1)
+    start_dir = np.array([math.cos(plan.start.yaw_rad), math.sin(plan.start.yaw_rad)])
+    dist = float((a["base_m"][-1, :2] - a["base_m"][0, :2]) @ start_dir)
+    planned = 0.0
+    if plan.steps:
+        last = plan.steps[-1]
+        planned = float((np.array([last.foot.x_m, last.foot.y_m]) - x_start) @ start_dir)
+    rpy = a["rpy_rad"]
+    c_err = a["c_err_m"]
+    return {
+        "fell": bool(fall.fell),
+        "fall_time_s": fall.time_s,
+        "fall_cause": fall.cause or None,
+        "completed": bool(not fall.fell and sim_s >= duration_s - 1e-6),
+        "steps": len(plan.steps),
+        "distance_m": dist,
+        "planned_distance_m": planned,
+        "simulated_s": sim_s,
+        "pattern_duration_s": duration_s,
+        "collisions": [{"robot_link": l, "body": b, "first_time_s": t} for (l, b), t in sorted(collisions.items())],
+        "min_clearance_m": (None if not obstacle_ids else (float(min_clear) if math.isfinite(min_clear) else None)),
+        "com_error_rms_m": _rms(com_err),
+        "com_error_max_m": _max(com_err),
+        "zmp_error_rms_m": _rms(zmp_err[has_zmp]),
+        "zmp_error_max_m": _max(zmp_err[has_zmp]),
+        "zmp_inside_share": float(np.mean(a["zmp_inside"][has_zmp])) if has_zmp.any() else 0.0,
+        "zmp_min_margin_m": float(np.nanmin(a["zmp_margin_m"])) if np.isfinite(a["zmp_margin_m"]).any() else None,
+        "max_abs_roll_rad": float(np.max(np.abs(rpy[:, 0]))),
+        "max_abs_pitch_rad": float(np.max(np.abs(rpy[:, 1]))),
+        "rms_roll_rad": float(np.sqrt(np.mean(rpy[:, 0] ** 2))),
+        "rms_pitch_rad": float(np.sqrt(np.mean(rpy[:, 1] ** 2))),
+        "c_err_max_m": [float(np.max(np.abs(c_err[:, 0]))), float(np.max(np.abs(c_err[:, 1])))],
+        "min_waist_height_m": float(np.min(a["base_m"][:, 2])),
+        "max_ik_error_m": float(np.max(a["ik_err_m"])),
+        "wall_s": wall_s,
+        "render_s": t_render,
+        "real_time_factor": sim_s / max(wall_s - t_render, 1e-9),
+        "real_time_factor_with_rendering": sim_s / max(wall_s, 1e-9),
+        "compensation": cfg.compensation,
+        "stabilizer": cfg.stabilizer,
+    }
