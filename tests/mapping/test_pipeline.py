@@ -1,0 +1,176 @@
+"""`voxwalk map` / `voxwalk eval map` end to end on a tiny synthetic dataset (exact depth of boxes)."""
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+import yaml
+from click.testing import CliRunner
+
+from voxwalk.cli import cli
+from voxwalk.config import to_dict
+from voxwalk.formats.dataset import DatasetWriter
+from voxwalk.formats.pfm import write_pfm
+from voxwalk.geometry import intrinsics, look_at
+from voxwalk.mapping.config import MapConfig
+from voxwalk.mapping.export import read_ply
+from voxwalk.mapping.grid import GridMap, Label
+from voxwalk.mapping.pipeline import build_map
+from voxwalk.mapping.synthetic import render_depth
+from voxwalk.scene import Box, SceneConfig, scene_boxes
+
+W, H = 96, 72
+BOUNDS = ["--bounds-min", "1.0", "-0.8", "-0.1", "--bounds-max", "3.0", "0.8", "1.2", "--resolution", "0.04"]
+
+
+def _scene():
+    return SceneConfig(name="two_boxes", boxes=(Box("a", (2.0, 0.0, 0.3), (0.4, 0.6, 0.6), 0.0),
+                                                Box("b", (2.3, 0.5, 0.5), (0.3, 0.3, 1.0), 0.4)))
+
+
+@pytest.fixture(scope="module")
+def dataset(tmp_path_factory):
+    root = tmp_path_factory.mktemp("ds") / "tiny"
+    scene = _scene()
+    K = intrinsics(W, H, np.radians(50.0))
+    rig = {"reference": "left", "cameras": {c: {"K": K.tolist(), "width_px": W, "height_px": H,
+                                                "distortion": [0] * 5, "rig_from_cam": np.eye(4).tolist()}
+                                            for c in ("left", "right", "top")}}
+    with DatasetWriter(root, rig, meta={"scene": scene.name}) as w:
+        for k, (x, y) in enumerate([(-0.5, 0.0), (-0.3, 0.6), (-0.3, -0.6), (0.0, 0.3)]):
+            T = look_at(np.array([x, y, 1.0]), np.array([2.0, 0.0, 0.4]))
+            d = render_depth(K, W, H, T, scene_boxes(scene), floor_z_m=0.0)
+            img = np.zeros((H, W), np.uint8)
+            w.add_frame({"left": img, "right": img, "top": img}, d, np.eye(4), {"left": T, "right": T, "top": T})
+        (w.path("scene.yaml")).write_text(yaml.safe_dump(to_dict(scene)))
+        w.commit()
+    return root
+
+
+def _cfg(**kw):
+    return MapConfig(bounds_min_m=(1.0, -0.8, -0.1), bounds_max_m=(3.0, 0.8, 1.2), resolution_m=0.04,
+                     render=False, **kw)
+
+
+def test_build_map_outputs_roundtrip(dataset, tmp_path):
+    out = tmp_path / "map"
+    s = build_map(dataset, out, _cfg(), progress=False)
+    for f in ("map.npz", "map.ply", "summary.json", "config.yaml"):
+        assert (out / f).is_file(), f
+    gm = GridMap.load(out / "map.npz")
+    assert list(gm.spec.shape) == s["grid"]["shape"] and s["timing"]["frames"] == 4
+    assert s["classes"]["OCCUPIED"] == int(gm.occupied().sum()) > 0
+    assert sum(s["classes"].values()) == gm.spec.num_voxels  # the display classes partition the grid
+    assert json.loads((out / "summary.json").read_text())["labels"]["OBSERVED"] == int((gm.labels == Label.OBSERVED).sum())
+    with np.load(out / "map.npz") as z:
+        for key in ("labels", "cnt_occupied", "cnt_vacant", "origin_m", "resolution_m", "shape", "p_thd", "legend"):
+            assert key in z.files
+    ply = read_ply(out / "map.ply")
+    assert len(ply) == s["classes"]["OCCUPIED"]
+    idx = gm.spec.index_of(np.stack([ply["x"], ply["y"], ply["z"]], 1))
+    centres = np.asarray(gm.spec.origin_m) + gm.spec.resolution_m * idx
+    np.testing.assert_allclose(np.stack([ply["x"], ply["y"], ply["z"]], 1), centres, atol=1e-5)  # metric centres
+    assert np.all(gm.occupied()[tuple(idx.T)])
+    assert np.all(ply["red"] > ply["green"])
+    # re-loaded config reproduces the map
+    s2 = build_map(dataset, tmp_path / "again", MapConfig(**{**yaml.safe_load((out / "config.yaml").read_text()),
+                                                            "bounds_min_m": (1.0, -0.8, -0.1),
+                                                            "bounds_max_m": (3.0, 0.8, 1.2), "ply_labels": ("OCCUPIED",)}),
+                   progress=False)
+    np.testing.assert_array_equal(GridMap.load(tmp_path / "again" / "map.npz").labels, gm.labels)
+    assert s2["classes"] == s["classes"]
+
+
+def test_eval_against_ground_truth(dataset, tmp_path):
+    from voxwalk.evaluation.map_eval import evaluate_map
+
+    build_map(dataset, tmp_path / "m", _cfg(), progress=False)
+    gm = GridMap.load(tmp_path / "m" / "map.npz")
+    res = evaluate_map(gm, _scene())
+    assert res["precision_tol"] > 0.97  # exact depth: occupied voxels sit on the boxes
+    assert res["recall_tol"] > 0.4       # the seen faces of the boxes (back faces are never seen)
+    assert res["free_share"]["OCCUPIED"] < 0.01
+    assert abs(sum(res["free_share"].values()) - 1.0) < 1e-9
+    # a map shifted 5 voxels up scores much worse
+    bad = GridMap(gm.spec, np.roll(gm.labels, 5, 2), np.roll(gm.cnt_occupied, 5, 2), np.roll(gm.cnt_vacant, 5, 2))
+    assert evaluate_map(bad, _scene())["precision_tol"] < 0.6
+
+
+def test_cli_map_and_eval(dataset, tmp_path):
+    r = CliRunner().invoke(cli, ["map", str(dataset), "--out", str(tmp_path / "o"), "--no-render", "--quiet", *BOUNDS])
+    assert r.exit_code == 0, r.output
+    assert "voxels" in r.output and (tmp_path / "o" / "map.npz").is_file()
+    r = CliRunner().invoke(cli, ["eval", "map", str(tmp_path / "o" / "map.npz"), "--scene",
+                                 str(dataset / "scene.yaml"), "--out", str(tmp_path / "e.json")])
+    assert r.exit_code == 0, r.output
+    assert json.loads((tmp_path / "e.json").read_text())["precision_tol"] > 0.97
+
+
+def _run_bad(args, out):
+    r = CliRunner().invoke(cli, ["map", *args, "--out", str(out), "--no-render", "--quiet"])
+    assert r.exit_code == 2, r.output
+    assert not (out / "map.npz").exists()
+    return r.output
+
+
+def test_cli_bad_inputs(dataset, tmp_path):
+    import shutil
+
+    # a frame without a pose
+    ds2 = tmp_path / "nopose"
+    shutil.copytree(dataset, ds2)
+    frames = json.loads((ds2 / "frames.json").read_text())
+    del frames[2]["world_from_cam"]["left"]
+    (ds2 / "frames.json").write_text(json.dumps(frames))
+    assert "frame 2 has no world_from_cam.left" in _run_bad([str(ds2), *BOUNDS], tmp_path / "o1")
+    # stereo depth of the wrong size, and with NaNs
+    st = tmp_path / "stereo"
+    (st / "depth").mkdir(parents=True)
+    for i in range(4):
+        write_pfm(st / "depth" / f"{i:06d}.pfm", np.full((H, W), 2.0, np.float32))
+    write_pfm(st / "depth" / "000001.pfm", np.full((H, W + 2), 2.0, np.float32))
+    assert "expected a 96x72 depth image" in _run_bad([str(dataset), "--stereo", str(st), *BOUNDS], tmp_path / "o2")
+    nan = np.full((H, W), 2.0, np.float32)
+    nan[5, 5] = np.nan
+    write_pfm(st / "depth" / "000001.pfm", nan)
+    assert "NaN" in _run_bad([str(dataset), "--stereo", str(st), *BOUNDS], tmp_path / "o3")
+    # bounds with min >= max, a grid over the memory cap, a missing stereo folder
+    out = _run_bad([str(dataset), "--bounds-min", "3", "0", "0", "--bounds-max", "1", "1", "1"], tmp_path / "o4")
+    assert "bounds_min_m < bounds_max_m" in out
+    out = _run_bad([str(dataset), "--bounds-min", "0", "0", "0", "--bounds-max", "50", "50", "5",
+                    "--resolution", "0.01"], tmp_path / "o5")
+    assert "over max_memory_mb" in out
+    assert "no depth/ folder" in _run_bad([str(dataset), "--stereo", str(tmp_path / "nothing"), *BOUNDS], tmp_path / "o6")
+
+
+def test_render_and_open3d_reads_ply_in_metres(dataset, tmp_path):
+    """Open3D in a child process with a timeout (its renderer may hang on some machines)."""
+    from voxwalk.mapping.render import render_map_subprocess
+
+    build_map(dataset, tmp_path / "m", _cfg(), progress=False)
+    code = ("import json, sys, numpy as np, open3d as o3d; pc = o3d.io.read_point_cloud(sys.argv[1]); "
+            "print(json.dumps({'n': len(pc.points), 'min': np.asarray(pc.points).min(0).tolist(), "
+            "'max': np.asarray(pc.points).max(0).tolist()}))")
+    p = subprocess.run([sys.executable, "-c", code, str(tmp_path / "m" / "map.ply")], capture_output=True,
+                       text=True, timeout=120)
+    assert p.returncode == 0, p.stderr
+    info = json.loads(p.stdout.strip().splitlines()[-1])
+    ply = read_ply(tmp_path / "m" / "map.ply")
+    assert info["n"] == len(ply) > 0
+    np.testing.assert_allclose(info["min"], [ply["x"].min(), ply["y"].min(), ply["z"].min()], atol=1e-5)
+    assert 1.0 <= info["min"][0] and info["max"][0] <= 3.0  # metres, not grid indices
+    res = render_map_subprocess(tmp_path / "m" / "map.npz", tmp_path / "r", timeout_s=240)
+    if not res["ok"] and "vulkan" in res["error"].lower():
+        pytest.skip(f"no offscreen renderer here: {res['error']}")
+    assert res["ok"], res
+    import cv2
+
+    for f in res["files"]:
+        img = cv2.imread(f)
+        assert img is not None and img.shape == (720, 960, 3)
+        assert img.std() > 5  # not a blank image
+    r = CliRunner().invoke(cli, ["map", "--render", str(tmp_path / "m" / "map.npz"), "--out", str(tmp_path / "r2")])
+    assert r.exit_code == 0, r.output
+    assert (tmp_path / "r2" / "render_occupied_iso.png").is_file()
