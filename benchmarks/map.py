@@ -1,0 +1,167 @@
+"""Per-frame map update on the paper's grid vs OctoMap, same frame, same process.
+
+Grid: configs/map/paper.yaml (2 cm, 251 x 101 x 101 = 2,560,451 voxels, the paper's Fig. 6
+space). Frame: a 616 x 472 exact depth image of the gates scene (frame 0 of datasets/sample_gates
+when present, otherwise the same view ray-cast in NumPy). Timed after warm-up:
+
+* voxwalk ``MapAccumulator.integrate`` (input checks + depth upload + Taichi kernel + sync);
+* the NumPy reference of the same rules (:mod:`voxwalk.mapping.reference`);
+* OctoMap (octomap-python) ``OcTree(0.02).insertPointCloud`` of the same frame's points (every
+  finite pixel back-projected to the world), with full rays, and limited to the grid's bounding
+  box (``useBBXLimit``).
+
+Usage: ``.venv/bin/python benchmarks/map.py [--repeats 30] [--octomap-repeats 3]``.
+The last line printed is one JSON object.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def load_frame():
+    from voxwalk.formats.dataset import Dataset, is_dataset
+
+    ds_path = ROOT / "datasets" / "sample_gates"
+    if is_dataset(ds_path):
+        ds = Dataset(ds_path)
+        return ds.depth(0), ds.K("left"), ds.world_from_cam(0, "left"), f"{ds_path.relative_to(ROOT)} frame 0"
+    from voxwalk.geometry import camera_pose, intrinsics, view_pitch_rad
+    from voxwalk.mapping.synthetic import render_depth
+    from voxwalk.scene import load_scene, scene_boxes
+
+    K = intrinsics(616, 472, np.radians(25.4))
+    pitch, _ = view_pitch_rad(1.69, 1.55, np.radians(25.4))
+    T = camera_pose(np.array([0.0, 0.0, 1.55]), 0.0, pitch)
+    return render_depth(K, 616, 472, T, scene_boxes(load_scene("gates"))), K, T, "gates scene, NumPy ray cast"
+
+
+def timed(fn, n):
+    ts = []
+    for _ in range(n):
+        t0 = time.perf_counter()
+        fn()
+        ts.append(time.perf_counter() - t0)
+    return np.asarray(ts)
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--repeats", type=int, default=30)
+    ap.add_argument("--octomap-repeats", type=int, default=3)
+    args = ap.parse_args()
+
+    from voxwalk.backend import ensure_taichi
+    from voxwalk.config import resolve
+    from voxwalk.geometry import backproject, transform_points
+    from voxwalk.mapping.config import MapConfig
+    from voxwalk.mapping.kernels import MapAccumulator, _accumulate_kernel
+    from voxwalk.mapping.reference import ReferenceAccumulator
+
+    ti = ensure_taichi()
+    cfg = resolve(MapConfig, ROOT / "configs" / "map" / "paper.yaml", {"render": False})
+    spec = cfg.grid_spec()
+    depth, K, T, source = load_frame()
+    h, w = depth.shape
+
+    acc = MapAccumulator(spec, cfg, image_size=(w, h))
+    t0 = time.perf_counter()
+    acc.integrate(depth, K, T)
+    acc.sync()
+    first_ms = 1e3 * (time.perf_counter() - t0)
+    for _ in range(3):
+        acc.integrate(depth, K, T)
+    acc.sync()
+
+    def update():
+        acc.integrate(depth, K, T)
+        acc.sync()
+
+    vox = timed(update, args.repeats)
+    kargs = acc._prepare(depth, K, T, "depth")
+
+    def kernel_only():
+        _accumulate_kernel(acc.state, acc.depth, *kargs)
+        ti.sync()
+
+    kern = timed(kernel_only, args.repeats)
+
+    ref = ReferenceAccumulator(spec, cfg.band_m)
+    ref.integrate(depth, K, T)
+    ref_t = timed(lambda: ref.integrate(depth, K, T), 2)
+
+    import octomap
+
+    pts_cam = backproject(K, depth).reshape(-1, 3)
+    pts_cam = pts_cam[np.isfinite(pts_cam[:, 2])]
+    pts = np.ascontiguousarray(transform_points(T, pts_cam), dtype=np.float64)
+    origin = np.ascontiguousarray(T[:3, 3], dtype=np.float64)
+
+    tree = octomap.OcTree(spec.resolution_m)
+    tree.insertPointCloud(pts, origin)  # warm-up (and allocates the touched nodes)
+    octo = timed(lambda: tree.insertPointCloud(pts, origin), args.octomap_repeats)
+    octo_leaves = tree.getNumLeafNodes()
+    octo_bytes = tree.memoryUsage()
+
+    tree_b = octomap.OcTree(spec.resolution_m)
+    lo = np.asarray(spec.origin_m) - spec.resolution_m / 2
+    hi = spec.bounds_max_m + spec.resolution_m / 2
+    tree_b.setBBXMin(lo.astype(np.float64))
+    tree_b.setBBXMax(hi.astype(np.float64))
+    tree_b.useBBXLimit(True)
+    tree_b.insertPointCloud(pts, origin)
+    octo_bbx = timed(lambda: tree_b.insertPointCloud(pts, origin), args.octomap_repeats)
+
+    v_ms = 1e3 * np.median(vox)
+    rows = [
+        ("voxwalk integrate (checks+upload+kernel)", v_ms, 1e3 * vox.min(), 1e3 * np.percentile(vox, 90)),
+        ("voxwalk Taichi kernel only", 1e3 * np.median(kern), 1e3 * kern.min(), 1e3 * np.percentile(kern, 90)),
+        ("NumPy reference (same rules)", 1e3 * np.median(ref_t), 1e3 * ref_t.min(), 1e3 * ref_t.max()),
+        ("OctoMap insertPointCloud, full rays", 1e3 * np.median(octo), 1e3 * octo.min(), 1e3 * octo.max()),
+        ("OctoMap insertPointCloud, grid BBX limit", 1e3 * np.median(octo_bbx), 1e3 * octo_bbx.min(),
+         1e3 * octo_bbx.max()),
+    ]
+    print(f"frame: {source}, {w}x{h} px, {len(pts):,} points; grid {'x'.join(map(str, spec.shape))} = "
+          f"{spec.num_voxels:,} voxels at {spec.resolution_m} m; Taichi {ti.__version__} on "
+          f"{ti.lang.impl.current_cfg().arch.name}")
+    import os
+
+    load = os.getloadavg()[0]
+    print(f"machine: {os.cpu_count()} cores, 1-min load average {load:.2f} at the end (other processes slow "
+          f"every row alike; the min column is the least disturbed run)")
+    print(f"{'what':<44}{'median ms':>12}{'min ms':>9}{'p90/max ms':>12}{'x voxwalk':>11}")
+    for name, med, mn, p90 in rows:
+        print(f"{name:<44}{med:>12.1f}{mn:>9.1f}{p90:>12.1f}{med / v_ms:>11.1f}")
+    print(f"first update (compile + run): {first_ms:.0f} ms; paper (Pentium4 3.06 GHz x2): 1300 ms")
+    print(f"memory: voxwalk {MapAccumulator.bytes_per_voxel} B/voxel = {spec.num_voxels * 4 / 2**20:.1f} MiB "
+          f"(paper: 4 B, ~10 MB); OctoMap {octo_bytes / 2**20:.1f} MiB for {octo_leaves:,} leaves "
+          f"({octo_bytes / max(octo_leaves, 1):.1f} B/leaf)")
+    speedup = float(np.median(octo) / np.median(vox))
+    speedup_bbx = float(np.median(octo_bbx) / np.median(vox))
+    print(f"goals: < 20 ms per update: {'met' if v_ms < 20 else 'NOT met'} ({v_ms:.1f} ms); "
+          f">= 20x faster than OctoMap: {'met' if speedup >= 20 else 'NOT met'} ({speedup:.1f}x full rays, "
+          f"{speedup_bbx:.1f}x BBX-limited)")
+    print(json.dumps({
+        "benchmark": "map", "frame": source, "image_px": [w, h], "points": int(len(pts)),
+        "grid_shape": list(spec.shape), "voxels": spec.num_voxels, "resolution_m": spec.resolution_m,
+        "update_ms_median": v_ms, "update_ms_min": 1e3 * float(vox.min()),
+        "update_ms_p90": 1e3 * float(np.percentile(vox, 90)), "load_average_1min": load,
+        "kernel_ms_median": 1e3 * float(np.median(kern)), "first_update_ms": first_ms,
+        "numpy_reference_ms": 1e3 * float(np.median(ref_t)),
+        "octomap_ms_median": 1e3 * float(np.median(octo)), "octomap_bbx_ms_median": 1e3 * float(np.median(octo_bbx)),
+        "bytes_per_voxel": MapAccumulator.bytes_per_voxel, "octomap_bytes": int(octo_bytes),
+        "octomap_leaves": int(octo_leaves), "paper_ms": 1300.0,
+        "ratio_vs_octomap": speedup, "ratio_vs_octomap_bbx": speedup_bbx,
+        "ratio_vs_paper": 1300.0 / v_ms, "repeats": args.repeats,
+    }))
+
+
+if __name__ == "__main__":
+    main()
