@@ -37,7 +37,7 @@ from ..config import check, field, from_dict, load_yaml, to_dict
 from ..errors import ConfigError, VoxwalkError
 from .config import RobotConfig, load_robot, robot_config_path
 
-ENVELOPE_VERSION = 3
+ENVELOPE_VERSION = 6
 ARMS = ("standard", "folded")
 
 
@@ -48,7 +48,7 @@ class EnvelopeConfig:
                                               "knee's effort limit (the rest is left for dynamics)")
     waist_step_m: float = field(0.01, "waist-height grid spacing of the tables [m]")
     waist_search_min_m: float = field(0.45, "lowest waist height tried when searching the safe limit [m]")
-    torso_yaw_samples: int = field(9, "number of waist-twist values tabulated from 0 to max_torso_yaw_rad")
+    torso_yaw_samples: int = field(15, "number of waist-twist values tabulated from 0 to max_torso_yaw_rad")
     max_torso_yaw_rad: float | None = field(None, "largest waist twist used to narrow the body [rad]; "
                                                   "null = joint limit less joint_margin_rad")
     min_step_length_m: float = field(0.05, "a waist height is unsafe if the joint ranges allow no longer step [m]")
@@ -236,11 +236,19 @@ class PostureModel:
         knee axis."""
         pin = self.pin
         jk = self.model.getJointId(self.knee[support])
-        pin.centerOfMass(self.model, self.data, q, True)  # subtree masses and CoMs
-        M, c = float(self.data.mass[0]), np.asarray(self.data.com[0])
-        ms, cs = float(self.data.mass[jk]), np.asarray(self.data.com[jk])
-        m_up = M - ms
-        c_up = (M * c - ms * cs) / m_up
+        sub = {jk}
+        for j in range(jk + 1, self.model.njoints):  # Pinocchio orders joints depth-first
+            if self.model.parents[j] in sub:
+                sub.add(j)
+        pin.forwardKinematics(self.model, self.data, q)
+        m_up, mc = 0.0, np.zeros(3)
+        for j in range(1, self.model.njoints):
+            if j in sub:
+                continue
+            inertia = self.model.inertias[j]
+            m_up += inertia.mass
+            mc += inertia.mass * np.asarray(self.data.oMi[j].act(inertia.lever))
+        c_up = mc / m_up
         pin.computeJointJacobians(self.model, self.data, q)
         J = pin.getJointJacobian(self.model, self.data, jk, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
         axis = np.asarray(J[3:, self.model.joints[jk].idx_v])
@@ -307,6 +315,7 @@ class Envelope:
     foot_length_m: float
     knee_limit_nm: float | None = None
     vfov_rad: float = math.radians(25.4)
+    standard_torso_pitch_rad: float = 0.0
 
     def __post_init__(self):
         nh, npost = len(self.waist_heights_m), len(self.width_postures)
@@ -355,8 +364,61 @@ class Envelope:
         row = self._interp(self.height_m, waist_height_m)
         return float(row.max() if posture is None else row[posture])
 
+    def body_height_table(self, waist_heights_m: np.ndarray) -> np.ndarray:
+        """Vectorised :meth:`robot_height_m` (any width posture)."""
+        return np.interp(np.asarray(waist_heights_m, dtype=np.float64), self.waist_heights_m,
+                         self.height_m.max(axis=1))
+
     def robot_width_m(self, waist_height_m: float, posture: int) -> float:
         return float(self._interp(self.width_m, waist_height_m)[posture])
+
+    # continuous position u along the narrowing path (0 = standard, n-1 = narrowest): the waist
+    # twist is interpolated between samples of the same arm posture; between an arm posture and
+    # the next (a fold) the narrower posture applies as soon as u passes the earlier one
+    def _continuous(self, i: int) -> bool:
+        return self.width_postures[i].arms == self.width_postures[i + 1].arms
+
+    def _split(self, u: float) -> tuple[int, float]:
+        n = len(self.width_postures)
+        u = float(np.clip(u, 0.0, n - 1))
+        i = min(int(math.floor(u)), max(n - 2, 0))
+        return i, u - i
+
+    def width_at(self, waist_height_m: float, u: float) -> float:
+        """Body width [m] at posture ``u`` along the narrowing path."""
+        row = self._interp(self.width_m, waist_height_m)
+        if len(row) == 1:
+            return float(row[0])
+        i, t = self._split(u)
+        if t <= 1e-12:
+            return float(row[i])
+        if self._continuous(i):
+            return float((1 - t) * row[i] + t * row[i + 1])
+        return float(row[i + 1])
+
+    def posture_at(self, u: float) -> WidthPosture:
+        if len(self.width_postures) == 1:
+            return self.width_postures[0]
+        i, t = self._split(u)
+        a, b = self.width_postures[i], self.width_postures[i + 1]
+        if t <= 1e-12:
+            return a
+        if self._continuous(i):
+            return WidthPosture((1 - t) * a.torso_yaw_rad + t * b.torso_yaw_rad, a.arms)
+        return b
+
+    def u_for_width(self, waist_height_m: float, width_m: float) -> float:
+        """Smallest u whose body width is <= ``width_m`` (the narrowest end if none is)."""
+        row = self._interp(self.width_m, waist_height_m)
+        n = len(row)
+        if row[0] <= width_m + 1e-12 or n == 1:
+            return 0.0
+        for i in range(n - 1):
+            if row[i + 1] <= width_m + 1e-12:
+                if self._continuous(i) and row[i] > row[i + 1]:
+                    return i + float(np.clip((row[i] - width_m) / (row[i] - row[i + 1]), 0.0, 1.0))
+                return float(i + 1)
+        return float(n - 1)
 
     def camera_height_at(self, waist_height_m: float) -> float:
         return float(self._interp(self.camera_height_m, waist_height_m))
@@ -422,6 +484,25 @@ def _width_postures(pm: PostureModel) -> list[WidthPosture]:
     return [WidthPosture(float(y), a) for a in arms for y in yaws]
 
 
+def narrowing_path(arms: list[str], widths: np.ndarray) -> list[int]:
+    """Indices of a monotone narrowing path through the width postures: the standard arms with
+    the waist twisted further and further, then (where narrower still) the folded arms from the
+    widest to the narrowest twist. Index 0 (the standard posture) comes first; a posture is kept
+    only if it is narrower than the one before, so the planner moves along one path in joint space
+    instead of zig-zagging between arm postures of similar width."""
+    path: list[int] = []
+    for fam in ARMS:
+        ks = [k for k in range(len(arms)) if arms[k] == fam]
+        if fam == "standard" and 0 in ks:
+            ks = [0] + sorted((k for k in ks if k != 0), key=lambda k: (-widths[k], k))
+        else:
+            ks = sorted(ks, key=lambda k: (-widths[k], k))
+        for k in ks:
+            if not path or widths[k] < widths[path[-1]] - 1e-6:
+                path.append(k)
+    return path
+
+
 def compute_envelope(cfg: RobotConfig, env_cfg: EnvelopeConfig = EnvelopeConfig(), progress: bool = False) -> Envelope:
     """Tabulate the envelope of ``cfg`` from its URDF (a few seconds; use :func:`robot_envelope`)."""
     pm = PostureModel(cfg, env_cfg)
@@ -479,8 +560,7 @@ def compute_envelope(cfg: RobotConfig, env_cfg: EnvelopeConfig = EnvelopeConfig(
                 cam[i] = b.camera_height_m
                 tau[i] = max(pm.knee_torque_nm(q, "left"), pm.knee_torque_nm(q, "right"))
         step[i] = pm.max_step_length_m(float(hs[i]))
-    # order width postures from widest (standard) to narrowest, keeping the standard one first
-    order = [0] + sorted(range(1, len(posts)), key=lambda k: (-W[:, k].max(), k))
+    order = narrowing_path([p.arms for p in posts], W.max(axis=0))
     posts = [posts[k] for k in order]
     H, W = H[:, order], W[:, order]
     return Envelope(robot=cfg.name, source=str(cfg.source), waist_heights_m=hs, width_postures=posts,
@@ -488,7 +568,8 @@ def compute_envelope(cfg: RobotConfig, env_cfg: EnvelopeConfig = EnvelopeConfig(
                     standard_waist_height_m=float(h_std), lowest_waist_height_m=float(lowest), lowest_reason=reason,
                     x_front_m=float(x_front), x_back_m=float(x_back),
                     feet_spread_m=float(pm.sole_y["left"] - pm.sole_y["right"]), foot_length_m=cfg.foot_length_m,
-                    knee_limit_nm=knee_lim, vfov_rad=cfg.rig.camera.vfov_rad)
+                    knee_limit_nm=knee_lim, vfov_rad=cfg.rig.camera.vfov_rad,
+                    standard_torso_pitch_rad=pm.std_torso_pitch_rad)
 
 
 def _cache_dir() -> Path:
@@ -578,8 +659,7 @@ class NumericEnvelope:
         hs = np.array([h1]) if h1 == h0 else np.linspace(h0, h1, max(2, int(round((h1 - h0) / 0.01)) + 1))
         heights = self.standard_height_m - (h1 - hs)
         wp = list(self.width_postures)
-        order = [0] + sorted(range(1, len(wp)), key=lambda k: (-wp[k].width_m, k))
-        wp = [wp[k] for k in order]
+        wp = [wp[k] for k in narrowing_path([w.arms for w in wp], np.array([w.width_m for w in wp]))]
         t = (hs - h0) / max(h1 - h0, 1e-12)
         steps = self.lowest_max_step_length_m + t * (self.max_step_length_m - self.lowest_max_step_length_m)
         return Envelope(
