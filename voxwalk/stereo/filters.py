@@ -33,6 +33,16 @@ def texture_fast(left: np.ndarray, w: int, vertical: bool = False) -> np.ndarray
                          borderType=cv2.BORDER_REPLICATE) * 0.5
 
 
+def prefilter(img: np.ndarray, size_px: int, cap: int) -> np.ndarray:
+    """clip(I - mean over size x size, -cap, cap) + cap as uint8 (edge replication); cap 0 = unchanged."""
+    if cap <= 0:
+        return img
+    import cv2
+
+    m = cv2.blur(img.astype(np.float32), (size_px, size_px), borderType=cv2.BORDER_REPLICATE)
+    return (np.clip(np.rint(img.astype(np.float32) - m), -cap, cap) + cap).astype(np.uint8)
+
+
 def quantise(disp: np.ndarray) -> np.ndarray:
     return np.round(np.nan_to_num(disp, nan=0.0, posinf=0.0) * SPIKE_SCALE).astype(np.int16)
 
@@ -47,7 +57,7 @@ def spike_fast(disp: np.ndarray, valid: np.ndarray, area_px: int, thd_px: float)
     return valid & (q != -1 - SPIKE_SCALE)
 
 
-def filter_reference(costs: dict, dmin: int, cfg: StereoConfig, texture: np.ndarray | None) -> tuple:
+def filter_reference(costs: dict, dmin: int, cfg: StereoConfig, texture: np.ndarray | None, pairs: int = 1) -> tuple:
     """NumPy reference of :class:`PostFilter` + the spike filter: (disparity float32, code int32)."""
     k, s0, sm1, sp1, kmax = costs["k"], costs["s0"], costs["s_m1"], costs["s_p1"], costs["kmax"]
     w = cfg.window_half_px
@@ -62,7 +72,7 @@ def filter_reference(costs: dict, dmin: int, cfg: StereoConfig, texture: np.ndar
     if cfg.limit:
         mark((k == 0) | (k == kmax), "limit")
     if cfg.min_sad:
-        mark(s0 > cfg.min_sad_thd * (2 * w + 1) ** 2, "min_sad")
+        mark(s0 > pairs * cfg.min_sad_thd * (2 * w + 1) ** 2, "min_sad")
     if cfg.sharpness:
         mark(ref.sharpness(s0, sm1, sp1) < cfg.sharp_thd, "sharpness")
     if cfg.texture and texture is not None:
@@ -162,22 +172,23 @@ class PostFilter:
 
         self._post = post
 
-    def run(self, k, s0, sm1, sp1, kmax, texture: np.ndarray | None, dmin: int, nd: int, cfg: StereoConfig):
+    def run(self, k, s0, sm1, sp1, kmax, texture: np.ndarray | None, dmin: int, nd: int, cfg: StereoConfig,
+            pairs: int = 1):
         """Filter from Taichi fields (k, s0, sm1, sp1, kmax); returns (disparity float32, code int32) before spike."""
         w = cfg.window_half_px
         use_tex = cfg.texture and texture is not None
         if use_tex:
             self.tex.from_numpy(np.ascontiguousarray(texture, dtype=np.float32))
         self._post(k, s0, sm1, sp1, kmax, self.tex, int(dmin), int(nd), int(cfg.competitive), int(cfg.limit),
-                   int(cfg.min_sad), float(cfg.min_sad_thd * (2 * w + 1) ** 2), int(cfg.sharpness),
+                   int(cfg.min_sad), float(pairs * cfg.min_sad_thd * (2 * w + 1) ** 2), int(cfg.sharpness),
                    float(cfg.sharp_thd), int(use_tex), float(cfg.texture_thd), int(cfg.subpixel))
         return self.disp.to_numpy(), self.code.to_numpy()
 
-    def run_arrays(self, costs: dict, texture, dmin: int, nd: int, cfg: StereoConfig):
+    def run_arrays(self, costs: dict, texture, dmin: int, nd: int, cfg: StereoConfig, pairs: int = 1):
         """Same as :meth:`run` from NumPy arrays (used by the trinocular matcher and the tests)."""
         for f, key in ((self.k, "k"), (self.s0, "s0"), (self.sm1, "s_m1"), (self.sp1, "s_p1"), (self.kmax, "kmax")):
             f.from_numpy(np.ascontiguousarray(costs[key], dtype=np.int32))
-        return self.run(self.k, self.s0, self.sm1, self.sp1, self.kmax, texture, dmin, nd, cfg)
+        return self.run(self.k, self.s0, self.sm1, self.sp1, self.kmax, texture, dmin, nd, cfg, pairs)
 
 
 def finish(disp: np.ndarray, code: np.ndarray, cfg: StereoConfig) -> tuple[np.ndarray, np.ndarray]:

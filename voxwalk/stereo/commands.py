@@ -1,0 +1,85 @@
+"""``voxwalk stereo``, ``voxwalk calibrate`` and ``voxwalk eval stereo``: thin layers over the pipeline."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import click
+
+from ..config import resolve
+from .config import StereoConfig
+
+
+@click.command("stereo")
+@click.argument("input_path", metavar="INPUT", type=click.Path(path_type=Path))
+@click.option("--out", "out_dir", required=True, type=click.Path(path_type=Path), help="output folder")
+@click.option("--config", "config_file", type=click.Path(path_type=Path), default=None, help="YAML config (StereoConfig keys)")
+@click.option("--matcher", type=click.Choice(["paper", "opencv-bm", "opencv-sgbm"]), default=None, help="matcher (default paper)")
+@click.option("--window-half", "window_half_px", type=int, default=None, help="half window size w [px] (default 15)")
+@click.option("--min-depth", "min_depth_m", type=float, default=None, help="nearest depth searched [m] (default 1)")
+@click.option("--max-depth", "max_depth_m", type=float, default=None, help="farthest depth searched [m] (default 10)")
+@click.option("--min-disparity", "min_disparity_px", type=int, default=None, help="smallest disparity [px] (overrides --max-depth)")
+@click.option("--num-disparities", type=int, default=None, help="number of disparities (overrides --min-depth)")
+@click.option("--trinocular/--binocular", default=None, help="use the top camera too (default binocular)")
+@click.option("--no-filters", is_flag=True, help="turn the seven filters off (raw winner-take-all + sub-pixel)")
+@click.option("--cloud", "write_cloud", is_flag=True, default=None, help="also write PLY point clouds")
+@click.option("--calibration", type=click.Path(path_type=Path), default=None,
+              help="calibration file from `voxwalk calibrate`: undistort + rectify through lookup tables first")
+@click.option("--gt", is_flag=True, help="evaluate against the ground truth (dataset depth or disp0GT.pfm)")
+@click.option("--overwrite", is_flag=True, help="redo frames already done")
+@click.option("--quiet", is_flag=True, help="no progress bar")
+def stereo(input_path, out_dir, config_file, matcher, window_half_px, min_depth_m, max_depth_m, min_disparity_px,
+           num_disparities, trinocular, no_filters, write_cloud, calibration, gt, overwrite, quiet):
+    """Disparity, depth, masks and colour maps for every frame of INPUT.
+
+    INPUT: a voxwalk dataset, a Middlebury 2014 scene (im0.png, im1.png, calib.txt) or a folder
+    of scenes. Frames already in OUT are skipped unless --overwrite.
+    """
+    from .pipeline import run_stereo
+
+    overrides = dict(matcher=matcher, window_half_px=window_half_px, min_depth_m=min_depth_m, max_depth_m=max_depth_m,
+                     min_disparity_px=min_disparity_px, num_disparities=num_disparities, trinocular=trinocular,
+                     write_cloud=write_cloud)
+    if no_filters:
+        overrides.update({k: False for k in ("competitive", "limit", "min_sad", "sharpness", "texture", "spike")})
+    cfg = resolve(StereoConfig, config_file, overrides)
+    summary = run_stereo(input_path, out_dir, cfg, overwrite=overwrite, gt=gt, calibration=calibration,
+                         progress=not quiet)
+    agg = summary["aggregate"]
+    line = f"{agg['frames']} frame(s) -> {out_dir}: density {agg.get('density_pct_mean', float('nan')):.1f} %"
+    if "match_s_mean" in agg:
+        line += f", {1e3 * agg['match_s_mean']:.1f} ms per frame"
+    if "metrics_mean" in agg:
+        m = agg["metrics_mean"]
+        line += f", bad-2.0 {m['bad_2_pct']:.2f} %, avgerr {m['avgerr_px']:.3f} px"
+    click.echo(line)
+
+
+@click.command("stereo")
+@click.argument("pred", type=click.Path(path_type=Path))
+@click.argument("gt", type=click.Path(path_type=Path))
+@click.option("--json", "as_json", is_flag=True, help="print the metrics as JSON")
+def eval_stereo(pred, gt, as_json):
+    """Middlebury metrics of PRED (a `voxwalk stereo` output or a PFM) against GT.
+
+    GT: the dataset PRED was made from (exact depth -> disparity), a Middlebury scene or folder
+    of scenes (disp0GT.pfm), or a disparity PFM.
+    """
+    from .pipeline import evaluate
+
+    res = evaluate(pred, gt)
+    if as_json:
+        click.echo(json.dumps(res, indent=2))
+        return
+    keys = ["density_pct", "invalid_pct", "bad_0.5_pct", "bad_1_pct", "bad_2_pct", "bad_4_pct", "avgerr_px", "rms_px"]
+    click.echo("frame".ljust(12) + "".join(k.rjust(13) for k in keys))
+    for f in res["frames"]:
+        click.echo(str(f["name"]).ljust(12) + "".join(f"{f[k]:13.3f}" for k in keys))
+    agg = res.get("aggregate")
+    if agg and len(res["frames"]) > 1:
+        click.echo("mean".ljust(12) + "".join(f"{agg[k]:13.3f}" for k in keys))
+
+
+COMMANDS = [stereo]
+EVAL_COMMANDS = [eval_stereo]
