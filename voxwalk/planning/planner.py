@@ -66,6 +66,8 @@ class PlanConfig:
     goal_x_m: float | None = field(None, "stop (normally) once the feet centre reaches this x [m]; null = walk "
                                          "until the map or the space ends")
     view_control: bool = field(True, "neck pitch from eq. (8)-(10); false = level")
+    start_xy_m: tuple[float, float] | None = field(None, "start (feet centre) [m]; null = the scene's start_xy_m "
+                                                         "when a scene is given, else (0, 0)")
 
     def __post_init__(self):
         for k in ("height_margin_m", "width_margin_m", "depth_margin_m"):

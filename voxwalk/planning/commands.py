@@ -1,0 +1,61 @@
+"""``voxwalk plan``: a thin click layer over :func:`voxwalk.planning.pipeline.run_plan`."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import click
+
+from ..config import resolve
+from .planner import PlanConfig
+
+
+@click.command("plan")
+@click.argument("map_path", type=click.Path(path_type=Path))
+@click.option("--robot", default="talos", show_default=True,
+              help="robot config name or YAML (envelope from its URDF), or a `kind: envelope` YAML of numbers "
+                   "(e.g. hrp2_envelope)")
+@click.option("--out", required=True, type=click.Path(path_type=Path),
+              help="output folder (plan.json, plan.png, config.yaml, summary.json)")
+@click.option("--config", "config_file", type=click.Path(path_type=Path),
+              help="PlanConfig YAML (e.g. configs/plan/paper.yaml); flags override it")
+@click.option("--scene", default=None, help="scene name or YAML the map was made in: start pose and true "
+                                            "obstacle extents for the plot and summary")
+@click.option("--start", "start_xy_m", type=(float, float), default=None, help="start feet centre X Y [m]")
+@click.option("--goal-x", "goal_x_m", type=float, help="stop normally once the feet centre reaches this x [m]")
+@click.option("--lookahead", "lookahead_m", type=float, help="walking planning space ahead of the body [m]")
+@click.option("--p-thd", "p_thd", type=float, help="occupancy threshold instead of the map's own")
+@click.option("--min-observations", type=int, help="observations for a voxel to count (walking planning space)")
+def plan_cmd(map_path, robot, out, config_file, scene, start_xy_m, goal_x_m, lookahead_m, p_thd, min_observations):
+    """Plan steps through MAP.npz's movable space: waist height, step length, walking width, upper-body
+    posture and view direction per step (paper IV-B), until the space ends or no posture fits.
+
+    \b
+    voxwalk plan runs/map/map.npz --robot talos --out runs/plan --scene gates
+    voxwalk plan MAP --robot hrp2_envelope --out OUT --config configs/plan/paper.yaml
+    """
+    from .pipeline import run_plan
+
+    overrides = {"start_xy_m": start_xy_m, "goal_x_m": goal_x_m, "lookahead_m": lookahead_m,
+                 "movable.p_thd": p_thd, "movable.min_observations": min_observations}
+    cfg = resolve(PlanConfig, config_file, overrides)
+    s = run_plan(map_path, robot, out, cfg, scene=scene)
+    e = s["envelope"]
+    click.echo(f"{s['robot']}: standard {e['standard_width_m']:.3f} x {e['standard_height_m']:.3f} m (w x h), "
+               f"narrowest {e['narrowest_width_m']:.3f} m, lowest waist {e['lowest_waist_height_m']:.3f} m")
+    click.echo(f"{s['steps']} steps from x = {s['start_x_m']:.2f} to {s['end_x_m']:.2f} m; waist >= "
+               f"{s['min_waist_height_m']} m, width >= {s['min_robot_width_m']} m; clearance >= "
+               f"{s['min_height_clearance_m']} m (height), {s['min_width_clearance_m']} m (width); "
+               f"{s['timing']['per_step_ms']:.2f} ms/step")
+    for g in s.get("gates", []):
+        if g["passed"]:
+            click.echo(f"  {g['name']}: passed, body {g.get('robot_width_m')} x {g.get('robot_height_m')} m in "
+                       f"{g['opening_width_m']} x {g['opening_height_m']} m")
+        else:
+            click.echo(f"  {g['name']}: not passed")
+    if s["stop"] is not None:
+        click.echo(f"stop: {s['stop']['reason']}")
+    click.echo(f"wrote {', '.join(s['files'])}")
+
+
+COMMANDS = [plan_cmd]
