@@ -50,6 +50,7 @@ class HumanoidSimParams:
     force_scale: float = 1.0       # motor force limit = URDF effort * force_scale
     foot_friction: float = 1.0     # lateral friction coefficient of the soles (rubber on floor)
     urdf: str = ""                 # URDF for the simulator (same joint names); empty = the robot's
+    spinning_friction: float = 0.0  # torsional friction of the soles (PyBullet spinningFriction)
     contact_stiffness: float = 0.0  # sole contact stiffness [N/m] (0 = PyBullet's rigid default)
     contact_damping: float = 0.0    # sole contact damping [N s/m]
 
@@ -72,8 +73,14 @@ def add_plane(cid: int, friction: float = 1.0) -> int:
     vis = pb.createVisualShape(pb.GEOM_BOX, halfExtents=[30, 30, 0.001], visualFramePosition=[0, 0, -0.001],
                                rgbaColor=[0.82, 0.82, 0.78, 1], physicsClientId=cid)
     body = pb.createMultiBody(0, col, vis, physicsClientId=cid)
-    pb.changeDynamics(body, -1, lateralFriction=friction, physicsClientId=cid)
+    set_floor_friction(cid, body, friction)
     return body
+
+
+def set_floor_friction(cid: int, body: int, friction: float = 1.0) -> None:
+    """Friction of a floor body; PyBullet multiplies the coefficients of the two bodies in
+    contact, so the floor's spinning friction is 1 and the soles' value sets the torsional friction."""
+    pb.changeDynamics(body, -1, lateralFriction=friction, spinningFriction=1.0, physicsClientId=cid)
 
 
 class Humanoid:
@@ -118,7 +125,8 @@ class Humanoid:
             parent = pm.names[fr.parentJoint if hasattr(fr, "parentJoint") else fr.parent]
             self.foot_links[side] = names_pb[parent]
         for link in self.foot_links.values():
-            pb.changeDynamics(self.body, link, lateralFriction=params.foot_friction, physicsClientId=cid)
+            pb.changeDynamics(self.body, link, lateralFriction=params.foot_friction,
+                              spinningFriction=params.spinning_friction, physicsClientId=cid)
             if params.contact_stiffness > 0:
                 pb.changeDynamics(self.body, link, contactStiffness=params.contact_stiffness,
                                   contactDamping=params.contact_damping, physicsClientId=cid)

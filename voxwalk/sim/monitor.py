@@ -14,6 +14,7 @@ import pybullet as pb
 class ContactState:
     zmp_m: np.ndarray | None     # (2,) centre of pressure of all floor contacts; None when airborne
     foot_force_n: dict[str, float]  # 'left'/'right' -> normal force [N] from the floor
+    foot_cop_m: dict[str, np.ndarray | None]  # 'left'/'right' -> centre of pressure (2,) of that foot
     other_floor_links: list[str]    # robot links other than the feet touching the floor
     scene_contacts: list[tuple[str, str]]  # (robot link, scene body) pairs in contact
 
@@ -23,6 +24,7 @@ def read_contacts(cid: int, robot: int, link_names: dict[int, str], foot_links: 
     """Contacts of ``robot`` with the floor bodies and the named scene bodies."""
     f_sum, p_sum = 0.0, np.zeros(2)
     foot_force = {side: 0.0 for side in foot_links}
+    foot_moment = {side: np.zeros(2) for side in foot_links}
     side_of = {v: k for k, v in foot_links.items()}
     others: set[str] = set()
     scene: set[tuple[str, str]] = set()
@@ -38,12 +40,14 @@ def read_contacts(cid: int, robot: int, link_names: dict[int, str], foot_links: 
             p_sum += fn * np.array(pos[:2])
             if link in side_of:
                 foot_force[side_of[link]] += fn
+                foot_moment[side_of[link]] += fn * np.array(pos[:2])
             else:
                 others.add(link_names.get(link, str(link)))
         else:
             scene.add((link_names.get(link, str(link)), scene_names.get(other, str(other))))
     zmp = p_sum / f_sum if f_sum > 1e-6 else None
-    return ContactState(zmp, foot_force, sorted(others), sorted(scene))
+    cops = {side: (foot_moment[side] / foot_force[side] if foot_force[side] > 1e-6 else None) for side in foot_links}
+    return ContactState(zmp, foot_force, cops, sorted(others), sorted(scene))
 
 
 def foot_rectangle(x_m: float, y_m: float, yaw_rad: float, length_m: float, width_m: float) -> np.ndarray:

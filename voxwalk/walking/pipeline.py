@@ -47,7 +47,7 @@ def walk(plan: Plan, robot_cfg: RobotConfig, walk_cfg: WalkConfig, out_dir: str 
     import pybullet as pb
 
     from ..sim import monitor
-    from ..sim.humanoid import Humanoid, HumanoidSimParams, add_plane, connect
+    from ..sim.humanoid import Humanoid, HumanoidSimParams, add_plane, connect, set_floor_friction
 
     cfg = walk_cfg
     model = load_model(robot_cfg)
@@ -73,9 +73,12 @@ def walk(plan: Plan, robot_cfg: RobotConfig, walk_cfg: WalkConfig, out_dir: str 
             obstacle_ids = [bid for bid in world.body_ids.values() if bid not in floor_ids]
         if not floor_ids:
             floor_ids = {add_plane(cid, cfg.foot_friction)}
+        for fid in floor_ids:
+            set_floor_friction(cid, fid, cfg.foot_friction)
         hum = Humanoid(cid, model, HumanoidSimParams(cfg.position_gain, cfg.velocity_gain, cfg.force_scale,
                                                      cfg.foot_friction, cfg.sim_urdf,
-                                                     cfg.contact_stiffness, cfg.contact_damping))
+                                                     cfg.spinning_friction, cfg.contact_stiffness,
+                                                     cfg.contact_damping))
         # start posture: the generator's first tick, then let it settle
         q_start = gen.q.copy()
         first = gen.tick()
@@ -85,10 +88,9 @@ def walk(plan: Plan, robot_cfg: RobotConfig, walk_cfg: WalkConfig, out_dir: str 
         for _ in range(int(round(cfg.settle_s / cfg.sim_dt_s))):
             hum.command(q_start)
             pb.stepSimulation(physicsClientId=cid)
-        stab = Stabilizer(cfg.k_com, cfg.k_attitude, cfg.k_ankle, cfg.ankle_leak_s, cfg.dt_s, cfg.stabilizer)
+        stab = Stabilizer(cfg.k_com, cfg.k_attitude, cfg.k_foot, cfg.foot_leak_s, cfg.dt_s,
+                          robot_cfg.foot_length_m, robot_cfg.foot_width_m, cfg.stabilizer)
         fall = monitor.FallDetector(cfg.fall_height_ratio, cfg.fall_tilt_rad)
-        legs = (robot_cfg.joints.left_leg, robot_cfg.joints.right_leg)
-        ankle_idx = [(model.idx_q(l[5]), model.idx_q(l[4])) for l in legs]  # (roll, pitch) q indices
         L, W = robot_cfg.foot_length_m, robot_cfg.foot_width_m
 
         renderer = None
@@ -165,13 +167,10 @@ def walk(plan: Plan, robot_cfg: RobotConfig, walk_cfg: WalkConfig, out_dir: str 
             if gen.done:
                 break
             # --- next posture with stabiliser feedback
-            st = stab.update(s.com_m, com_meas, float(rpy[0]), float(rpy[1]), s.zmp_ref_m, cs.zmp_m)
-            tick = gen.tick(st.com_offset_m, st.waist_roll_rad, st.waist_pitch_rad)
-            if np.any(st.ankle_rp_rad):
-                for j, side in enumerate(("left", "right")):
-                    if tick.sample.contact[j]:
-                        tick.q[ankle_idx[j][0]] += st.ankle_rp_rad[0]
-                        tick.q[ankle_idx[j][1]] += st.ankle_rp_rad[1]
+            st = stab.update(s.com_m, com_meas, float(rpy[0]), float(rpy[1]), s.zmp_ref_m,
+                             {"left": soles[0], "right": soles[1]}, cs.foot_cop_m, cs.foot_force_n,
+                             cfg.zmp_min_force_n)
+            tick = gen.tick(st.com_offset_m, st.waist_roll_rad, st.waist_pitch_rad, st.foot_rp_rad)
         pbar.close()
         wall_s = time.perf_counter() - t_wall0
         sim_s = k * cfg.dt_s

@@ -119,7 +119,7 @@ class WholeBodyGenerator:
         return self.pattern.done
 
     def tick(self, com_offset_m: np.ndarray | None = None, waist_roll_rad: float = 0.0,
-             waist_pitch_rad: float = 0.0) -> Tick:
+             waist_pitch_rad: float = 0.0, foot_rp_rad: dict | None = None) -> Tick:
         """Next posture; the optional offsets come from a stabiliser (zero = open loop)."""
         s = self.pattern.tick()
         up = s.upper
@@ -133,8 +133,24 @@ class WholeBodyGenerator:
         waist_xy = self.comp.waist_xy(com[:2], s.waist_yaw_rad, up, self.cfg.compensation)
         waist = np.array([waist_xy[0], waist_xy[1], s.waist_z_m])
         T_w = pose_xyz_yaw(waist, s.waist_yaw_rad, waist_roll_rad, waist_pitch_rad)
-        T_l = pose_xyz_yaw(s.left_foot[:3], s.left_foot[3])
-        T_r = pose_xyz_yaw(s.right_foot[:3], s.right_foot[3])
-        res = self.ik.solve(self.q, T_w, T_l, T_r, self.upper_map.q_indices(up))
+        fl = foot_rp_rad.get("left", (0.0, 0.0)) if foot_rp_rad else (0.0, 0.0)
+        fr = foot_rp_rad.get("right", (0.0, 0.0)) if foot_rp_rad else (0.0, 0.0)
+        T_l = pose_xyz_yaw(s.left_foot[:3], s.left_foot[3], float(fl[0]), float(fl[1]))
+        T_r = pose_xyz_yaw(s.right_foot[:3], s.right_foot[3], float(fr[0]), float(fr[1]))
+        joints = self.upper_map.q_indices(up)
+        res = self.ik.solve(self.q, T_w, T_l, T_r, joints)
+        c_err = self.comp.c_err(up)
+        if self.cfg.com_ik_iterations > 0:
+            # whole-body CoM onto the pattern's CoM (the swinging legs move it too); without the
+            # upper-body compensation the arms' c_err is deliberately left in
+            target = com[:2].copy()
+            if not self.cfg.compensation:
+                cy, sy = np.cos(s.waist_yaw_rad), np.sin(s.waist_yaw_rad)
+                target += np.array([cy * c_err[0] - sy * c_err[1], sy * c_err[0] + cy * c_err[1]])
+            for _ in range(self.cfg.com_ik_iterations):
+                d = target - self.m.com(res.q)[:2]
+                waist[:2] += d
+                T_w[:2, 3] = waist[:2]
+                res = self.ik.solve(res.q, T_w, T_l, T_r, joints)
         self.q = res.q
-        return Tick(s, res.q.copy(), up, self.comp.c_err(up), waist, res.err_m)
+        return Tick(s, res.q.copy(), up, c_err, waist, res.err_m)
