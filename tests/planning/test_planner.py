@@ -186,3 +186,41 @@ def test_bad_start(talos):
         plan_steps(gm, talos, PlanConfig(), (0.5, 1.5))
     with pytest.raises(VoxwalkError, match="yaw"):
         plan_steps(gm, talos, PlanConfig(), (0.5, 0.0, 1.0))
+
+
+def test_planning_masks_agree_with_gridmap_rule():
+    """The sparse p >= p_thd evaluation equals GridMap.occupied on random seeded counters."""
+    from voxwalk.planning.movable import planning_masks
+
+    rng = np.random.default_rng(3)
+    spec = GridSpec((0.0, 0.0, 0.0), 0.1, (7, 6, 5))
+    labels = rng.choice([int(m) for m in Label], size=spec.shape).astype(np.uint8)
+    o = rng.integers(0, 6, spec.shape).astype(np.uint16)
+    v = rng.integers(0, 6, spec.shape).astype(np.uint16)
+    o[labels != Label.OBSERVED] = 0
+    v[labels != Label.OBSERVED] = 0
+    gm = GridMap(spec, labels, o, v, 0.6)
+    for min_obs in (1, 3):
+        for thd in (None, 0.3, 0.8):
+            occ, unobs = planning_masks(gm, MovableConfig(min_observations=min_obs, p_thd=thd))
+            n = o.astype(int) + v
+            enough = (labels == Label.VACANT) | (labels == Label.OCCUPIED) | ((labels == Label.OBSERVED) & (n >= min_obs))
+            assert np.array_equal(occ, gm.occupied(thd) & enough)
+            assert np.array_equal(unobs, ~enough)
+
+
+def test_speckle_noise_below_p_thd_does_not_change_the_plan(talos):
+    """Stereo-like false hits in free space (seeded, p = 1/5 < p_thd) are not obstacles."""
+    gm = board_map(hole_w=1.0, hole_h=1.5, length=4.0)
+    clean = plan_steps(gm, talos, PlanConfig(), (0.0, 0.0))
+    rng = np.random.default_rng(1)
+    free = gm.cnt_occupied == 0
+    hit = free & (rng.random(gm.labels.shape) < 0.05)
+    gm.cnt_occupied[hit] = 1
+    gm.cnt_vacant[hit] = 4
+    noisy = plan_steps(gm, talos, PlanConfig(), (0.0, 0.0))
+    assert [s.waist_height_m for s in noisy.steps] == [s.waist_height_m for s in clean.steps]
+    gm.cnt_occupied[hit] = 4  # now p = 0.5 with p_thd 0.8: still free
+    gm.cnt_vacant[hit] = 4
+    assert plan_steps(gm, talos, PlanConfig(), (0.0, 0.0)).steps == noisy.steps
+    assert plan_steps(gm, talos, PlanConfig(movable=MovableConfig(p_thd=0.4)), (0.0, 0.0)).stop.x_m < 0.5

@@ -25,6 +25,7 @@ from ..config import check, field
 from ..errors import VoxwalkError
 from ..mapping.grid import GridMap, Label
 
+_OBSERVED, _OCCUPIED, _VACANT = int(Label.OBSERVED), int(Label.OCCUPIED), int(Label.VACANT)
 BLOCK_OCCUPIED, BLOCK_UNOBSERVED, BLOCK_MAP_TOP, BLOCK_NONE = 0, 1, 2, 3
 BLOCK_NAMES = {BLOCK_OCCUPIED: "occupied", BLOCK_UNOBSERVED: "not observed", BLOCK_MAP_TOP: "map top",
                BLOCK_NONE: "free"}
@@ -146,12 +147,29 @@ class MovableSpace:
 
 
 def planning_masks(gridmap: GridMap, cfg: MovableConfig) -> tuple[np.ndarray, np.ndarray]:
-    """(blocked_occupied, unobserved) boolean masks over the grid."""
+    """(blocked_occupied, unobserved) boolean masks over the grid.
+
+    Same rule as :meth:`GridMap.occupied` (p >= p_thd), evaluated only where CNT_o > 0 (a voxel
+    never measured occupied cannot reach a positive threshold), which is most of a map."""
     labels = gridmap.labels
-    n = gridmap.cnt_occupied.astype(np.int32) + gridmap.cnt_vacant.astype(np.int32)
-    single = (labels == Label.VACANT) | (labels == Label.OCCUPIED)
-    enough = single | ((labels == Label.OBSERVED) & (n >= cfg.min_observations))
-    occ = gridmap.occupied(cfg.p_thd) & enough
+    # compare with plain ints: numpy compares an IntEnum through Python objects (~12x slower)
+    observed = labels == _OBSERVED
+    single_occ = labels == _OCCUPIED
+    single = (labels == _VACANT) | single_occ
+    o16, v16 = gridmap.cnt_occupied, gridmap.cnt_vacant
+    m = cfg.min_observations
+    # uint16 sum: where it wraps (sum >= 65536) one counter alone is >= 32768 >= m
+    enough_n = ((o16 + v16) >= m) | (np.maximum(o16, v16) >= m)
+    enough = single | (observed & enough_n)
+    thd = gridmap.p_thd if cfg.p_thd is None else cfg.p_thd
+    cand = np.flatnonzero((gridmap.cnt_occupied > 0) & observed)
+    o = gridmap.cnt_occupied.reshape(-1)[cand].astype(np.float32)
+    nn = o + gridmap.cnt_vacant.reshape(-1)[cand].astype(np.float32)
+    occ = single_occ.copy()
+    occ.reshape(-1)[cand[o >= thd * nn]] = True
+    if thd <= 0.0:  # p >= 0 holds for every observed voxel
+        occ |= observed
+    occ &= enough
     unobs = ~enough
     if cfg.unobserved_is_free:
         unobs = np.zeros_like(unobs)
@@ -183,11 +201,11 @@ def movable_space(gridmap: GridMap, cfg: MovableConfig, x_range_m: tuple[float, 
     in_map = (idx >= 0) & (idx < spec.shape[0])
     if in_map.any():
         a, b = int(idx[in_map][0]), int(idx[in_map][-1]) + 1
-        occ, unobs = planning_masks_window(gridmap, cfg, a, b)
-        occ, unobs = occ[:, :, k0:], unobs[:, :, k0:]
+        occ, unobs = planning_masks_window(gridmap, cfg, a, b, k0)
         notfree = occ | unobs
-        has = notfree.any(axis=2)
         kb = np.argmax(notfree, axis=2)
+        has = np.take_along_axis(notfree, kb[..., None], axis=2)[..., 0] if notfree.shape[2] else \
+            np.zeros(notfree.shape[:2], bool)
         zc = zs[k0:]
         top = np.inf if cfg.free_above_map else zs[-1] + res / 2
         if len(zc):
@@ -214,16 +232,20 @@ def movable_space(gridmap: GridMap, cfg: MovableConfig, x_range_m: tuple[float, 
     return MovableSpace(xs, ys, height, block, res, prior)
 
 
-def planning_masks_window(gridmap: GridMap, cfg: MovableConfig, i0: int, i1: int) -> tuple[np.ndarray, np.ndarray]:
-    """:func:`planning_masks` restricted to slices ``i0:i1`` (no full-grid temporaries)."""
-    sub = GridMap(_spec_window(gridmap, i0, i1), gridmap.labels[i0:i1], gridmap.cnt_occupied[i0:i1],
-                  gridmap.cnt_vacant[i0:i1], gridmap.p_thd)
-    return planning_masks(sub, cfg)
-
-
-def _spec_window(gridmap: GridMap, i0: int, i1: int):
+def planning_masks_window(gridmap: GridMap, cfg: MovableConfig, i0: int, i1: int, k0: int = 0
+                          ) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`planning_masks` restricted to slices ``i0:i1`` and heights ``k0:`` (views, no
+    full-grid temporaries)."""
     from ..mapping.grid import GridSpec
 
     s = gridmap.spec
-    return GridSpec((s.origin_m[0] + i0 * s.resolution_m, s.origin_m[1], s.origin_m[2]), s.resolution_m,
+    nz = s.shape[2] - k0
+    if nz <= 0:
+        z = np.zeros((i1 - i0, s.shape[1], 0), bool)
+        return z, z
+    # slices along the first axis are contiguous views: no copies; the floor is cut off afterwards
+    spec = GridSpec((s.origin_m[0] + i0 * s.resolution_m, s.origin_m[1], s.origin_m[2]), s.resolution_m,
                     (i1 - i0, s.shape[1], s.shape[2]))
+    sub = GridMap(spec, gridmap.labels[i0:i1], gridmap.cnt_occupied[i0:i1], gridmap.cnt_vacant[i0:i1], gridmap.p_thd)
+    occ, unobs = planning_masks(sub, cfg)
+    return occ[:, :, k0:], unobs[:, :, k0:]

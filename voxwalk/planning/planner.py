@@ -178,8 +178,11 @@ def plan_steps(gridmap: GridMap, envelope: Envelope, cfg: PlanConfig = PlanConfi
     # the space the robot stands in is free: unobserved slices behind its front count as free
     own = st.x_m + env.x_front_m + cfg.depth_margin_m
     mcfg = dataclasses.replace(cfg.movable, prior_free_until_m=own if prior is None else max(prior, own))
+    # slices the call can reach: the body's back .. max_steps nominal steps + front + lookahead
+    reach = st.x_m + cfg.max_steps * cfg.nominal_step_length_m + env.x_front_m + cfg.depth_margin_m + cfg.lookahead_m
+    x_hi = min(xs_map[-1], max(reach + res, xs_map[0]))
     ms = movable if movable is not None else movable_space(
-        gridmap, mcfg, (min(st.x_m + env.x_back_m - 1.0, xs_map[0]), xs_map[-1]))
+        gridmap, mcfg, (st.x_m + env.x_back_m - cfg.depth_margin_m - 2 * res, x_hi))
     T = _Tables(ms, env, cfg, st.y_m)
     h_std, h_min = env.standard_waist_height_m, env.lowest_waist_height_m
     hm, wm, dm = cfg.height_margin_m, cfg.width_margin_m, cfg.depth_margin_m
