@@ -9,8 +9,9 @@ A voxel is *truly occupied* when its cube overlaps a solid:
   below 0 (so only the top layer is a visible surface);
 * static robots: the posed robot's *visual* meshes (the ones the cameras render), placed with
   Pinocchio's forward kinematics in the same posture and placement as ``voxwalk.sim.world``;
-  a voxel is occupied when its centre is inside the meshes or within half a voxel of their
-  surface (Open3D ``RaycastingScene``).
+  a voxel is occupied when its centre is enclosed by the meshes (24 of 26 rays hit them within
+  0.4 m: the meshes are open, overlapping shells, so ray parity does not work) or within half a
+  voxel of their surface (Open3D ``RaycastingScene``).
 
 This module may use the simulator's robot model; ``voxwalk.mapping`` itself never does.
 """
@@ -65,10 +66,19 @@ def floor_occupancy(spec: GridSpec, scene: SceneConfig) -> np.ndarray:
 
 @dataclass
 class RobotMeshes:
-    """World-frame triangle meshes of the static robots (vertices (V, 3) [m], triangles (T, 3))."""
+    """World-frame triangle meshes of the static robots (vertices (V, 3) [m], triangles (T, 3)),
+    ``parts``: (first triangle, end) of each geometry object (meshes overlap, so inside tests are
+    done per part)."""
 
     vertices: np.ndarray
     triangles: np.ndarray
+    parts: list[tuple[int, int]]
+
+    def part(self, k: int) -> "RobotMeshes":
+        a, b = self.parts[k]
+        tris = self.triangles[a:b]
+        used, inv = np.unique(tris.ravel(), return_inverse=True)
+        return RobotMeshes(self.vertices[used], inv.reshape(-1, 3), [(0, len(tris))])
 
     def raycasting_scene(self):
         import open3d as o3d
@@ -90,7 +100,7 @@ def robot_meshes(scene: SceneConfig) -> RobotMeshes | None:
     from ..robot.config import load_robot
     from ..robot.model import load_model, resolve_urdf
 
-    verts, tris, n = [], [], 0
+    verts, tris, parts, n, nt = [], [], [], 0, 0
     for r in scene.robots:
         cfg = load_robot(r.robot)
         model = load_model(cfg)
@@ -109,8 +119,10 @@ def robot_meshes(scene: SceneConfig) -> RobotMeshes | None:
             T = place @ np.asarray(oMg.homogeneous)
             verts.append(v @ T[:3, :3].T + T[:3, 3])
             tris.append(t + n)
+            parts.append((nt, nt + len(t)))
             n += len(v)
-    return RobotMeshes(np.concatenate(verts), np.concatenate(tris))
+            nt += len(t)
+    return RobotMeshes(np.concatenate(verts), np.concatenate(tris), parts)
 
 
 def _geometry_triangles(go, o3d) -> tuple[np.ndarray, np.ndarray]:
@@ -136,22 +148,51 @@ def _geometry_triangles(go, o3d) -> tuple[np.ndarray, np.ndarray]:
 
 
 def mesh_occupancy(spec: GridSpec, meshes: RobotMeshes) -> np.ndarray:
-    """Voxels whose centre is inside the meshes or within half a voxel of their surface."""
+    """Voxels whose centre is inside the meshes (:func:`enclosed`) or within half a voxel of a
+    surface."""
     import open3d as o3d
 
     occ = np.zeros(spec.shape, bool)
-    lo = np.clip(spec.index_of(meshes.vertices.min(0)[None])[0] - 1, 0, np.asarray(spec.shape) - 1)
-    hi = np.clip(spec.index_of(meshes.vertices.max(0)[None])[0] + 1, 0, np.asarray(spec.shape) - 1)
-    if np.any(hi < lo):
+    shape = np.asarray(spec.shape)
+
+    def window(vertices):
+        lo = spec.index_of(vertices.min(0)[None])[0] - 1
+        hi = spec.index_of(vertices.max(0)[None])[0] + 1
+        if np.any(hi < 0) or np.any(lo >= shape):
+            return None
+        lo, hi = np.clip(lo, 0, shape - 1), np.clip(hi, 0, shape - 1)
+        ax = [spec.axis_centers(a)[lo[a]:hi[a] + 1] for a in range(3)]
+        P = np.stack(np.meshgrid(*ax, indexing="ij"), -1).reshape(-1, 3).astype(np.float32)
+        sl = tuple(slice(lo[a], hi[a] + 1) for a in range(3))
+        return sl, o3d.core.Tensor(P), tuple(len(a) for a in ax)
+
+    w = window(meshes.vertices)
+    if w is None:
         return occ
-    ax = [spec.axis_centers(a)[lo[a]:hi[a] + 1] for a in range(3)]
-    P = np.stack(np.meshgrid(*ax, indexing="ij"), -1).reshape(-1, 3).astype(np.float32)
+    sl, q, dims = w
     rs = meshes.raycasting_scene()
-    q = o3d.core.Tensor(P)
-    inside = rs.compute_occupancy(q, nsamples=5).numpy() > 0.5
     near = rs.compute_distance(q).numpy() <= spec.resolution_m / 2
-    occ[lo[0]:hi[0] + 1, lo[1]:hi[1] + 1, lo[2]:hi[2] + 1] = (inside | near).reshape(*(len(a) for a in ax))
+    occ[sl] = (near | enclosed(rs, q.numpy())).reshape(dims)
     return occ
+
+
+_DIRS = np.array([(i, j, k) for i in (-1, 0, 1) for j in (-1, 0, 1) for k in (-1, 0, 1) if (i, j, k) != (0, 0, 0)],
+                 np.float32)
+_DIRS /= np.linalg.norm(_DIRS, axis=1, keepdims=True)
+
+
+def enclosed(rs, points: np.ndarray, min_hits: int = 24, max_dist_m: float = 0.4) -> np.ndarray:
+    """Points from which at least ``min_hits`` of 26 rays (axes, face and space diagonals) hit the
+    meshes within ``max_dist_m``: "inside" for closed meshes and for open, overlapping shells alike
+    (ray parity fails on those: Talos's visual meshes are not watertight and overlap). Points in
+    gaps (between the legs, under the arms) see out along some of the directions."""
+    import open3d as o3d
+
+    hits = np.zeros(len(points), np.int32)
+    for d in _DIRS:
+        rays = np.concatenate([points, np.broadcast_to(d, points.shape)], 1).astype(np.float32)
+        hits += rs.test_occlusions(o3d.core.Tensor(rays), tfar=max_dist_m).numpy().astype(np.int32)
+    return hits >= min_hits
 
 
 def scene_occupancy(spec: GridSpec, scene: SceneConfig, include_floor: bool = True,

@@ -126,9 +126,14 @@ def render_map(map_path: str | Path, out_dir: str | Path, p_thd: float | None = 
     center = (lo + hi) / 2
     diag = float(np.linalg.norm(hi - lo))
     files, faces = [], {}
+    occ_idx = np.argwhere(gm.occupied(p_thd))
     for what, classes in (("paper", PAPER_CLASSES), ("occupied", ("OCCUPIED",))):
         r.scene.clear_geometry()
         mesh, nq = voxel_mesh(gm, classes, p_thd)
+        if what == "occupied" and len(occ_idx):  # frame the occupied voxels, not the whole grid
+            olo = lo + gm.spec.resolution_m * occ_idx.min(0)
+            ohi = lo + gm.spec.resolution_m * occ_idx.max(0)
+            center, diag = (olo + ohi) / 2, max(float(np.linalg.norm(ohi - olo)), 10 * gm.spec.resolution_m)
         faces[what] = nq
         if nq:
             r.scene.add_geometry("voxels", mesh, mat)
