@@ -62,7 +62,6 @@ class SadMatcher:
         self.Rs = ti.Vector.field(V, ti.i32, shape=(V, H + 2 * P, UB))
         self.cs = ti.Vector.field(V, ti.i32, shape=(NB, XS, KB))
         self.Srow = ti.Vector.field(V, ti.i32, shape=(NB, KB))
-        self.Sfull = f(ti.i32, shape=(NB, W, KB * V))
         self.kidx = ti.Vector.field(V, ti.i32, shape=KB)
         self.k_out = f(ti.i32, shape=(H, W))
         self.s0 = f(ti.i32, shape=(H, W))
@@ -81,7 +80,7 @@ class SadMatcher:
         self._build(ti, H, W, w, dmin, nd, NB, P, XS, U0, V, KB, bits)
 
     def _build(self, ti, H, W, w, dmin, nd, NB, P, XS, U0, V, KB, bits):
-        Lp, Rr, Rs, cs, Srow, Sfull, kidx = self.Lp, self.Rr, self.Rs, self.cs, self.Srow, self.Sfull, self.kidx
+        Lp, Rr, Rs, cs, Srow, kidx = self.Lp, self.Rr, self.Rs, self.cs, self.Srow, self.kidx
         k_out, s0, sm1, sp1 = self.k_out, self.s0, self.sm1, self.sp1
         mask = (1 << bits) - 1
 
@@ -94,52 +93,50 @@ class SadMatcher:
                 Rs[s, yp, blk] = v
 
         @ti.func
+        def step(b, y, y0, x, xn, kb, ya, yr, s, blk, la, lr):
+            # column x+w enters (updated for this row), column x-w-1 leaves; returns (S << bits) | k
+            cn = cs[b, xn, kb]
+            if y > y0:
+                cn = cn + ti.abs(la - Rs[s, ya, blk + kb]) - ti.abs(lr - Rs[s, yr, blk + kb])
+                cs[b, xn, kb] = cn
+            sv = Srow[b, kb] + cn - cs[b, x, kb]
+            Srow[b, kb] = sv
+            return (sv << bits) + kidx[kb]
+
+        @ti.func
         def ad(yp, xi, kb):
             # |L(row, x') - R(row, x' - dmin - kb*V - j)|, lanes j; xi = x' + w + 1
             u0 = U0 - (xi - w - 1)
             return ti.abs(Lp[yp, xi] - Rs[u0 % V, yp, u0 // V + kb])
 
+        # NB: no `+=` on fields in these kernels: Taichi turns it into an atomic add that it does
+        # not always demote inside this loop nest (measured 20x slower); plain stores instead.
         @ti.kernel
-        def init_bands():
+        def sad():
             ti.loop_config(block_dim=1)
             for b in range(NB):
                 y0 = b * H // NB
+                y1 = (b + 1) * H // NB
                 for xi in range(XS):
                     for kb in range(KB):
                         acc = ti.Vector.zero(ti.i32, V)
                         for yy in range(y0 - w, y0 + w + 1):
                             acc += ad(yy + P, xi, kb)
                         cs[b, xi, kb] = acc
-
-        @ti.kernel
-        def update_row(r: ti.i32):
-            # row r of every band: update the column sums (r > 0), then match the row
-            ti.loop_config(block_dim=1)
-            for b in range(NB):
-                y0 = b * H // NB
-                y1 = (b + 1) * H // NB
-                y = y0 + r
-                if y < y1:
-                    if r > 0:
-                        ya = y + w + P
-                        yr = y - w - 1 + P
-                        for xi in range(XS):
+                for y in range(y0, y1):
+                    ya = y + w + P
+                    yr = y - w - 1 + P
+                    # columns x' = -w-1 .. w-1 enter this row's first window
+                    for xi in range(2 * w + 1):
+                        if y > y0:
                             u0 = U0 - (xi - w - 1)
                             s = u0 % V
                             blk = u0 // V
                             la = Lp[ya, xi]
                             lr = Lp[yr, xi]
                             for kb in range(KB):
-                                cs[b, xi, kb] += ti.abs(la - Rs[s, ya, blk + kb]) - ti.abs(lr - Rs[s, yr, blk + kb])
-
-        @ti.kernel
-        def match_row(r: ti.i32):
-            ti.loop_config(block_dim=1)
-            for b in range(NB):
-                y0 = b * H // NB
-                y1 = (b + 1) * H // NB
-                y = y0 + r
-                if y < y1:
+                                cs[b, xi, kb] = cs[b, xi, kb] + ti.abs(la - Rs[s, ya, blk + kb]) \
+                                    - ti.abs(lr - Rs[s, yr, blk + kb])
                     for kb in range(KB):
                         acc = ti.Vector.zero(ti.i32, V)
                         for xi in range(2 * w + 1):
@@ -147,46 +144,45 @@ class SadMatcher:
                         Srow[b, kb] = acc
                     for x in range(W):
                         lim = x - dmin
+                        xn = x + 2 * w + 1          # column x + w enters the window
+                        u0 = U0 - (xn - w - 1)
+                        s = u0 % V
+                        blk = u0 // V
+                        la = Lp[ya, xn]
+                        lr = Lp[yr, xn]
                         mv = ti.Vector([_BIG] * V, dt=ti.i32)
-                        for kb in range(KB):
-                            sv = Srow[b, kb] + cs[b, x + 2 * w + 1, kb] - cs[b, x, kb]
-                            Srow[b, kb] = sv
-                            for j in ti.static(range(V)):
-                                Sfull[b, x, kb * V + j] = sv[j]
-                            pk = (sv << bits) + kidx[kb]
-                            if kb * V + V - 1 > lim:
+                        # two copies of the disparity loop: the branch-free one vectorises (the lane
+                        # mask for candidates outside the right image costs ~2x where it is needed)
+                        if lim >= KB * V - 1:
+                            for kb in range(KB):
+                                mv = ti.min(mv, step(b, y, y0, x, xn, kb, ya, yr, s, blk, la, lr))
+                        else:
+                            for kb in range(KB):
+                                pk = step(b, y, y0, x, xn, kb, ya, yr, s, blk, la, lr)
                                 for j in ti.static(range(V)):
                                     if kb * V + j > lim:
                                         pk[j] = _BIG
-                            mv = ti.min(mv, pk)
+                                mv = ti.min(mv, pk)
                         m = mv[0]
                         for j in ti.static(range(1, V)):
                             m = ti.min(m, mv[j])
-                        if lim < 0:
-                            k_out[y, x] = -1
-                            s0[y, x] = -1
-                        else:
-                            k_out[y, x] = m & mask
-                            s0[y, x] = m >> bits
-                    for x in range(W):
-                        k = k_out[y, x]
-                        kmax = ti.min(nd - 1, x - dmin)
+                        k = m & mask
                         a = -1
                         c = -1
-                        if k >= 1:
-                            a = Sfull[b, x, k - 1]
-                        if k >= 0 and k + 1 <= kmax:
-                            c = Sfull[b, x, k + 1]
+                        if lim < 0:
+                            k = -1
+                            m = -1 << bits
+                        else:
+                            # neighbours of the minimum: Srow now holds S(x, y, k) for every k
+                            kmax = ti.min(nd - 1, lim)
+                            if k >= 1:
+                                a = Srow[b, (k - 1) // V][(k - 1) % V]
+                            if k + 1 <= kmax:
+                                c = Srow[b, (k + 1) // V][(k + 1) % V]
+                        k_out[y, x] = k
+                        s0[y, x] = m >> bits
                         sm1[y, x] = a
                         sp1[y, x] = c
-
-        rows = (H + NB - 1) // NB
-
-        def sad():
-            init_bands()
-            for r in range(rows):
-                update_row(r)
-                match_row(r)
 
         self._shift_kernel = build_shift
         self._sad_kernel = sad
