@@ -1,0 +1,1 @@
+"""The online loop (``voxwalk run``): capture -> stereo -> map -> plan in memory, cycle by cycle."""

@@ -1,0 +1,45 @@
+"""``voxwalk run``: thin CLI over :func:`voxwalk.online.pipeline.run_online`."""
+
+from __future__ import annotations
+
+import json
+
+import click
+
+from ..config import resolve
+
+
+@click.command("run")
+@click.option("--scene", "scene_name", default="gates", show_default=True, help="Scene name or YAML path.")
+@click.option("--robot", "robot_name", default="talos", show_default=True, help="Robot config name or YAML path.")
+@click.option("--out", "out_dir", required=True, type=click.Path(file_okay=False), help="Output folder.")
+@click.option("--depth", type=click.Choice(["stereo", "gt"]), default=None, help="Range data (default stereo).")
+@click.option("--steps-per-cycle", type=int, default=None, help="Steps executed between two views.")
+@click.option("--max-cycles", type=int, default=None, help="Give up after this many views.")
+@click.option("--walk/--no-walk", default=None, help="Simulate the executed steps in PyBullet at the end.")
+@click.option("--config", "config_file", type=click.Path(dir_okay=False), default=None, help="Run config YAML.")
+@click.option("--overwrite", is_flag=True, help="Replace a previous run in --out.")
+@click.option("--quiet", is_flag=True, help="No progress bar.")
+def run_cmd(scene_name, robot_name, out_dir, depth, steps_per_cycle, max_cycles, walk, config_file, overwrite, quiet):
+    """The online loop: view -> stereo -> accumulate the 3D grid map -> plan -> step, repeated.
+
+    Writes the views (OUT/capture, a dataset), the map (map.npz), the executed steps
+    (plan.json, a Fig. 13 plot plan.png), config.yaml and summary.json; with --walk also the
+    PyBullet walk of those steps (OUT/walk).
+    """
+    from ..robot.config import load_robot
+    from ..scene import load_scene
+    from .pipeline import RunConfig, run_online
+
+    cfg = resolve(RunConfig, config_file, {"depth": depth, "steps_per_cycle": steps_per_cycle,
+                                           "max_cycles": max_cycles, "walk": walk})
+    summary = run_online(load_scene(scene_name), load_robot(robot_name), cfg, out_dir, overwrite=overwrite,
+                         progress=not quiet)
+    stop = summary["stop"]
+    click.echo(f"{summary['steps']} steps to x = {summary['end_x_m']:.2f} m in {summary['views']} views"
+               + (f"; stopped: {stop['reason']}" if stop else ""))
+    click.echo(json.dumps({k: summary[k] for k in ("min_waist_height_m", "max_torso_yaw_rad", "folded_arms_steps",
+                                                   "min_height_clearance_m", "min_width_clearance_m")}))
+
+
+COMMANDS = [run_cmd]
