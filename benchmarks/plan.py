@@ -26,7 +26,7 @@ import numpy as np
 
 from voxwalk.mapping.grid import GridSpec
 from voxwalk.planning.movable import movable_space
-from voxwalk.planning.planner import PlanConfig, PlannerState, plan_steps
+from voxwalk.planning.planner import PlanConfig, plan_steps, state_after
 from voxwalk.planning.synthetic import scene_map
 from voxwalk.robot.envelope import robot_envelope
 from voxwalk.scene import load_scene
@@ -55,20 +55,12 @@ def main():
     # the full plan (also gives the states the online loop would replan from)
     t_full, plan = timed(lambda: plan_steps(gm, env, cfg, (0.0, 0.0)), args.repeats)
     n_steps = len(plan.steps)
-    feet = {"left": 0.0, "right": 0.0}
-    states, h, swing = [], env.standard_waist_height_m, "left"
-    for s in plan.steps[:-1]:
-        states.append(PlannerState(0.5 * (feet["left"] + feet["right"]), 0.0, waist_height_m=s.waist_height_m if
-                                   states else None, left_x_m=feet["left"], right_x_m=feet["right"],
-                                   next_swing=s.swing_foot))
-        feet[s.swing_foot] = s.foot.x_m
-    # waist heights of the states: the height before each step
-    hs = [env.standard_waist_height_m] + [s.waist_height_m for s in plan.steps[:-2]]
-    states = [dataclasses.replace(st, waist_height_m=hh) for st, hh in zip(states, hs)]
+    states = [state_after(plan, n) for n in range(n_steps - 1)]
     rng = np.random.default_rng(0)
     pick = rng.choice(len(states), size=min(20, len(states)), replace=False)
     one = dataclasses.replace(cfg, max_steps=1)
     online, base = [], []
+    plan_steps(gm, env, one, states[0])  # warm-up
     for i in pick:
         st = states[i]
         t, _ = timed(lambda: plan_steps(gm, env, one, st), args.repeats)
@@ -87,14 +79,14 @@ def main():
     print(f"paper grid {spec.shape[0]}x{spec.shape[1]}x{spec.shape[2]} = {spec.num_voxels:,} voxels at "
           f"{spec.resolution_m} m; gates_hrp2, HRP-2 envelope; {n_steps} steps; "
           f"{len(pick)} states x {args.repeats} repeats; load average {load:.2f} (2 shared cores)")
-    print(f"{'what':<54}{'median ms':>11}{'p90 ms':>9}")
-    rows = [("online step (window movable space + 1 step)", np.median(online), np.percentile(online, 90)),
-            ("baseline: whole-map movable space + 1 step", np.median(base), np.percentile(base, 90)),
-            ("amortised: full plan / steps", 1e3 * np.median(t_full) / n_steps, 1e3 * np.percentile(t_full, 90) / n_steps),
-            ("movable space, 3.9 m window", 1e3 * np.median(t_win), 1e3 * np.percentile(t_win, 90)),
-            ("movable space, whole map", 1e3 * np.median(t_all), 1e3 * np.percentile(t_all, 90))]
-    for name, med, p90 in rows:
-        print(f"{name:<54}{med:>11.2f}{p90:>9.2f}")
+    print(f"{'what':<54}{'median ms':>11}{'p90 ms':>9}{'min ms':>9}")
+    rows = [("online step (window movable space + 1 step)", online),
+            ("baseline: whole-map movable space + 1 step", base),
+            ("amortised: full plan / steps", 1e3 * t_full / n_steps),
+            ("movable space, 3.9 m window", 1e3 * t_win),
+            ("movable space, whole map", 1e3 * t_all)]
+    for name, a in rows:
+        print(f"{name:<54}{np.median(a):>11.2f}{np.percentile(a, 90):>9.2f}{np.min(a):>9.2f}")
     ok = np.median(online) < 10.0
     ratio = float(np.median(base) / np.median(online))
     print(f"goal: < 10 ms per step: {'met' if ok else 'NOT met'} ({np.median(online):.2f} ms); "
@@ -102,6 +94,7 @@ def main():
     print(json.dumps({"benchmark": "plan", "grid_shape": list(spec.shape), "voxels": spec.num_voxels,
                       "steps": n_steps, "online_step_ms_median": float(np.median(online)),
                       "online_step_ms_p90": float(np.percentile(online, 90)),
+                      "online_step_ms_min": float(np.min(online)),
                       "baseline_whole_map_step_ms_median": float(np.median(base)),
                       "amortised_step_ms": float(1e3 * np.median(t_full) / n_steps),
                       "movable_window_ms": float(1e3 * np.median(t_win)),

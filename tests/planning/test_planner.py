@@ -224,3 +224,24 @@ def test_speckle_noise_below_p_thd_does_not_change_the_plan(talos):
     gm.cnt_vacant[hit] = 4
     assert plan_steps(gm, talos, PlanConfig(), (0.0, 0.0)).steps == noisy.steps
     assert plan_steps(gm, talos, PlanConfig(movable=MovableConfig(p_thd=0.4)), (0.0, 0.0)).stop.x_m < 0.5
+
+
+def test_online_replanning_reproduces_the_offline_plan(talos):
+    """Replanning after every step from state_after() gives the same steps as one offline call
+    (the planner is a function of map and state)."""
+    from voxwalk.planning.planner import state_after
+
+    gm = board_map(hole_w=0.9, hole_h=1.55, length=4.0)
+    cfg = PlanConfig()
+    offline = plan_steps(gm, talos, cfg, (0.0, 0.0))
+    st = state_after(offline, 0)
+    got = []
+    for n in range(len(offline.steps) - 1):
+        one = plan_steps(gm, talos, PlanConfig(max_steps=1), st)
+        got.append(one.steps[0])
+        st = state_after(one, 1)
+        if one.stop is not None and "max_steps" not in one.stop.reason:
+            break
+    key = lambda s: (s.swing_foot, s.foot.x_m, s.waist_height_m, s.torso_yaw_rad, s.arms, s.step_length_m)
+    n = len(offline.steps) - 1  # the offline closing step is not part of the walk itself
+    assert [key(s) for s in got[:n]] == [key(s) for s in offline.steps[:n]]

@@ -18,6 +18,7 @@ the robot walks straight along the path, so the usable width is symmetric about 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Literal
 
 import numpy as np
 
@@ -42,6 +43,7 @@ class MovableConfig:
                                         "the free height)")
     prior_free_until_m: float | None = field(None, "world x up to which the space is free a priori where the map "
                                                    "does not cover it (paper: 3.5 m ahead of the start) [m]; null = none")
+    backend: Literal["taichi", "numpy"] = field("taichi", "column scan: Taichi kernel, or the NumPy reference")
 
     def __post_init__(self):
         check(self.min_observations >= 1, "min_observations", "an integer >= 1", self.min_observations)
@@ -111,7 +113,7 @@ class MovableSpace:
             if hq.shape != (len(H),):
                 raise VoxwalkError(f"width_at_height: expected one height per slice ({len(H)}), got {hq.shape}")
             hq = hq[:, None]
-        bad = H < hq
+        bad = H < hq - 1e-9  # (a body exactly as high as the free space fits)
         res = self.resolution_m
         n = len(H)
         # left (+y): columns j0 .. ny-1
@@ -126,13 +128,14 @@ class MovableSpace:
         kR = np.argmax(badR, axis=1)
         edgeR = np.where(hasR, self.y_m[j0 - kR] + res / 2, self.y_m[0] - res / 2)
         blkR = np.where(hasR, B[:, j0::-1][np.arange(n), kR], BLOCK_UNOBSERVED)
-        dl = np.maximum(edgeL - y0_m, 0.0)
-        dr = np.maximum(y0_m - edgeR, 0.0)
-        w = 2.0 * np.minimum(dl, dr)
-        blk = np.where(dl <= dr, blkL, blkR)
         pf = self.prior_free[sl]
-        w = np.where(pf, np.inf, w)
-        blk = np.where(pf, BLOCK_NONE, blk)
+        # in slices free a priori the map's side edge is no wall (what the map saw still counts)
+        dl = np.where(pf & ~hasL, np.inf, np.maximum(edgeL - y0_m, 0.0))
+        dr = np.where(pf & ~hasR, np.inf, np.maximum(y0_m - edgeR, 0.0))
+        blkL = np.where(pf & ~hasL, BLOCK_NONE, blkL)
+        blkR = np.where(pf & ~hasR, BLOCK_NONE, blkR)
+        w = 2.0 * np.minimum(dl, dr)
+        blk = np.where(dl <= dr, blkL, blkR).astype(np.uint8)
         return w, blk
 
     def slice_index(self, x_m: float) -> int:
@@ -158,8 +161,10 @@ def planning_masks(gridmap: GridMap, cfg: MovableConfig) -> tuple[np.ndarray, np
     single = (labels == _VACANT) | single_occ
     o16, v16 = gridmap.cnt_occupied, gridmap.cnt_vacant
     m = cfg.min_observations
-    # uint16 sum: where it wraps (sum >= 65536) one counter alone is >= 32768 >= m
-    enough_n = ((o16 + v16) >= m) | (np.maximum(o16, v16) >= m)
+    if m == 1:
+        enough_n = (o16 | v16) != 0
+    else:  # uint16 sum: where it wraps (sum >= 65536) one counter alone is >= 32768 >= m
+        enough_n = ((o16 + v16) >= m) | (np.maximum(o16, v16) >= m)
     enough = single | (observed & enough_n)
     thd = gridmap.p_thd if cfg.p_thd is None else cfg.p_thd
     cand = np.flatnonzero((gridmap.cnt_occupied > 0) & observed)
@@ -201,21 +206,12 @@ def movable_space(gridmap: GridMap, cfg: MovableConfig, x_range_m: tuple[float, 
     in_map = (idx >= 0) & (idx < spec.shape[0])
     if in_map.any():
         a, b = int(idx[in_map][0]), int(idx[in_map][-1]) + 1
-        occ, unobs = planning_masks_window(gridmap, cfg, a, b, k0)
-        notfree = occ | unobs
-        kb = np.argmax(notfree, axis=2)
-        has = np.take_along_axis(notfree, kb[..., None], axis=2)[..., 0] if notfree.shape[2] else \
-            np.zeros(notfree.shape[:2], bool)
+        kb, kind = column_scan_window(gridmap, cfg, a, b, k0)
         zc = zs[k0:]
         top = np.inf if cfg.free_above_map else zs[-1] + res / 2
-        if len(zc):
-            h = np.where(has, zc[np.minimum(kb, len(zc) - 1)] - res / 2, top)
-            occ_at = np.take_along_axis(occ, kb[..., None], axis=2)[..., 0]
-            blk = np.where(has, np.where(occ_at, BLOCK_OCCUPIED, BLOCK_UNOBSERVED),
-                           BLOCK_NONE if cfg.free_above_map else BLOCK_MAP_TOP)
-        else:
-            h = np.full(has.shape, top)
-            blk = np.full(has.shape, BLOCK_MAP_TOP, np.uint8)
+        has = kind != BLOCK_MAP_TOP
+        h = np.where(has, zc[np.minimum(kb, max(len(zc) - 1, 0))] - res / 2 if len(zc) else top, top)
+        blk = np.where(has, kind, BLOCK_NONE if cfg.free_above_map else BLOCK_MAP_TOP).astype(np.uint8)
         height[in_map] = h
         block[in_map] = blk
     prior = np.zeros(nx, bool)
@@ -230,6 +226,31 @@ def movable_space(gridmap: GridMap, cfg: MovableConfig, x_range_m: tuple[float, 
         height[unob] = np.inf
         block[unob] = BLOCK_NONE
     return MovableSpace(xs, ys, height, block, res, prior)
+
+
+def column_scan_window(gridmap: GridMap, cfg: MovableConfig, i0: int, i1: int, k0: int
+                       ) -> tuple[np.ndarray, np.ndarray]:
+    """Per column of slices ``i0:i1``: index (from ``k0``) of the first voxel that is not free and
+    what it is (``BLOCK_OCCUPIED``, ``BLOCK_UNOBSERVED``, or ``BLOCK_MAP_TOP`` = none), by the
+    configured backend (Taichi column scan, or NumPy masks: the reference)."""
+    nz = gridmap.spec.shape[2] - k0
+    if nz <= 0:
+        shape = (i1 - i0, gridmap.spec.shape[1])
+        return np.zeros(shape, np.int64), np.full(shape, BLOCK_MAP_TOP, np.uint8)
+    if cfg.backend == "taichi":
+        from .kernels import column_scan
+
+        thd = gridmap.p_thd if cfg.p_thd is None else cfg.p_thd
+        kb, kind = column_scan(gridmap.labels[i0:i1], gridmap.cnt_occupied[i0:i1], gridmap.cnt_vacant[i0:i1], k0,
+                               cfg.min_observations, thd, cfg.unobserved_is_free)
+        return kb - k0, kind
+    occ, unobs = planning_masks_window(gridmap, cfg, i0, i1, k0)
+    notfree = occ | unobs
+    kb = np.argmax(notfree, axis=2)
+    has = np.take_along_axis(notfree, kb[..., None], axis=2)[..., 0]
+    occ_at = np.take_along_axis(occ, kb[..., None], axis=2)[..., 0]
+    kind = np.where(has, np.where(occ_at, BLOCK_OCCUPIED, BLOCK_UNOBSERVED), BLOCK_MAP_TOP).astype(np.uint8)
+    return kb, kind
 
 
 def planning_masks_window(gridmap: GridMap, cfg: MovableConfig, i0: int, i1: int, k0: int = 0

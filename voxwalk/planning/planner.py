@@ -118,7 +118,7 @@ def _as_state(start) -> PlannerState:
 
 
 def _finite(v: float) -> float | None:
-    return None if v is None or not math.isfinite(v) else float(round(v, 4))
+    return None if v is None or not math.isfinite(v) else float(round(v, 6))
 
 
 class _Tables:
@@ -195,10 +195,13 @@ def plan_steps(gridmap: GridMap, envelope: Envelope, cfg: PlanConfig = PlanConfi
     if not h_min - 1e-3 <= h <= h_std + 1e-3:
         raise VoxwalkError(f"start waist_height_m: expected {h_min:.3f}..{h_std:.3f} m (the envelope of "
                            f"{env.robot}), got {h}")
-    h = min(max(h, h_min), h_std)  # plan.json rounds to 0.1 mm
+    h = math.floor(min(max(h, h_min), h_std) * 1e6 + 1e-6) / 1e6  # the precision plan.json is written with
     k = float(st.posture_u)  # position along the envelope's narrowing path
+    start_state = PlannerState(x_m=0.5 * (feet["left"] + feet["right"]), y_m=st.y_m, waist_height_m=h, posture_u=k,
+                               left_x_m=feet["left"], right_x_m=feet["right"], next_swing=st.next_swing)
     swing = st.next_swing
     steps: list[Step] = []
+    us: list[float] = []  # posture u after each step (for state_after)
     stop_reason: str | None = None
     table_end = ms.x_m[-1] + res / 2
 
@@ -323,6 +326,12 @@ def plan_steps(gridmap: GridMap, envelope: Envelope, cfg: PlanConfig = PlanConfi
             stop_reason = fail_reason or "no feasible step"
             break
         L, land, h_next, k_next, sw, body_h, wf_sw = decided
+        # the state is kept at the precision it is written with (1 um, 1 urad), so that replanning
+        # from a written plan (state_after) repeats the same decisions
+        # (the waist rounded down and the posture towards narrower: both on the safe side)
+        L, land = round(L, 6), round(land, 6)
+        h_next = math.floor(h_next * 1e6 + 1e-6) / 1e6
+        k_next = min(math.ceil(k_next * 1e6 - 1e-6) / 1e6, len(env.width_postures) - 1.0)
         if L == 0.0 and abs(land - feet[swing]) < 1e-9 and abs(h_next - h) < 1e-6 and abs(k_next - k) < 1e-9:
             stop_reason = fail_reason or "no progress possible"  # in place and nothing changes: stuck
             break
@@ -330,17 +339,18 @@ def plan_steps(gridmap: GridMap, envelope: Envelope, cfg: PlanConfig = PlanConfi
         cam = env.camera_height_at(h_next)
         qn = neck_pitch_rad(env.standard_height_m, cam, env.vfov_rad)[0] if cfg.view_control else 0.0
         hf = T.h_free[sw]
+        us.append(k_next)
         steps.append(Step(
             index=len(steps), swing_foot=swing,
-            foot=Pose2D(round(land, 4), round(y0 + (half_spread if swing == "left" else -half_spread), 4), 0.0),
+            foot=Pose2D(land, round(y0 + (half_spread if swing == "left" else -half_spread), 6), 0.0),
             single_support_s=cfg.single_support_s, double_support_s=cfg.double_support_s,
-            waist_height_m=round(h_next, 4), torso_yaw_rad=round(wp.torso_yaw_rad, 4),
-            torso_pitch_rad=round(env.standard_torso_pitch_rad, 4), arms=wp.arms,
-            neck_pitch_rad=round(qn, 4), step_length_m=round(L, 4),
+            waist_height_m=h_next, torso_yaw_rad=round(wp.torso_yaw_rad, 6),
+            torso_pitch_rad=round(env.standard_torso_pitch_rad, 6), arms=wp.arms,
+            neck_pitch_rad=round(qn, 6), step_length_m=L,
             free_height_m=_finite(float(hf.min())) if len(hf) else None,
             free_width_m=_finite(float(wf_sw.min())) if len(wf_sw) else None,
-            robot_height_m=round(env.robot_height_m(h_next), 4),
-            robot_width_m=round(env.width_at(h_next, k_next), 4)))
+            robot_height_m=round(env.robot_height_m(h_next), 6),
+            robot_width_m=round(env.width_at(h_next, k_next), 6)))
         feet[swing] = land
         h, k = h_next, k_next
         swing = stance
@@ -355,13 +365,14 @@ def plan_steps(gridmap: GridMap, envelope: Envelope, cfg: PlanConfig = PlanConfi
         qn = (neck_pitch_rad(env.standard_height_m, env.camera_height_at(h), env.vfov_rad)[0]
               if cfg.view_control else 0.0)
         last = steps[-1] if steps else Step(0, rear, Pose2D(0, 0), 1, 0, h)
+        us.append(k)
         steps.append(Step(
             index=len(steps), swing_foot=rear,
-            foot=Pose2D(round(front_x, 4), round(y0 + (half_spread if rear == "left" else -half_spread), 4), 0.0),
+            foot=Pose2D(front_x, round(y0 + (half_spread if rear == "left" else -half_spread), 6), 0.0),
             single_support_s=cfg.single_support_s, double_support_s=cfg.double_support_s,
-            waist_height_m=round(h, 4), torso_yaw_rad=round(wp.torso_yaw_rad, 4),
-            torso_pitch_rad=round(env.standard_torso_pitch_rad, 4), arms=wp.arms, neck_pitch_rad=round(qn, 4),
-            step_length_m=round(front_x - feet[rear], 4), free_height_m=last.free_height_m,
+            waist_height_m=h, torso_yaw_rad=round(wp.torso_yaw_rad, 6),
+            torso_pitch_rad=round(env.standard_torso_pitch_rad, 6), arms=wp.arms, neck_pitch_rad=round(qn, 6),
+            step_length_m=0.0, free_height_m=last.free_height_m,
             free_width_m=last.free_width_m, robot_height_m=last.robot_height_m, robot_width_m=last.robot_width_m))
         feet[rear] = front_x
         swing = "right" if rear == "left" else "left"
@@ -369,10 +380,36 @@ def plan_steps(gridmap: GridMap, envelope: Envelope, cfg: PlanConfig = PlanConfi
     if stop_reason is not None:
         x_end = 0.5 * (feet["left"] + feet["right"])
         stop = Stop(float(round(x_end, 4)), f"{stop_reason}; stopped with the feet together at x = {x_end:.2f} m")
-    final = PlannerState(x_m=round(0.5 * (feet["left"] + feet["right"]), 4), y_m=y0, waist_height_m=round(h, 4),
-                         posture_u=round(k, 6), left_x_m=round(feet["left"], 4), right_x_m=round(feet["right"], 4),
+    final = PlannerState(x_m=0.5 * (feet["left"] + feet["right"]), y_m=y0, waist_height_m=h,
+                         posture_u=k, left_x_m=feet["left"], right_x_m=feet["right"],
                          next_swing=swing)
     return Plan(robot=env.robot, start=Pose2D(st.x_m, st.y_m, 0.0),
-                initial_waist_height_m=round(h_std if st.waist_height_m is None else st.waist_height_m, 4),
+                initial_waist_height_m=round(h_std if st.waist_height_m is None else st.waist_height_m, 6),
                 steps=tuple(steps), stop=stop,
-                extra={"envelope": env.summary(), "final_state": asdict(final)})
+                extra={"envelope": env.summary(), "start_state": asdict(start_state), "final_state": asdict(final),
+                       "posture_u": us})
+
+
+def state_after(plan: Plan, n_steps: int) -> PlannerState:
+    """The robot's state once the first ``n_steps`` steps of ``plan`` are executed: the start for
+    the next :func:`plan_steps` call of an online loop (0 = the plan's start)."""
+    if not 0 <= n_steps <= len(plan.steps):
+        raise VoxwalkError(f"state_after: n_steps: expected 0..{len(plan.steps)}, got {n_steps}")
+    if n_steps == len(plan.steps) and "final_state" in plan.extra:
+        return PlannerState(**plan.extra["final_state"])
+    s0 = plan.extra.get("start_state")
+    us = plan.extra.get("posture_u", [])
+    if s0 is None or len(us) != len(plan.steps):
+        raise VoxwalkError("state_after: the plan lacks start_state / posture_u (not written by plan_steps)")
+    s0 = PlannerState(**s0)
+    if n_steps == 0:
+        return s0
+    feet = {"left": s0.left_x_m, "right": s0.right_x_m}
+    h, u, swing = s0.waist_height_m, s0.posture_u, s0.next_swing
+    for s in plan.steps[:n_steps]:
+        feet[s.swing_foot] = s.foot.x_m
+        h = s.waist_height_m
+        u = us[s.index]
+        swing = "right" if s.swing_foot == "left" else "left"
+    return PlannerState(x_m=0.5 * (feet["left"] + feet["right"]), y_m=plan.start.y_m, waist_height_m=h,
+                        posture_u=u, left_x_m=feet["left"], right_x_m=feet["right"], next_swing=swing)

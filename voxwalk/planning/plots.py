@@ -14,7 +14,8 @@ from ..scene import SceneConfig
 
 def step_body_x(plan: Plan) -> np.ndarray:
     """Feet centre after each step (x) [m]."""
-    feet = {"left": plan.start.x_m, "right": plan.start.x_m}
+    s0 = plan.extra.get("start_state") or {}
+    feet = {"left": s0.get("left_x_m", plan.start.x_m), "right": s0.get("right_x_m", plan.start.x_m)}
     out = []
     for s in plan.steps:
         feet[s.swing_foot] = s.foot.x_m
