@@ -5,8 +5,8 @@ Measured, each repeated and the median reported:
 * online step   -- what the online loop pays per step when the map has changed: `plan_steps` with
                    max_steps = 1 from the current state (movable space of the window the step can
                    reach: body .. lookahead, then one step decision);
-* baseline      -- the same single step with the movable space of the whole map recomputed
-                   (no window): the named baseline of the ratio;
+* baselines     -- the same single step with the NumPy reference column scan (the ratio's named
+                   baseline), and with the movable space of the whole map recomputed (no window);
 * amortised     -- one `plan_steps` call over the whole map, divided by its steps;
 * movable space -- the column scan alone, window and whole map.
 Table first, one JSON line last. Goal: online step < 10 ms.
@@ -71,7 +71,13 @@ def main():
             3.5, st.x_m + env.x_front_m + cfg.depth_margin_m)), (st.x_m - 1.0, spec.bounds_max_m[0])),
             plan_steps(gm, env, one, st, movable=full_ms)), args.repeats)
         base.append(np.median(t))
-    online, base = 1e3 * np.asarray(online), 1e3 * np.asarray(base)
+    npcfg = dataclasses.replace(one, movable=dataclasses.replace(one.movable, backend="numpy"))
+    numpy_ref = []
+    for i in pick:
+        st = states[i]
+        t, _ = timed(lambda: plan_steps(gm, env, npcfg, st), args.repeats)
+        numpy_ref.append(np.median(t))
+    online, base, numpy_ref = 1e3 * np.asarray(online), 1e3 * np.asarray(base), 1e3 * np.asarray(numpy_ref)
     x_mid = 6.0
     t_win, _ = timed(lambda: movable_space(gm, cfg.movable, (x_mid - 0.3, x_mid + 3.6)), args.repeats)
     t_all, _ = timed(lambda: movable_space(gm, cfg.movable), args.repeats)
@@ -81,6 +87,7 @@ def main():
           f"{len(pick)} states x {args.repeats} repeats; load average {load:.2f} (2 shared cores)")
     print(f"{'what':<54}{'median ms':>11}{'p90 ms':>9}{'min ms':>9}")
     rows = [("online step (window movable space + 1 step)", online),
+            ("baseline: same, NumPy reference column scan", numpy_ref),
             ("baseline: whole-map movable space + 1 step", base),
             ("amortised: full plan / steps", 1e3 * t_full / n_steps),
             ("movable space, 3.9 m window", 1e3 * t_win),
@@ -89,8 +96,9 @@ def main():
         print(f"{name:<54}{np.median(a):>11.2f}{np.percentile(a, 90):>9.2f}{np.min(a):>9.2f}")
     ok = np.median(online) < 10.0
     ratio = float(np.median(base) / np.median(online))
+    ratio_np = float(np.median(numpy_ref) / np.median(online))
     print(f"goal: < 10 ms per step: {'met' if ok else 'NOT met'} ({np.median(online):.2f} ms); "
-          f"{ratio:.2f}x faster than the whole-map baseline")
+          f"{ratio_np:.2f}x faster than the NumPy reference, {ratio:.2f}x than the whole-map baseline")
     print(json.dumps({"benchmark": "plan", "grid_shape": list(spec.shape), "voxels": spec.num_voxels,
                       "steps": n_steps, "online_step_ms_median": float(np.median(online)),
                       "online_step_ms_p90": float(np.percentile(online, 90)),
@@ -99,7 +107,8 @@ def main():
                       "amortised_step_ms": float(1e3 * np.median(t_full) / n_steps),
                       "movable_window_ms": float(1e3 * np.median(t_win)),
                       "movable_whole_map_ms": float(1e3 * np.median(t_all)),
-                      "ratio_vs_whole_map_baseline": ratio, "goal_ms": 10.0, "goal_met": bool(ok),
+                      "numpy_reference_step_ms_median": float(np.median(numpy_ref)),
+                      "ratio_vs_numpy_reference": ratio_np, "ratio_vs_whole_map_baseline": ratio, "goal_ms": 10.0, "goal_met": bool(ok),
                       "load_average_1min": load, "repeats": args.repeats}))
 
 

@@ -145,6 +145,16 @@ class _Tables:
         return w - self.cfg.width_margin_m, w, b
 
 
+def _steps_until(xa: np.ndarray, front: float, L: float, cfg: PlanConfig) -> np.ndarray:
+    """Steps after this one before the body's sweep reaches each slice ``xa`` (>= 1). A step in
+    place (L = 0) exists to adapt the posture: what the next nominal step would sweep must be met
+    at once."""
+    n = np.maximum(np.ceil((xa - front) / max(L, cfg.min_step_length_m) - 1e-9), 1.0)
+    if L == 0.0:
+        n = np.where(xa <= front + cfg.nominal_step_length_m, 1.0, n)
+    return n
+
+
 def _shorter(L: float, min_step_m: float) -> float:
     """Next step length to try when the step is too long to adapt in time: halve it down to the
     shortest step, then 0 (the swing foot lands beside the stance foot: a step in place)."""
@@ -229,6 +239,7 @@ def plan_steps(gridmap: GridMap, envelope: Envelope, cfg: PlanConfig = PlanConfi
         L_try = step_length(h)
         decided = None
         fail_reason, fail_x = None, None
+        first_fail = None  # why the full-length step was refused (reported if nothing works)
         for attempt in range(8):
             h_next = h
             for _it in range(2):
@@ -248,7 +259,7 @@ def plan_steps(gridmap: GridMap, envelope: Envelope, cfg: PlanConfig = PlanConfi
                     fail_reason, fail_x = height_reason(i), ms.x_m[i]
                     break
                 lim_sw = float(ha_sw.min()) if len(ha_sw) else h_std
-                if h > lim_sw + 1e-4:
+                if h > lim_sw + 1e-6:
                     i = first_bad(sw, ha_sw < h - 1e-9)
                     fail_reason, fail_x = (f"cannot lower the waist in time: {h:.3f} m > {lim_sw:.3f} m allowed at "
                                            f"x = {ms.x_m[i]:.2f} m"), ms.x_m[i]
@@ -261,7 +272,7 @@ def plan_steps(gridmap: GridMap, envelope: Envelope, cfg: PlanConfig = PlanConfi
                 limiting = ha < h_std - 1e-9  # slices allowing the standard height do not limit rising
                 ha, xa = ha[limiting], xa[limiting]
                 if len(ha):
-                    n = np.maximum(np.ceil((xa - front) / L - 1e-9), 1.0)
+                    n = _steps_until(xa, front, L, cfg)
                     r = float(np.max((h - ha) / n))
                 else:
                     r = -np.inf
@@ -271,6 +282,7 @@ def plan_steps(gridmap: GridMap, envelope: Envelope, cfg: PlanConfig = PlanConfi
                 h_next = min(h_next, lim_sw)
                 fail_reason = None
             if fail_reason is not None:
+                first_fail = first_fail or fail_reason
                 if fail_reason.startswith("cannot") and L_try > 0:
                     L_try = _shorter(L_try, cfg.min_step_length_m)
                     continue
@@ -292,7 +304,8 @@ def plan_steps(gridmap: GridMap, envelope: Envelope, cfg: PlanConfig = PlanConfi
                 fail_x = ms.x_m[i]
                 break
             lim_w = float(wa_sw.min()) if len(wa_sw) else np.inf
-            if w > lim_w + 1e-4:
+            if w > lim_w + 1e-6:
+                first_fail = first_fail or (f"cannot narrow in time: body {w:.3f} m > {lim_w:.3f} m allowed")
                 if L_try > 0:
                     L_try = _shorter(L_try, cfg.min_step_length_m)
                     continue
@@ -311,7 +324,7 @@ def plan_steps(gridmap: GridMap, envelope: Envelope, cfg: PlanConfig = PlanConfi
             limiting = wa < env.width_at(h_next, 0) - 1e-9  # slices allowing the standard width
             wa, xa = wa[limiting], xa[limiting]
             if len(wa):
-                n = np.maximum(np.ceil((xa - front) / L - 1e-9), 1.0)
+                n = _steps_until(xa, front, L, cfg)
                 rw = float(np.max((w - np.minimum(wa, 1e6)) / n))
             else:
                 rw = -np.inf
@@ -323,7 +336,7 @@ def plan_steps(gridmap: GridMap, envelope: Envelope, cfg: PlanConfig = PlanConfi
             decided = (L, land, h_next, k_next, sw, body_h, wf_sw)
             break
         if decided is None:
-            stop_reason = fail_reason or "no feasible step"
+            stop_reason = fail_reason or first_fail or "no feasible step"
             break
         L, land, h_next, k_next, sw, body_h, wf_sw = decided
         # the state is kept at the precision it is written with (1 um, 1 urad), so that replanning
@@ -333,7 +346,7 @@ def plan_steps(gridmap: GridMap, envelope: Envelope, cfg: PlanConfig = PlanConfi
         h_next = math.floor(h_next * 1e6 + 1e-6) / 1e6
         k_next = min(math.ceil(k_next * 1e6 - 1e-6) / 1e6, len(env.width_postures) - 1.0)
         if L == 0.0 and abs(land - feet[swing]) < 1e-9 and abs(h_next - h) < 1e-6 and abs(k_next - k) < 1e-9:
-            stop_reason = fail_reason or "no progress possible"  # in place and nothing changes: stuck
+            stop_reason = first_fail or fail_reason or "no progress possible"  # in place, nothing changes
             break
         wp = env.posture_at(k_next)
         cam = env.camera_height_at(h_next)

@@ -52,3 +52,26 @@ def scene_map(scene: SceneConfig, spec: GridSpec, observations: int = 5, floor_t
     cnt_o = np.where(occ, n, 0).astype(np.uint16)
     cnt_v = np.where(occ, 0, n).astype(np.uint16)
     return GridMap(spec, labels, cnt_o, cnt_v, p_thd)
+
+
+def main(argv: list[str] | None = None) -> None:
+    """``python -m voxwalk.planning.synthetic SCENE OUT.npz``: an ideal-sensor map of a scene."""
+    import argparse
+
+    from ..scene import load_scene
+
+    ap = argparse.ArgumentParser(description=main.__doc__)
+    ap.add_argument("scene")
+    ap.add_argument("out")
+    ap.add_argument("--resolution", type=float, default=0.02, help="voxel edge [m]")
+    ap.add_argument("--bounds-min", type=float, nargs=3, default=(0.0, -1.0, 0.0), help="first voxel centre [m]")
+    ap.add_argument("--bounds-max", type=float, nargs=3, default=(11.0, 1.0, 2.1), help="last voxel centre [m]")
+    ap.add_argument("--p-thd", type=float, default=0.8)
+    a = ap.parse_args(argv)
+    spec = GridSpec.from_bounds(a.bounds_min, a.bounds_max, a.resolution)
+    scene_map(load_scene(a.scene), spec, p_thd=a.p_thd).save(a.out)
+    print(f"wrote {a.out}: {spec.shape} voxels at {a.resolution} m")
+
+
+if __name__ == "__main__":
+    main()
