@@ -19,35 +19,65 @@ class ContactState:
     scene_contacts: list[tuple[str, str]]  # (robot link, scene body) pairs in contact
 
 
+class ContactAccumulator:
+    """Contacts of ``robot`` with the floor bodies and named scene bodies, accumulated over the
+    physics steps of one control tick: forces are averaged (a force sensor sampled at the
+    control rate), so the centre of pressure is the impulse-weighted mean over the tick rather
+    than one solver iteration's split of the contact impulses."""
+
+    def __init__(self, cid: int, robot: int, link_names: dict[int, str], foot_links: dict[str, int],
+                 floor_ids: set[int], scene_names: dict[int, str]):
+        self.cid, self.robot, self.link_names = cid, robot, link_names
+        self.foot_links, self.floor_ids, self.scene_names = foot_links, set(floor_ids), scene_names
+        self.side_of = {v: k for k, v in foot_links.items()}
+        self.reset()
+
+    def reset(self) -> None:
+        self.n = 0
+        self.f_sum, self.p_sum = 0.0, np.zeros(2)
+        self.foot_force = {side: 0.0 for side in self.foot_links}
+        self.foot_moment = {side: np.zeros(2) for side in self.foot_links}
+        self.others: set[str] = set()
+        self.scene: set[tuple[str, str]] = set()
+
+    def add(self) -> None:
+        """Read the contacts after one physics step."""
+        self.n += 1
+        for c in pb.getContactPoints(bodyA=self.robot, physicsClientId=self.cid):
+            other, link, fn = c[2], c[3], c[9]
+            if other == self.robot:
+                continue
+            if other in self.floor_ids:
+                if fn <= 0:
+                    continue
+                pos = np.array(c[5][:2])  # on the robot
+                self.f_sum += fn
+                self.p_sum += fn * pos
+                side = self.side_of.get(link)
+                if side is not None:
+                    self.foot_force[side] += fn
+                    self.foot_moment[side] += fn * pos
+                else:
+                    self.others.add(self.link_names.get(link, str(link)))
+            else:
+                self.scene.add((self.link_names.get(link, str(link)), self.scene_names.get(other, str(other))))
+
+    def state(self) -> ContactState:
+        """The averaged contact state of the tick (then start a new tick with ``reset``)."""
+        n = max(self.n, 1)
+        zmp = self.p_sum / self.f_sum if self.f_sum > 1e-6 else None
+        cops = {s: (self.foot_moment[s] / self.foot_force[s] if self.foot_force[s] > 1e-6 else None)
+                for s in self.foot_links}
+        force = {s: f / n for s, f in self.foot_force.items()}
+        return ContactState(zmp, force, cops, sorted(self.others), sorted(self.scene))
+
+
 def read_contacts(cid: int, robot: int, link_names: dict[int, str], foot_links: dict[str, int],
                   floor_ids: set[int], scene_names: dict[int, str]) -> ContactState:
-    """Contacts of ``robot`` with the floor bodies and the named scene bodies."""
-    f_sum, p_sum = 0.0, np.zeros(2)
-    foot_force = {side: 0.0 for side in foot_links}
-    foot_moment = {side: np.zeros(2) for side in foot_links}
-    side_of = {v: k for k, v in foot_links.items()}
-    others: set[str] = set()
-    scene: set[tuple[str, str]] = set()
-    for c in pb.getContactPoints(bodyA=robot, physicsClientId=cid):
-        other, link, fn = c[2], c[3], c[9]
-        if other == robot:
-            continue
-        if other in floor_ids:
-            if fn <= 0:
-                continue
-            pos = c[5]  # on the robot
-            f_sum += fn
-            p_sum += fn * np.array(pos[:2])
-            if link in side_of:
-                foot_force[side_of[link]] += fn
-                foot_moment[side_of[link]] += fn * np.array(pos[:2])
-            else:
-                others.add(link_names.get(link, str(link)))
-        else:
-            scene.add((link_names.get(link, str(link)), scene_names.get(other, str(other))))
-    zmp = p_sum / f_sum if f_sum > 1e-6 else None
-    cops = {side: (foot_moment[side] / foot_force[side] if foot_force[side] > 1e-6 else None) for side in foot_links}
-    return ContactState(zmp, foot_force, cops, sorted(others), sorted(scene))
+    """Contacts after the last physics step only."""
+    acc = ContactAccumulator(cid, robot, link_names, foot_links, floor_ids, scene_names)
+    acc.add()
+    return acc.state()
 
 
 def foot_rectangle(x_m: float, y_m: float, yaw_rad: float, length_m: float, width_m: float) -> np.ndarray:

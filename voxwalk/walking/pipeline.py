@@ -90,6 +90,7 @@ def walk(plan: Plan, robot_cfg: RobotConfig, walk_cfg: WalkConfig, out_dir: str 
             pb.stepSimulation(physicsClientId=cid)
         stab = Stabilizer(cfg.k_com, cfg.k_attitude, cfg.k_foot, cfg.foot_leak_s, cfg.dt_s,
                           robot_cfg.foot_length_m, robot_cfg.foot_width_m, cfg.stabilizer)
+        contacts = monitor.ContactAccumulator(cid, hum.body, hum.link_names, hum.foot_links, floor_ids, scene_names)
         fall = monitor.FallDetector(cfg.fall_height_ratio, cfg.fall_tilt_rad)
         L, W = robot_cfg.foot_length_m, robot_cfg.foot_width_m
 
@@ -101,7 +102,7 @@ def walk(plan: Plan, robot_cfg: RobotConfig, walk_cfg: WalkConfig, out_dir: str 
         log: dict[str, list] = {k: [] for k in (
             "t_s", "com_ref_m", "com_meas_m", "zmp_ref_m", "zmp_model_m", "zmp_meas_m", "zmp_inside",
             "zmp_margin_m", "rpy_rad", "base_m", "waist_cmd_m", "c_err_m", "left_foot_ref", "right_foot_ref",
-            "foot_force_n", "step_index", "ik_err_m", "contact_ref")}
+            "foot_force_n", "step_index", "ik_err_m", "contact_ref", "q_cmd", "q_meas")}
         collisions: dict[tuple[str, str], float] = {}
         min_clear = math.inf
         q_prev = q_start
@@ -114,10 +115,12 @@ def walk(plan: Plan, robot_cfg: RobotConfig, walk_cfg: WalkConfig, out_dir: str 
         x_start = np.array([plan.start.x_m, plan.start.y_m])
         while True:
             # --- simulate this tick (targets interpolated at the physics rate)
+            contacts.reset()
             for i in range(n_sub):
                 a = (i + 1) / n_sub
                 hum.command((1 - a) * q_prev + a * tick.q)
                 pb.stepSimulation(physicsClientId=cid)
+                contacts.add()
             q_prev = tick.q
             k += 1
             # --- measure
@@ -125,7 +128,7 @@ def walk(plan: Plan, robot_cfg: RobotConfig, walk_cfg: WalkConfig, out_dir: str 
             q_meas = hum.q()
             com_meas = model.com(q_meas)
             rpy = hum.rpy()
-            cs = monitor.read_contacts(cid, hum.body, hum.link_names, hum.foot_links, floor_ids, scene_names)
+            cs = contacts.state()
             soles = _sole_poses(model, q_meas)
             rects = [monitor.foot_rectangle(*soles[j], L, W) for j, side in enumerate(("left", "right"))
                      if cs.foot_force_n[side] > cfg.zmp_min_force_n]
@@ -157,6 +160,8 @@ def walk(plan: Plan, robot_cfg: RobotConfig, walk_cfg: WalkConfig, out_dir: str 
             log["step_index"].append(s.step_index)
             log["ik_err_m"].append(tick.ik_err_m)
             log["contact_ref"].append(s.contact)
+            log["q_cmd"].append(tick.q[7:])
+            log["q_meas"].append(q_meas[7:])
             if renderer is not None:
                 t0 = time.perf_counter()
                 renderer.maybe_capture(t_now, q_meas[:3])
