@@ -1,7 +1,8 @@
 """``voxwalk run``: the online loop of the paper, stages in memory.
 
 Each cycle: render the head rig from the robot's current posture (feet, waist height, waist
-twist, arms, neck pitch of the last executed step) → stereo (or the renderer's exact depth) →
+twist, arms, neck pitch of the last executed step; the neck yaw cancels the waist twist so the
+cameras keep looking along the walking axis) → stereo (or the renderer's exact depth) →
 accumulate into one 3D grid map (band and p_thd from the config) → plan from the current state
 on the map as it is now → execute the first ``steps_per_cycle`` steps → repeat, until the plan
 stops for a reason other than "not observed yet", or the goal is reached.
@@ -41,12 +42,19 @@ UNOBSERVED_MARK = "not observed enough"  # the planner's wording for "the map en
 def _default_map() -> MapConfig:
     # The paper's Sec. V walking map at Talos scale: 2 m wide, 2 cm voxels, from above the floor to
     # the boards' top, accumulated 2-4 m in front of the camera with p_thd = 80 %.
-    return MapConfig(bounds_min_m=(0.5, -1.0, 0.04), bounds_max_m=(11.0, 1.0, 2.0), resolution_m=0.02,
+    # The top is the robot's standard height and the space above it counts as free (the paper's map is
+    # as tall as HRP-2); the band reaches 5 m because Talos's camera, 9 cm below its head top, sees the
+    # floor only from D = 3.6 m on (eq. 8-10).
+    return MapConfig(bounds_min_m=(0.5, -1.0, 0.04), bounds_max_m=(11.0, 1.0, 1.70), resolution_m=0.02,
                      p_thd=0.8, band_min_m=2.0, band_max_m=5.0, render=False)
 
 
 def _default_plan() -> PlanConfig:
-    return PlanConfig(movable=MovableConfig(p_thd=0.8, min_observations=2, prior_free_until_m=3.5))
+    # The paper's walking planning space: voxels observed at least twice; occupied = p >= 80 %.
+    # Voxels observed fewer times do not block (the shadow behind an overhead bar is never seen by
+    # a forward-looking camera); nothing ahead of the start is assumed free beyond 3.5 m.
+    return PlanConfig(movable=MovableConfig(p_thd=0.8, min_observations=2, prior_free_until_m=3.5,
+                                            free_above_map=True, unobserved_is_free=True))
 
 
 @dataclass(frozen=True)
@@ -63,6 +71,8 @@ class RunConfig:
     initial_scan: bool = field(True, "before the first step, also look with every scan offset (the near field "
                                      "below the nominal view is otherwise never inside the accumulation band)")
     max_idle_views: int = field(4, "stop after this many views in a row that allow no step")
+    gt_inf_as_free: bool = field(True, "with depth = gt, a pixel with no surface (inf) is a ray that hit "
+                                       "nothing: its voxels are Vacant (stereo's inf stays 'no range')")
     walk: bool = field(False, "simulate the executed steps in PyBullet at the end (voxwalk walk)")
 
     def __post_init__(self):
@@ -120,7 +130,7 @@ def run_online(scene: SceneConfig, robot: RobotConfig, cfg: RunConfig, out_dir: 
     from tqdm import tqdm
 
     from ..mapping.kernels import MapAccumulator
-    from ..planning.pipeline import movable_profile
+    from ..planning.pipeline import gate_report, movable_profile
     from ..planning.planner import plan_steps
     from ..planning.plots import fig13_png
     from ..robot.envelope import Posture, PostureModel, robot_envelope
@@ -139,8 +149,11 @@ def run_online(scene: SceneConfig, robot: RobotConfig, cfg: RunConfig, out_dir: 
     K = rig.camera.K
     f_px, B = float(K[0, 0]), rig.baseline_m
     neck_q = pm.robot.idx_q(robot.joints.neck_pitch)
-    spec = cfg.map.grid_spec()
-    acc = MapAccumulator(spec, cfg.map, image_size=(rig.camera.width_px, rig.camera.height_px))
+    yaw_q = pm.robot.idx_q(robot.joints.neck_yaw)
+    map_cfg = dataclasses.replace(cfg.map, inf_as_free=cfg.map.inf_as_free or
+                                  (cfg.depth == "gt" and cfg.gt_inf_as_free))
+    spec = map_cfg.grid_spec()
+    acc = MapAccumulator(spec, map_cfg, image_size=(rig.camera.width_px, rig.camera.height_px))
     matcher = StereoMatcher(cfg.stereo, f_px, B, rig.top_offset_m) if cfg.depth == "stereo" else None
     h_std = env.standard_waist_height_m
     from ..planning.view import neck_pitch_rad
@@ -172,6 +185,8 @@ def run_online(scene: SceneConfig, robot: RobotConfig, cfg: RunConfig, out_dir: 
                 scan = math.radians(cfg.scan_offsets_deg[k_scan % n_scan]) if (scanning or idle > 0) and n_scan else 0.0
                 lo, hi = pm.lo[neck_q], pm.hi[neck_q]
                 q[neck_q] = float(np.clip(st.neck_pitch_rad + scan, lo, hi))
+                # gaze stays on the walking axis while the waist twists: neck yaw = - waist yaw
+                q[yaw_q] = float(np.clip(-st.torso_yaw_rad, pm.lo[yaw_q], pm.hi[yaw_q]))
                 world_from_rig = make_transform(rot_z(0.0), (st.x_m, st.y_m, 0.0)) @ pm.robot.world_from_rig(q)
                 t0 = time.perf_counter()
                 images, poses, depth_gt = {}, {}, None
@@ -266,6 +281,7 @@ def run_online(scene: SceneConfig, robot: RobotConfig, cfg: RunConfig, out_dir: 
                                        if s.free_height_m is not None), default=None),
         "min_width_clearance_m": min((s.free_width_m - s.robot_width_m for s in executed
                                       if s.free_width_m is not None), default=None),
+        "gates": gate_report(result, env, scene) if scene.gates else [],
         "map_counts": gm.counts(), "elapsed_s": round(elapsed, 2),
         "time_per_view_s": {k: round(v / max(len(cycles), 1), 4) for k, v in timing.items()},
         "cycles": cycles,
