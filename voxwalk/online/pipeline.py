@@ -80,41 +80,16 @@ class RunConfig:
         check(self.max_cycles >= 1, "max_cycles", "at least 1 cycle", self.max_cycles)
 
 
-@dataclass
-class _State:
-    left_x_m: float
-    right_x_m: float
-    y_m: float
-    waist_height_m: float
-    posture_u: float
-    torso_yaw_rad: float
-    arms: str
-    neck_pitch_rad: float
-    next_swing: str
+@dataclass(frozen=True)
+class _Body:
+    """The upper-body posture of the last executed step (what the cameras hang from)."""
 
-    @property
-    def x_m(self) -> float:
-        return 0.5 * (self.left_x_m + self.right_x_m)
-
-    def planner_state(self) -> PlannerState:
-        return PlannerState(x_m=self.x_m, y_m=self.y_m, waist_height_m=self.waist_height_m,
-                            posture_u=self.posture_u, left_x_m=self.left_x_m, right_x_m=self.right_x_m,
-                            next_swing=self.next_swing)
+    torso_yaw_rad: float = 0.0
+    arms: str = "standard"
+    neck_pitch_rad: float = 0.0
 
 
-def _advance(st: _State, s: Step, env) -> _State:
-    """State after executing step ``s``."""
-    left, right = st.left_x_m, st.right_x_m
-    if s.swing_foot == "left":
-        left = s.foot.x_m
-    else:
-        right = s.foot.x_m
-    u = env.u_for_width(s.waist_height_m, s.robot_width_m) if s.robot_width_m is not None else st.posture_u
-    return _State(left, right, st.y_m, s.waist_height_m, u, s.torso_yaw_rad, s.arms, s.neck_pitch_rad,
-                  "right" if s.swing_foot == "left" else "left")
-
-
-def _ends_together(st: _State, steps: list[Step]) -> bool:
+def _ends_together(st: PlannerState, steps: list[Step]) -> bool:
     """Whether the plan's last step is the closing one that brings the feet together."""
     feet = {"left": st.left_x_m, "right": st.right_x_m}
     for s in steps[:-1]:
@@ -131,7 +106,7 @@ def run_online(scene: SceneConfig, robot: RobotConfig, cfg: RunConfig, out_dir: 
 
     from ..mapping.kernels import MapAccumulator
     from ..planning.pipeline import gate_report, movable_profile
-    from ..planning.planner import plan_steps
+    from ..planning.planner import plan_steps, state_after
     from ..planning.plots import fig13_png
     from ..robot.envelope import Posture, PostureModel, robot_envelope
     from ..sim.camera import RenderSettings, render_view
@@ -161,7 +136,8 @@ def run_online(scene: SceneConfig, robot: RobotConfig, cfg: RunConfig, out_dir: 
     q0 = neck_pitch_rad(env.standard_height_m, env.camera_height_at(h_std), env.vfov_rad)[0] \
         if cfg.plan.view_control else 0.0
     x0, y0 = scene.start_xy_m
-    st = _State(x0, x0, y0, h_std, 0.0, 0.0, "standard", q0, "left")
+    st = PlannerState(x_m=x0, y_m=y0, waist_height_m=h_std, left_x_m=x0, right_x_m=x0)
+    body = _Body(neck_pitch_rad=q0)
     executed: list[Step] = []
     cycles: list[dict] = []
     stop: Stop | None = None
@@ -177,16 +153,16 @@ def run_online(scene: SceneConfig, robot: RobotConfig, cfg: RunConfig, out_dir: 
             bar = tqdm(range(cfg.max_cycles), desc="online", unit="view", disable=not progress)
             for cycle in bar:
                 # 1. where the head is: the whole-body posture of the last executed step
-                q, _ = pm.pose(Posture(st.waist_height_m, st.torso_yaw_rad, None, st.arms,
+                q, _ = pm.pose(Posture(st.waist_height_m, body.torso_yaw_rad, None, body.arms,
                                        step_length_m=st.left_x_m - st.right_x_m))
                 n_scan = len(cfg.scan_offsets_deg)
                 scanning = cfg.initial_scan and cycle < n_scan  # views 0..n-1: offsets, then the nominal view
                 k_scan = cycle if scanning else idle - 1
                 scan = math.radians(cfg.scan_offsets_deg[k_scan % n_scan]) if (scanning or idle > 0) and n_scan else 0.0
                 lo, hi = pm.lo[neck_q], pm.hi[neck_q]
-                q[neck_q] = float(np.clip(st.neck_pitch_rad + scan, lo, hi))
+                q[neck_q] = float(np.clip(body.neck_pitch_rad + scan, lo, hi))
                 # gaze stays on the walking axis while the waist twists: neck yaw = - waist yaw
-                q[yaw_q] = float(np.clip(-st.torso_yaw_rad, pm.lo[yaw_q], pm.hi[yaw_q]))
+                q[yaw_q] = float(np.clip(-body.torso_yaw_rad, pm.lo[yaw_q], pm.hi[yaw_q]))
                 world_from_rig = make_transform(rot_z(0.0), (st.x_m, st.y_m, 0.0)) @ pm.robot.world_from_rig(q)
                 t0 = time.perf_counter()
                 images, poses, depth_gt = {}, {}, None
@@ -213,7 +189,7 @@ def run_online(scene: SceneConfig, robot: RobotConfig, cfg: RunConfig, out_dir: 
                 gm = acc.to_gridmap()
                 t3 = time.perf_counter()
                 # 4. plan from here on the map as it is now
-                plan = plan_steps(gm, env, cfg.plan, st.planner_state())
+                plan = plan_steps(gm, env, cfg.plan, st)
                 t4 = time.perf_counter()
                 timing["render_s"] += t1 - t0
                 timing["stereo_s"] += t2 - t1
@@ -230,7 +206,10 @@ def run_online(scene: SceneConfig, robot: RobotConfig, cfg: RunConfig, out_dir: 
                     final, take = False, []
                 for s in take:
                     executed.append(dataclasses.replace(s, index=len(executed)))
-                    st = _advance(st, s, env)
+                if take:
+                    st = state_after(plan, len(take))
+                    last = take[-1]
+                    body = _Body(last.torso_yaw_rad, last.arms, last.neck_pitch_rad)
                 cycles.append({"cycle": cycle, "x_m": round(st.x_m, 4), "neck_pitch_rad": round(float(q[neck_q]), 4),
                                "steps_executed": len(take),
                                "steps_planned": len(steps), "stereo_density_pct": round(density, 2),
