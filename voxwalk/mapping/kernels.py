@@ -82,8 +82,44 @@ def _accumulate_one(s, code):
     return ti.cast(lab, ti.u32) | (o << ti.u32(4)) | (v << ti.u32(_VSHIFT))
 
 
+@ti.func
+def _clip(lo, hi, a, b):
+    """Restrict [lo, hi] to the k with a + b k >= 0."""
+    if b > 0.0:
+        lo = ti.max(lo, -a / b)
+    elif b < 0.0:
+        hi = ti.min(hi, -a / b)
+    elif a < 0.0:
+        lo = hi + 1.0  # never true: empty
+    return lo, hi
+
+
+@ti.func
+def _column_range(p0, s, nz, fw, fh, fx, fy, cx, cy, zmin, zmax):
+    """The k range of column p(k) = p0 + k s that can be in view: every condition of
+    :func:`_view_code` (depth band, 0 <= u + 0.5 < W, 0 <= v + 0.5 < H) is linear in k once
+    multiplied by z > 0. Widened by one voxel on each side; the per-voxel test still decides."""
+    lo = 0.0
+    hi = ti.cast(nz - 1, ti.f32)
+    zlo = ti.max(zmin, 1e-6)
+    lo, hi = _clip(lo, hi, p0[2] - zlo, s[2])
+    lo, hi = _clip(lo, hi, zmax - p0[2], -s[2])
+    lo, hi = _clip(lo, hi, fx * p0[0] + (cx + 0.5) * p0[2], fx * s[0] + (cx + 0.5) * s[2])
+    lo, hi = _clip(lo, hi, (fw - 0.5 - cx) * p0[2] - fx * p0[0], (fw - 0.5 - cx) * s[2] - fx * s[0])
+    lo, hi = _clip(lo, hi, fy * p0[1] + (cy + 0.5) * p0[2], fy * s[1] + (cy + 0.5) * s[2])
+    lo, hi = _clip(lo, hi, (fh - 0.5 - cy) * p0[2] - fy * p0[1], (fh - 0.5 - cy) * s[2] - fy * s[1])
+    k0 = 0
+    k1 = -1
+    if lo <= hi:
+        k0 = ti.max(ti.cast(ti.floor(lo), ti.i32) - 1, 0)
+        k1 = ti.min(ti.cast(ti.ceil(hi), ti.i32) + 1, nz - 1)
+    return k0, k1
+
+
 # Both kernels run one thread per (i, j) column and walk k serially, stepping the camera
-# coordinates incrementally (about 3x faster on a CPU than a 3D struct-for).
+# coordinates incrementally (about 3x faster on a CPU than a 3D struct-for). The accumulation
+# kernel visits only the part of each column that can be in view (:func:`_column_range`), so a
+# narrow depth band or a grid larger than the view costs little.
 
 @ti.kernel
 def _label_view_kernel(out: ti.template(), depth: ti.template(), A: ti.types.matrix(3, 3, ti.f32),
@@ -110,7 +146,8 @@ def _accumulate_kernel(state: ti.template(), depth: ti.template(), A: ti.types.m
     step = ti.Vector([A[0, 2], A[1, 2], A[2, 2]])
     for i, j in ti.ndrange(state.shape[0], state.shape[1]):
         p0 = A @ ti.Vector([ti.cast(i, ti.f32), ti.cast(j, ti.f32), 0.0]) + b
-        for k in range(state.shape[2]):
+        k0, k1 = _column_range(p0, step, state.shape[2], fw, fh, fx, fy, cx, cy, zmin, zmax)
+        for k in range(k0, k1 + 1):
             p = p0 + ti.cast(k, ti.f32) * step
             code = _view_code(depth, p, fw, fh, fx, fy, cx, cy, res, zmin, zmax, inf_free)
             if code != _OOV:
