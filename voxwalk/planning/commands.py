@@ -43,14 +43,17 @@ def plan_cmd(map_path, robot, out, config_file, scene, start_xy_m, goal_x_m, loo
     e = s["envelope"]
     click.echo(f"{s['robot']}: standard {e['standard_width_m']:.3f} x {e['standard_height_m']:.3f} m (w x h), "
                f"narrowest {e['narrowest_width_m']:.3f} m, lowest waist {e['lowest_waist_height_m']:.3f} m")
+    def mm(v):
+        return "-" if v is None else f"{v:.3f}"
+
     click.echo(f"{s['steps']} steps from x = {s['start_x_m']:.2f} to {s['end_x_m']:.2f} m; waist >= "
-               f"{s['min_waist_height_m']} m, width >= {s['min_robot_width_m']} m; clearance >= "
-               f"{s['min_height_clearance_m']} m (height), {s['min_width_clearance_m']} m (width); "
+               f"{mm(s['min_waist_height_m'])} m, width >= {mm(s['min_robot_width_m'])} m; clearance >= "
+               f"{mm(s['min_height_clearance_m'])} m (height), {mm(s['min_width_clearance_m'])} m (width); "
                f"{s['timing']['per_step_ms']:.2f} ms/step")
     for g in s.get("gates", []):
         if g["passed"]:
-            click.echo(f"  {g['name']}: passed, body {g.get('robot_width_m')} x {g.get('robot_height_m')} m in "
-                       f"{g['opening_width_m']} x {g['opening_height_m']} m")
+            click.echo(f"  {g['name']}: passed, body {mm(g.get('robot_width_m'))} x {mm(g.get('robot_height_m'))} m "
+                       f"in the {g['opening_width_m']} x {g['opening_height_m']} m opening")
         else:
             click.echo(f"  {g['name']}: not passed")
     if s["stop"] is not None:

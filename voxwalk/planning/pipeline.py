@@ -15,7 +15,7 @@ from ..formats.plan import Plan
 from ..mapping.grid import GridMap
 from ..robot.envelope import Envelope, robot_envelope
 from ..scene import SceneConfig, gate_summary, load_scene
-from .movable import movable_space
+from .movable import BLOCK_UNOBSERVED, movable_space
 from .planner import PlanConfig, PlannerState, _Tables, plan_steps
 from .plots import fig13_png, step_body_x
 
@@ -40,7 +40,7 @@ def movable_profile(gridmap: GridMap, env: Envelope, cfg: PlanConfig, plan: Plan
     w, _ = ms.width_at_height(h_there + cfg.height_margin_m, y0)
     fh = np.where(np.isfinite(T.h_free), T.h_free, np.nan)
     fw = np.where(np.isfinite(w), w, np.nan)
-    return {"x_m": ms.x_m, "free_height_m": fh, "free_width_m": fw}
+    return {"x_m": ms.x_m, "free_height_m": fh, "free_width_m": fw, "unobserved": T.h_block == BLOCK_UNOBSERVED}
 
 
 def gate_report(plan: Plan, env: Envelope, scene: SceneConfig) -> list[dict]:
@@ -84,13 +84,18 @@ def run_plan(map_path: str | Path, robot: str | Path, out_dir: str | Path, cfg: 
     start = cfg.start_xy_m if cfg.start_xy_m is not None else (sc.start_xy_m if sc is not None else (0.0, 0.0))
     if sc is not None and abs(sc.start_yaw_rad) > 1e-9 and cfg.start_xy_m is None:
         raise VoxwalkError(f"scene {sc.name}: start_yaw_rad = {sc.start_yaw_rad}: the planner walks along +x (yaw 0)")
+    if cfg.movable.backend == "taichi":  # compile (or load) the kernel outside the timing
+        from .kernels import column_scan
+
+        z8, z16 = np.zeros((1, 1, 1), np.uint8), np.zeros((1, 1, 1), np.uint16)
+        column_scan(z8, z16, z16, 0, 1, 0.5, False)
     t0 = time.perf_counter()
     plan = plan_steps(gm, env, cfg, PlannerState(float(start[0]), float(start[1])))
     t_plan = time.perf_counter() - t0
     plan = dataclasses.replace(plan, extra={**plan.extra, "map": str(map_path),
                                             "scene": sc.name if sc is not None else None})
     profile = movable_profile(gm, env, cfg, plan)
-    png = fig13_png(profile, plan, sc, title=f"{env.robot} on {map_path.parent.name or map_path.name}"
+    png = fig13_png(profile, plan, sc, title=f"{env.robot} on {map_path.name}"
                     + (f" (scene {sc.name})" if sc is not None else ""))
     moving = [s for s in plan.steps]
     hmarg = [s.free_height_m - s.robot_height_m for s in moving if s.free_height_m is not None]

@@ -66,6 +66,8 @@ class PlanConfig:
     goal_x_m: float | None = field(None, "stop (normally) once the feet centre reaches this x [m]; null = walk "
                                          "until the map or the space ends")
     view_control: bool = field(True, "neck pitch from eq. (8)-(10); false = level")
+    view_covers_margin: bool = field(True, "H of eq. (8)-(10) = standard height + height_margin_m (the height the "
+                                           "planner must see free), else the standard height as in the paper")
     start_xy_m: tuple[float, float] | None = field(None, "start (feet centre) [m]; null = the scene's start_xy_m "
                                                          "when a scene is given, else (0, 0)")
 
@@ -198,6 +200,7 @@ def plan_steps(gridmap: GridMap, envelope: Envelope, cfg: PlanConfig = PlanConfi
     hm, wm, dm = cfg.height_margin_m, cfg.width_margin_m, cfg.depth_margin_m
     y0 = st.y_m
     half_spread = env.feet_spread_m / 2
+    view_h = env.standard_height_m + (hm if cfg.view_covers_margin else 0.0)
 
     feet = {"left": st.x_m if st.left_x_m is None else st.left_x_m,
             "right": st.x_m if st.right_x_m is None else st.right_x_m}
@@ -350,7 +353,7 @@ def plan_steps(gridmap: GridMap, envelope: Envelope, cfg: PlanConfig = PlanConfi
             break
         wp = env.posture_at(k_next)
         cam = env.camera_height_at(h_next)
-        qn = neck_pitch_rad(env.standard_height_m, cam, env.vfov_rad)[0] if cfg.view_control else 0.0
+        qn = neck_pitch_rad(view_h, cam, env.vfov_rad)[0] if cfg.view_control else 0.0
         hf = T.h_free[sw]
         us.append(k_next)
         steps.append(Step(
@@ -375,7 +378,7 @@ def plan_steps(gridmap: GridMap, envelope: Envelope, cfg: PlanConfig = PlanConfi
         rear = "left" if feet["left"] < feet["right"] else "right"
         front_x = max(feet.values())
         wp = env.posture_at(k)
-        qn = (neck_pitch_rad(env.standard_height_m, env.camera_height_at(h), env.vfov_rad)[0]
+        qn = (neck_pitch_rad(view_h, env.camera_height_at(h), env.vfov_rad)[0]
               if cfg.view_control else 0.0)
         last = steps[-1] if steps else Step(0, rear, Pose2D(0, 0), 1, 0, h)
         us.append(k)

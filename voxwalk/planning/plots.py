@@ -48,19 +48,25 @@ def fig13_png(profile: dict, plan: Plan, scene: SceneConfig | None = None, title
                 hi = g.width_m if label.startswith("width") else g.height_m
                 ax.add_patch(Rectangle((x0, lo), g.thickness_m, hi - lo, color="tab:blue", alpha=0.5,
                                        label="obstacle (true)" if g is scene.gates[0] else None))
-                ax.text(g.distance_m, hi * 1.01, g.name, ha="center", va="bottom", fontsize=7, color="tab:blue")
+                ax.text(g.distance_m, hi, g.name, ha="center", va="bottom", fontsize=7, color="tab:blue")
         ax.plot(x, free, color="tab:red", lw=1.2, label="movable space (map)")
         ax.plot(bx, robot, "o", color="tab:green", ms=3, label="robot (per step)")
         ax.set_ylabel(label)
         ax.grid(alpha=0.3)
         finite = np.concatenate([free[np.isfinite(free)], robot[np.isfinite(robot)]])
         top = float(finite.max()) if len(finite) else 2.0
-        ax.set_ylim(0, top * 1.12)
+        if scene is not None and scene.gates:
+            top = max(top, max(g.width_m if label.startswith("width") else g.height_m for g in scene.gates))
+        ax.set_ylim(0, top * 1.15)
+        unobs = np.asarray(profile.get("unobserved", np.zeros(len(x), bool)), bool)
+        if unobs.any():
+            ax.fill_between(x, 0, top * 1.15, where=unobs, color="0.85", step="mid", zorder=0,
+                            label="not observed enough" if label.startswith("width") else None)
     if plan.stop is not None:
         for ax in axes:
             ax.axvline(plan.stop.x_m, color="k", ls="--", lw=0.8)
         axes[1].text(plan.stop.x_m, 0.05, " stop", fontsize=8, va="bottom")
-    axes[0].legend(loc="lower left", fontsize=7, ncol=3)
+    axes[0].legend(loc="lower left", fontsize=7, ncol=4)
     axes[1].set_xlabel("x along the walking axis [m]")
     fig.suptitle(title or f"plan for {plan.robot}: movable space and robot size per step", fontsize=10)
     fig.tight_layout()
