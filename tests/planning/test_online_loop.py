@@ -6,7 +6,6 @@ geometry, not against the map."""
 import time
 
 import numpy as np
-import pytest
 
 from voxwalk.geometry import camera_pose, intrinsics
 from voxwalk.mapping.grid import GridMap, GridSpec

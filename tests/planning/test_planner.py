@@ -12,7 +12,7 @@ from voxwalk.planning.movable import BLOCK_OCCUPIED, BLOCK_UNOBSERVED, MovableCo
 from voxwalk.planning.planner import PlanConfig, PlannerState, plan_steps
 from voxwalk.planning.synthetic import scene_map
 from voxwalk.planning.view import neck_pitch_rad
-from voxwalk.robot.envelope import NumericEnvelope, NumericWidthPosture, robot_envelope
+from voxwalk.robot.envelope import robot_envelope
 from voxwalk.scene import gate_summary, load_scene
 
 RES = 0.02

@@ -8,7 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..config import to_dict, write_config
+from ..config import write_config
 from ..errors import VoxwalkError
 from ..formats.atomic import atomic_write_bytes, atomic_write_json
 from ..formats.plan import Plan

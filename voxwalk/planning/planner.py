@@ -37,12 +37,12 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from ..config import check, field, to_dict
+from ..config import check, field
 from ..errors import VoxwalkError
 from ..formats.plan import Plan, Pose2D, Step, Stop
 from ..mapping.grid import GridMap
 from ..robot.envelope import Envelope, EnvelopeConfig
-from .movable import BLOCK_NAMES, BLOCK_OCCUPIED, BLOCK_UNOBSERVED, MovableConfig, MovableSpace, movable_space
+from .movable import BLOCK_NAMES, BLOCK_UNOBSERVED, MovableConfig, MovableSpace, movable_space
 from .view import neck_pitch_rad
 
 
