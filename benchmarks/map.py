@@ -43,13 +43,24 @@ def load_frame():
     return render_depth(K, 616, 472, T, scene_boxes(load_scene("gates"))), K, T, "gates scene, NumPy ray cast"
 
 
+CPU_TIMES: dict[int, np.ndarray] = {}
+
+
 def timed(fn, n):
-    ts = []
+    """Wall times [s] of n calls; the process CPU times go to CPU_TIMES[id(result)]."""
+    ts, cs = [], []
     for _ in range(n):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         fn()
         ts.append(time.perf_counter() - t0)
-    return np.asarray(ts)
+        cs.append(time.process_time() - c0)
+    out = np.asarray(ts)
+    CPU_TIMES[id(out)] = np.asarray(cs)
+    return out
+
+
+def cpu_ms(t: np.ndarray) -> float:
+    return 1e3 * float(np.median(CPU_TIMES[id(t)]))
 
 
 def main():
@@ -93,6 +104,19 @@ def main():
 
     kern = timed(kernel_only, args.repeats)
 
+    # the walking map of configs/map/gates.yaml (7 m deep, accumulated 2-4 m in front only)
+    wcfg = resolve(MapConfig, ROOT / "configs" / "map" / "gates.yaml", {"render": False})
+    wspec = wcfg.grid_spec()
+    wacc = MapAccumulator(wspec, wcfg, image_size=(w, h))
+    wacc.integrate(depth, K, T)
+    wacc.sync()
+
+    def wupdate():
+        wacc.integrate(depth, K, T)
+        wacc.sync()
+
+    walk = timed(wupdate, args.repeats)
+
     ref = ReferenceAccumulator(spec, cfg.band_m)
     ref.integrate(depth, K, T)
     ref_t = timed(lambda: ref.integrate(depth, K, T), 2)
@@ -121,12 +145,12 @@ def main():
 
     v_ms = 1e3 * np.median(vox)
     rows = [
-        ("voxwalk integrate (checks+upload+kernel)", v_ms, 1e3 * vox.min(), 1e3 * np.percentile(vox, 90)),
-        ("voxwalk Taichi kernel only", 1e3 * np.median(kern), 1e3 * kern.min(), 1e3 * np.percentile(kern, 90)),
-        ("NumPy reference (same rules)", 1e3 * np.median(ref_t), 1e3 * ref_t.min(), 1e3 * ref_t.max()),
-        ("OctoMap insertPointCloud, full rays", 1e3 * np.median(octo), 1e3 * octo.min(), 1e3 * octo.max()),
-        ("OctoMap insertPointCloud, grid BBX limit", 1e3 * np.median(octo_bbx), 1e3 * octo_bbx.min(),
-         1e3 * octo_bbx.max()),
+        ("voxwalk integrate (checks+upload+kernel)", vox),
+        ("voxwalk Taichi kernel only", kern),
+        ("NumPy reference (same rules)", ref_t),
+        ("OctoMap insertPointCloud, full rays", octo),
+        ("OctoMap insertPointCloud, grid BBX limit", octo_bbx),
+        (f"walking map gates.yaml {'x'.join(map(str, wspec.shape))}, band 2-4 m", walk),
     ]
     print(f"frame: {source}, {w}x{h} px, {len(pts):,} points; grid {'x'.join(map(str, spec.shape))} = "
           f"{spec.num_voxels:,} voxels at {spec.resolution_m} m; Taichi {ti.__version__} on "
@@ -136,9 +160,13 @@ def main():
     load = os.getloadavg()[0]
     print(f"machine: {os.cpu_count()} cores, 1-min load average {load:.2f} at the end (other processes slow "
           f"every row alike; the min column is the least disturbed run)")
-    print(f"{'what':<44}{'median ms':>12}{'min ms':>9}{'p90/max ms':>12}{'x voxwalk':>11}")
-    for name, med, mn, p90 in rows:
-        print(f"{name:<44}{med:>12.1f}{mn:>9.1f}{p90:>12.1f}{med / v_ms:>11.1f}")
+    ncpu = os.cpu_count() or 1
+    print(f"{'what':<50}{'median ms':>10}{'min ms':>9}{'max ms':>9}{'CPU ms':>9}{'x voxwalk':>10}")
+    for name, t in rows:
+        med = 1e3 * float(np.median(t))
+        print(f"{name:<50}{med:>10.1f}{1e3 * t.min():>9.1f}{1e3 * t.max():>9.1f}{cpu_ms(t):>9.1f}{med / v_ms:>10.1f}")
+    print(f"(CPU ms: process CPU time per call, all threads; divided by the {ncpu} cores it is what a "
+          f"quiet machine would take: voxwalk update {cpu_ms(vox) / ncpu:.1f} ms, OctoMap is single-threaded)")
     print(f"first update (compile + run): {first_ms:.0f} ms; paper (Pentium4 3.06 GHz x2): 1300 ms")
     print(f"memory: voxwalk {MapAccumulator.bytes_per_voxel} B/voxel = {spec.num_voxels * 4 / 2**20:.1f} MiB "
           f"(paper: 4 B, ~10 MB); OctoMap {octo_bytes / 2**20:.1f} MiB for {octo_leaves:,} leaves "
@@ -147,11 +175,16 @@ def main():
     speedup_bbx = float(np.median(octo_bbx) / np.median(vox))
     print(f"goals: < 20 ms per update: {'met' if v_ms < 20 else 'NOT met'} ({v_ms:.1f} ms); "
           f">= 20x faster than OctoMap: {'met' if speedup >= 20 else 'NOT met'} ({speedup:.1f}x full rays, "
-          f"{speedup_bbx:.1f}x BBX-limited)")
+          f"{speedup_bbx:.1f}x BBX-limited; in CPU time {cpu_ms(octo) / cpu_ms(vox):.0f}x and "
+          f"{cpu_ms(octo_bbx) / cpu_ms(vox):.0f}x)")
     print(json.dumps({
         "benchmark": "map", "frame": source, "image_px": [w, h], "points": int(len(pts)),
         "grid_shape": list(spec.shape), "voxels": spec.num_voxels, "resolution_m": spec.resolution_m,
-        "update_ms_median": v_ms, "update_ms_min": 1e3 * float(vox.min()),
+        "update_ms_median": v_ms, "update_ms_min": 1e3 * float(vox.min()), "update_cpu_ms": cpu_ms(vox),
+        "update_cpu_ms_per_core": cpu_ms(vox) / ncpu, "walking_map_shape": list(wspec.shape),
+        "walking_map_update_ms_median": 1e3 * float(np.median(walk)), "walking_map_cpu_ms": cpu_ms(walk),
+        "octomap_cpu_ms": cpu_ms(octo), "octomap_bbx_cpu_ms": cpu_ms(octo_bbx),
+        "ratio_vs_octomap_cpu": cpu_ms(octo) / cpu_ms(vox), "ratio_vs_octomap_bbx_cpu": cpu_ms(octo_bbx) / cpu_ms(vox),
         "update_ms_p90": 1e3 * float(np.percentile(vox, 90)), "load_average_1min": load,
         "kernel_ms_median": 1e3 * float(np.median(kern)), "first_update_ms": first_ms,
         "numpy_reference_ms": 1e3 * float(np.median(ref_t)),
