@@ -58,7 +58,8 @@ class SadMatcher:
         self._P, self._XS, self._U0, self._UB, self._V, self._KB = P, XS, U0, UB, V, KB
         f = ti.field
         self.Lp = f(ti.i32, shape=(H + 2 * P, XS))
-        self.Rr = f(ti.i32, shape=(H + 2 * P, UB * V + V))
+        self.Lraw = f(ti.u8, shape=(H, W))
+        self.Rraw = f(ti.u8, shape=(H, W))
         self.Rs = ti.Vector.field(V, ti.i32, shape=(V, H + 2 * P, UB))
         self.cs = ti.Vector.field(V, ti.i32, shape=(NB, XS, KB))
         self.Srow = ti.Vector.field(V, ti.i32, shape=(NB, KB))
@@ -71,25 +72,28 @@ class SadMatcher:
         ki = np.arange(KB * V, dtype=np.int64).reshape(KB, V)
         ki[ki >= nd] = _BIG
         self.kidx.from_numpy(ki.astype(np.int32))
-        # column map of the reversed, edge-clamped right image (u -> right column)
         kmax = np.minimum(nd - 1, np.arange(W) - dmin)
         self._kmax = np.broadcast_to(np.where(kmax >= 0, kmax, -1), (H, W)).astype(np.int32)
         self.kmax.from_numpy(self._kmax)
-        u = np.arange(UB * V + V)
-        self._rcols = np.clip(U0 - dmin - u, 0, W - 1)
         self._build(ti, H, W, w, dmin, nd, NB, P, XS, U0, V, KB, bits)
 
     def _build(self, ti, H, W, w, dmin, nd, NB, P, XS, U0, V, KB, bits):
-        Lp, Rr, Rs, cs, Srow, kidx = self.Lp, self.Rr, self.Rs, self.cs, self.Srow, self.kidx
+        Lp, Rs, cs, Srow, kidx = self.Lp, self.Rs, self.cs, self.Srow, self.kidx
         k_out, s0, sm1, sp1 = self.k_out, self.s0, self.sm1, self.sp1
         mask = (1 << bits) - 1
 
+        Lraw, Rraw = self.Lraw, self.Rraw
+
         @ti.kernel
         def build_shift():
+            # padded left image and the 8 shifted copies of the reversed right image, edge-clamped
+            for yp, xi in Lp:
+                Lp[yp, xi] = ti.cast(Lraw[ti.min(ti.max(yp - P, 0), H - 1), ti.min(ti.max(xi - w - 1, 0), W - 1)], ti.i32)
             for s, yp, blk in Rs:
                 v = ti.Vector.zero(ti.i32, V)
+                yy = ti.min(ti.max(yp - P, 0), H - 1)
                 for j in ti.static(range(V)):
-                    v[j] = Rr[yp, blk * V + s + j]
+                    v[j] = ti.cast(Rraw[yy, ti.min(ti.max(U0 - dmin - (blk * V + s + j), 0), W - 1)], ti.i32)
                 Rs[s, yp, blk] = v
 
         @ti.func
@@ -113,7 +117,7 @@ class SadMatcher:
         # not always demote inside this loop nest (measured 20x slower); plain stores instead.
         @ti.kernel
         def sad():
-            ti.loop_config(block_dim=1)
+            ti.loop_config(parallelize=NB, block_dim=1)
             for b in range(NB):
                 y0 = b * H // NB
                 y1 = (b + 1) * H // NB
@@ -192,11 +196,8 @@ class SadMatcher:
         if left.shape != self.shape:
             raise VoxwalkError(f"left image: expected {self.shape[1]}x{self.shape[0]} (this matcher's size), "
                                f"got {left.shape[1]}x{left.shape[0]}")
-        w, P = self.params["w"], self._P
-        lp = np.pad(left, ((P, P), (w + 1, w)), mode="edge").astype(np.int32)
-        rr = np.pad(right, ((P, P), (0, 0)), mode="edge")[:, self._rcols].astype(np.int32)
-        self.Lp.from_numpy(lp)
-        self.Rr.from_numpy(rr)
+        self.Lraw.from_numpy(np.ascontiguousarray(left))
+        self.Rraw.from_numpy(np.ascontiguousarray(right))
 
     def compute(self, left: np.ndarray, right: np.ndarray) -> dict[str, np.ndarray]:
         """k (-1 = border), s0, s_m1, s_p1 (int32 (H, W)), as :func:`reference.match_costs` (plus kmax)."""
