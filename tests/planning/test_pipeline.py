@@ -93,3 +93,18 @@ def test_bad_inputs(gates_map, tmp_path):
     code, text = run(["plan", str(gates_map), "--out", str(out), "--config", str(cfgf)])
     assert code == 2 and "lookahead_m" in text
     assert not out.exists()  # nothing half-written
+
+
+def test_cli_numeric_envelope_hrp2(tmp_path):
+    spec = GridSpec.from_bounds((0.0, -1.0, 0.0), (11.0, 1.0, 2.1), 0.02)
+    m = tmp_path / "map.npz"
+    scene_map(load_scene("gates_hrp2"), spec).save(m)
+    out = tmp_path / "hrp2"
+    code, text = run(["plan", str(m), "--robot", "hrp2_envelope", "--out", str(out), "--scene", "gates_hrp2"])
+    assert code == 0, text
+    s = json.loads((out / "summary.json").read_text())
+    assert s["envelope"]["standard_width_m"] == 0.75 and s["envelope"]["standard_height_m"] == 1.5
+    g = {r["name"]: r for r in s["gates"]}
+    assert g["gate1"]["ducked"] and g["gate2"]["narrowed"] and not g["gate3"]["passed"]
+    code, text = run(["plan", str(m), "--robot", "no_such_robot", "--out", str(out / "x")])
+    assert code == 2 and "unknown robot" in text and not (out / "x").exists()
