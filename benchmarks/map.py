@@ -10,7 +10,7 @@ when present, otherwise the same view ray-cast in NumPy). Timed after warm-up:
   finite pixel back-projected to the world), with full rays, and limited to the grid's bounding
   box (``useBBXLimit``).
 
-Usage: ``.venv/bin/python benchmarks/map.py [--repeats 30] [--octomap-repeats 3]``.
+Usage: ``.venv/bin/python benchmarks/map.py [--repeats 30] [--octomap-repeats 2]``.
 The last line printed is one JSON object.
 """
 
@@ -66,7 +66,7 @@ def cpu_ms(t: np.ndarray) -> float:
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeats", type=int, default=30)
-    ap.add_argument("--octomap-repeats", type=int, default=3)
+    ap.add_argument("--octomap-repeats", type=int, default=2)
     args = ap.parse_args()
 
     from voxwalk.backend import ensure_taichi

@@ -63,6 +63,12 @@ def test_label_view_matches_reference_seeded():
         total_mismatch += np.count_nonzero(mism)
         assert len(np.unique(ref)) == 5  # every label occurs
     assert total_mismatch < 1e-4 * 4 * spec.num_voxels
+    # inf as a free ray, and a depth band, on the last view
+    acc2 = MapAccumulator(spec, _cfg(spec, inf_as_free=True, band_min_m=1.5, band_max_m=3.0))
+    ref2 = R.view_labels(spec, d, K, T, band_m=(1.5, 3.0), inf_as_free=True)
+    got2 = acc2.label_view(d, K, T)
+    assert np.count_nonzero(got2 != ref2) < 1e-4 * spec.num_voxels
+    assert not np.any(ref2 == Label.UNKNOWN) and np.any(ref2 == Label.OUT_OF_VIEW)
 
 
 def test_accumulate_one_rule_table():
