@@ -174,3 +174,14 @@ def test_render_and_open3d_reads_ply_in_metres(dataset, tmp_path):
     r = CliRunner().invoke(cli, ["map", "--render", str(tmp_path / "m" / "map.npz"), "--out", str(tmp_path / "r2")])
     assert r.exit_code == 0, r.output
     assert (tmp_path / "r2" / "render_occupied_iso.png").is_file()
+
+
+def test_frame_selection_and_accumulator_reuse(dataset):
+    from voxwalk.mapping.pipeline import accumulate_dataset
+
+    gm2, t2 = accumulate_dataset(dataset, _cfg(frame_step=2), progress=False)
+    gm1, t1 = accumulate_dataset(dataset, _cfg(max_frames=1), progress=False)
+    assert t2["frames"] == 2 and t1["frames"] == 1
+    # two frames observe at least what the first alone does, and count it at least as often
+    assert np.all(gm2.cnt_occupied + gm2.cnt_vacant >= gm1.cnt_occupied + gm1.cnt_vacant)
+    assert np.count_nonzero(gm2.labels == Label.OBSERVED) > np.count_nonzero(gm1.labels == Label.OBSERVED)
