@@ -12,14 +12,24 @@ def smooth_texture(rng, H, W, blur=1.5):
     return t
 
 
-def warp_pair(rng, H, W, disp_fn, blur=1.5):
-    """(left, right, true disparity): right(x - d(x, y), y) = left(x, y), built by sampling one texture."""
+def warp_triple(rng, H, W, disp_fn, ratio=0.5, blur=1.5):
+    """(left, right, top, true disparity) sampled from one texture, fronto-parallel pieces:
+
+    right(x - d, y) = left(x, y) and top(x, y + d * ratio) = left(x, y) (the top camera is above).
+    """
     import cv2
 
-    big = smooth_texture(rng, H, W + 64, blur)
+    big = smooth_texture(rng, H + 64, W + 64, blur)
     ys, xs = np.mgrid[0:H, 0:W].astype(np.float32)
     d = disp_fn(xs, ys).astype(np.float32)
-    # left(x) = T(x + 32), right(x') = T(x' + d(x'..) + 32): for fronto-parallel pieces use d at x'
-    left = cv2.remap(big, xs + 32, ys, cv2.INTER_LINEAR)
-    right = cv2.remap(big, xs + 32 + d, ys, cv2.INTER_LINEAR)
-    return np.rint(left).astype(np.uint8), np.rint(right).astype(np.uint8), d
+    left = cv2.remap(big, xs + 32, ys + 32, cv2.INTER_LINEAR)
+    right = cv2.remap(big, xs + 32 + d, ys + 32, cv2.INTER_LINEAR)
+    top = cv2.remap(big, xs + 32, ys + 32 - d * ratio, cv2.INTER_LINEAR)
+    u8 = lambda a: np.rint(a).astype(np.uint8)  # noqa: E731
+    return u8(left), u8(right), u8(top), d
+
+
+def warp_pair(rng, H, W, disp_fn, blur=1.5):
+    """(left, right, true disparity): right(x - d(x, y), y) = left(x, y), built by sampling one texture."""
+    left, right, _, d = warp_triple(rng, H, W, disp_fn, 0.5, blur)
+    return left, right, d

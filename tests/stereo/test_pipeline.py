@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from click.testing import CliRunner
 
-from .synth import warp_pair
+from .synth import warp_pair, warp_triple
 from voxwalk.cli import cli
 from voxwalk.errors import VoxwalkError
 from voxwalk.formats import middlebury as mb
@@ -34,9 +34,9 @@ def make_dataset(root, rng, frames=2, H=48, W=96):
     rig = {"cameras": {"left": cam(0, 0), "right": cam(B_M, 0), "top": cam(0, -0.07)}}
     with DatasetWriter(root, rig) as wr:
         for _ in range(frames):
-            left, right, d = warp_pair(rng, H, W, _disp)
+            left, right, top, d = warp_triple(rng, H, W, _disp, ratio=0.07 / B_M)
             depth = (F_PX * B_M / d).astype(np.float32)
-            wr.add_frame({"left": left, "right": right, "top": left}, depth, np.eye(4),
+            wr.add_frame({"left": left, "right": right, "top": top}, depth, np.eye(4),
                          {"left": np.eye(4), "right": np.eye(4), "top": np.eye(4)})
         wr.commit()
     return root
@@ -80,6 +80,19 @@ def test_dataset_outputs_and_resume(tmp_path, rng):
     assert (out / "disparity" / "000000.pfm").stat().st_mtime_ns != mtime
     with pytest.raises(VoxwalkError, match="another stereo config"):
         run_stereo(ds, out, StereoConfig(window_half_px=4, min_disparity_px=4, num_disparities=14), progress=False)
+
+
+def test_dataset_trinocular(tmp_path, rng):
+    ds = make_dataset(tmp_path / "ds", rng, frames=1)
+    s = run_stereo(ds, tmp_path / "out", StereoConfig(window_half_px=3, min_disparity_px=4, num_disparities=14,
+                                                      spike_area_px=20, trinocular=True), gt=True, progress=False)
+    meta = json.loads((tmp_path / "out" / "stereo.json").read_text())
+    assert meta["trinocular"] and abs(meta["top_offset_m"] - 0.07) < 1e-9
+    disp = read_pfm(tmp_path / "out" / "disparity" / "000000.pfm")
+    inner = np.isfinite(disp[:, 20:50])
+    assert inner.mean() > 0.7
+    np.testing.assert_allclose(disp[:, 20:50][inner], 8.0, atol=0.3)
+    assert s["frames"][0]["metrics"]["bad_0.5_pct"] < 15.0
 
 
 def _scene(root, rng, H=40, W=90):

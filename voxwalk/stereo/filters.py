@@ -57,7 +57,7 @@ def spike_fast(disp: np.ndarray, valid: np.ndarray, area_px: int, thd_px: float)
     return valid & (q != -1 - SPIKE_SCALE)
 
 
-def filter_reference(costs: dict, dmin: int, cfg: StereoConfig, texture: np.ndarray | None, pairs: int = 1) -> tuple:
+def filter_reference(costs: dict, dmin: int, cfg: StereoConfig, texture: np.ndarray | None, pairs: float = 1) -> tuple:
     """NumPy reference of :class:`PostFilter` + the spike filter: (disparity float32, code int32)."""
     k, s0, sm1, sp1, kmax = costs["k"], costs["s0"], costs["s_m1"], costs["s_p1"], costs["kmax"]
     w = cfg.window_half_px
@@ -173,8 +173,11 @@ class PostFilter:
         self._post = post
 
     def run(self, k, s0, sm1, sp1, kmax, texture: np.ndarray | None, dmin: int, nd: int, cfg: StereoConfig,
-            pairs: int = 1):
-        """Filter from Taichi fields (k, s0, sm1, sp1, kmax); returns (disparity float32, code int32) before spike."""
+            pairs: float = 1):
+        """Filter from Taichi fields (k, s0, sm1, sp1, kmax): (disparity float32, code int32), before spike.
+
+        ``pairs`` multiplies the minimum-SAD threshold (number of windows x cost scale).
+        """
         w = cfg.window_half_px
         use_tex = cfg.texture and texture is not None
         if use_tex:
@@ -184,7 +187,7 @@ class PostFilter:
                    float(cfg.sharp_thd), int(use_tex), float(cfg.texture_thd), int(cfg.subpixel))
         return self.disp.to_numpy(), self.code.to_numpy()
 
-    def run_arrays(self, costs: dict, texture, dmin: int, nd: int, cfg: StereoConfig, pairs: int = 1):
+    def run_arrays(self, costs: dict, texture, dmin: int, nd: int, cfg: StereoConfig, pairs: float = 1):
         """Same as :meth:`run` from NumPy arrays (used by the trinocular matcher and the tests)."""
         for f, key in ((self.k, "k"), (self.s0, "s0"), (self.sm1, "s_m1"), (self.sp1, "s_p1"), (self.kmax, "kmax")):
             f.from_numpy(np.ascontiguousarray(costs[key], dtype=np.int32))

@@ -115,12 +115,12 @@ class StereoMatcher:
                 raise VoxwalkError("trinocular: no top image given (the input has no top camera)")
             if self.top_offset_m is None or not self.baseline_m:
                 raise VoxwalkError("trinocular: the top camera offset and the baseline are needed")
-            from .trinocular import trinocular_costs
+            from .trinocular import SCALE, trinocular_costs
 
             costs = trinocular_costs(left, right, top, cfg.window_half_px, self.dmin, self.nd,
                                      self.top_offset_m / self.baseline_m)
             timing["sad_s"] = time.perf_counter() - t0
-            disp, code = self._post.run_arrays(costs, texture, self.dmin, self.nd, cfg, pairs=2)
+            disp, code = self._post.run_arrays(costs, texture, self.dmin, self.nd, cfg, pairs=2 * SCALE)
         else:
             s = self._sad
             s.run(left, right)

@@ -1,22 +1,33 @@
 """Trinocular matching: the top camera (above the left one) adds a vertical pair.
 
-For the depth hypothesis of horizontal disparity d the top image shows the point d * Bv / B
-rows lower (rounded to the nearest row), so the two pairs' SAD are summed per hypothesis:
-``S(x, y, d) = S_h(x, y, d) + S_v(x, y, round(d Bv / B))``. Edges parallel to the horizontal
-epipolar lines, invisible to the horizontal pair, then give a clear minimum through the
-vertical pair. The costs are exact integer box sums (OpenCV's box filter on float32 holds them
-exactly, they stay below 2^24) computed one hypothesis at a time with a running
-winner-take-all, so memory stays at a few images; the filters are shared with the binocular
-matcher (the minimum-SAD threshold counts two windows).
+For the depth hypothesis of horizontal disparity d the top image shows the point
+``d_v = d * Bv / B`` rows *lower*; ``d_v`` is generally fractional, so the top image is
+interpolated linearly between rows (weights quantised to 1/16, which keeps every cost an exact
+integer). The two pairs' SAD are summed per hypothesis::
+
+    S(x, y, d) = 16 * S_h(x, y, d) + S_v16(x, y, d_v)      (S_v16: SAD against 16 x the interpolated top)
+
+so edges parallel to the horizontal epipolar lines, invisible to the horizontal pair, still give
+a sharp minimum through the vertical pair. Costs are computed one hypothesis at a time with a
+running winner-take-all (memory: a few images); the filters are shared with the binocular
+matcher, the minimum-SAD threshold scaled to two windows and the factor 16 (:data:`SCALE`).
 """
 
 import numpy as np
 
 from . import reference as ref
 
+SCALE = 16
+
+
+def vertical_shift(dmin: int, nd: int, ratio: float) -> tuple[np.ndarray, np.ndarray]:
+    """(whole rows, sixteenths) of the top camera's vertical disparity for each hypothesis."""
+    dv16 = np.rint((dmin + np.arange(nd)) * float(ratio) * SCALE).astype(np.int64)
+    return dv16 // SCALE, dv16 % SCALE
+
 
 def vertical_rows(dmin: int, nd: int, ratio: float) -> np.ndarray:
-    """Vertical disparity [rows] of the top camera for each horizontal disparity hypothesis."""
+    """Vertical disparity [rows, rounded] of the top camera for each horizontal disparity hypothesis."""
     return np.rint((dmin + np.arange(nd)) * float(ratio)).astype(np.int64)
 
 
@@ -24,7 +35,7 @@ def _box(img: np.ndarray, w: int) -> np.ndarray:
     import cv2
 
     n = 2 * w + 1
-    s = cv2.boxFilter(img.astype(np.float32), cv2.CV_32F, (n, n), normalize=False, anchor=(w, w),
+    s = cv2.boxFilter(img.astype(np.float64), cv2.CV_64F, (n, n), normalize=False, anchor=(w, w),
                       borderType=cv2.BORDER_CONSTANT)
     return s[w:-w, w:-w]
 
@@ -34,7 +45,6 @@ def streaming_wta(cost, nd: int, shape: tuple[int, int]) -> dict:
 
     Same output and tie rule as :func:`reference.wta`, without holding the volume.
     """
-    H, W = shape
     best_s = np.full(shape, ref.BIG, dtype=np.int64)
     best_k = np.full(shape, -1, dtype=np.int64)
     sm1 = np.full(shape, -1, dtype=np.int64)
@@ -57,36 +67,53 @@ def streaming_wta(cost, nd: int, shape: tuple[int, int]) -> dict:
     return {"k": best_k, "s0": s0, "s_m1": sm1, "s_p1": sp1, "kmax": kmax}
 
 
+def _padded(left, right, top, w, dmax, dv_max):
+    lp = np.pad(left, w, mode="edge").astype(np.int64)
+    rp = np.pad(right, ((w, w), (w + dmax, w)), mode="edge").astype(np.int64)
+    tp = np.pad(top, ((w, w + dv_max + 1), (w, w)), mode="edge").astype(np.int64)
+    return lp, rp, tp
+
+
 def trinocular_costs(left, right, top, w: int, dmin: int, nd: int, ratio: float) -> dict:
-    """k, s0, s_m1, s_p1, kmax of the summed horizontal + vertical SAD (see the module doc).
+    """k, s0, s_m1, s_p1, kmax of the summed costs (see the module doc; costs in 1/16 grey levels).
 
     ``ratio`` = Bv / B (top offset over the horizontal baseline). A hypothesis is valid where the
-    right pixel is inside the image (d <= x) and the top pixel too (y + d_v <= H - 1).
+    right pixel is inside the image (d <= x) and the top one too (y + d_v <= H - 1).
     """
     ref.check_pair(left, right)
     ref.check_pair(left, top, ("left", "top"))
     H, W = left.shape
-    dv = vertical_rows(dmin, nd, ratio)
+    rows, frac = vertical_shift(dmin, nd, ratio)
     dmax = dmin + nd - 1
-    lp = np.pad(left, w, mode="edge").astype(np.int16)
-    rp = np.pad(right, ((w, w), (w + dmax, w)), mode="edge").astype(np.int16)
-    tp = np.pad(top, ((w, w + int(dv.max(initial=0))), (w, w)), mode="edge").astype(np.int16)
+    lp, rp, tp = _padded(left, right, top, w, dmax, int(rows.max(initial=0)))
     xs = np.arange(W)[None, :]
     ys = np.arange(H)[:, None]
 
     def cost(k: int) -> np.ndarray:
         d = dmin + k
-        sh = _box(np.abs(lp - rp[:, dmax - d: dmax - d + W + 2 * w]), w)
-        sv = _box(np.abs(lp - tp[dv[k]: dv[k] + H + 2 * w, :]), w)
-        s = np.rint(sh + sv).astype(np.int64)
-        return np.where((xs >= d) & (ys + dv[k] <= H - 1), s, ref.BIG)
+        r0, a = int(rows[k]), int(frac[k])
+        t16 = (SCALE - a) * tp[r0: r0 + H + 2 * w, :] + a * tp[r0 + 1: r0 + 1 + H + 2 * w, :]
+        ad = SCALE * np.abs(lp - rp[:, dmax - d: dmax - d + W + 2 * w]) + np.abs(SCALE * lp - t16)
+        s = np.rint(_box(ad, w)).astype(np.int64)
+        ok = (xs >= d) & (ys * SCALE + rows[k] * SCALE + frac[k] <= (H - 1) * SCALE)
+        return np.where(ok, s, ref.BIG)
 
     return streaming_wta(cost, nd, (H, W))
 
 
 def trinocular_reference(left, right, top, w: int, dmin: int, nd: int, ratio: float) -> dict:
-    """Plain reference: full int64 volumes of both pairs, summed, then :func:`reference.wta`."""
-    vol = ref.sad_volume(left, right, w, dmin, nd)
-    vv = ref.sad_volume_vertical(left, top, w, vertical_rows(dmin, nd, ratio))
-    bad = (vol >= ref.BIG) | (vv >= ref.BIG)
-    return ref.wta(np.where(bad, ref.BIG, vol + vv), dmin)
+    """Plain reference: the full int64 cost volume with exact cumulative-sum box sums, then :func:`reference.wta`."""
+    H, W = left.shape
+    rows, frac = vertical_shift(dmin, nd, ratio)
+    dmax = dmin + nd - 1
+    lp, rp, tp = _padded(left, right, top, w, dmax, int(rows.max(initial=0)))
+    vol = np.empty((nd, H, W), dtype=np.int64)
+    for k in range(nd):
+        d = dmin + k
+        r0, a = int(rows[k]), int(frac[k])
+        t16 = (SCALE - a) * tp[r0: r0 + H + 2 * w, :] + a * tp[r0 + 1: r0 + 1 + H + 2 * w, :]
+        ad = SCALE * np.abs(lp - rp[:, dmax - d: dmax - d + W + 2 * w]) + np.abs(SCALE * lp - t16)
+        vol[k] = ref.box_sum(ad, w)
+        vol[k][:, np.arange(W) < d] = ref.BIG
+        vol[k][np.arange(H) * SCALE + rows[k] * SCALE + frac[k] > (H - 1) * SCALE, :] = ref.BIG
+    return ref.wta(vol, dmin)

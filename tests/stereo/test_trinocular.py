@@ -1,0 +1,56 @@
+"""Trinocular matching: streaming costs = plain reference, and horizontal stripes need the top camera."""
+
+import numpy as np
+
+from voxwalk.stereo.config import StereoConfig
+from voxwalk.stereo.metrics import disparity_metrics
+from voxwalk.stereo.pipeline import match
+from voxwalk.stereo.trinocular import trinocular_costs, trinocular_reference, vertical_rows, vertical_shift
+
+
+def test_streaming_costs_equal_reference(rng):
+    H, W = 26, 40
+    left = rng.integers(0, 256, (H, W), dtype=np.uint8)
+    right = np.roll(left, -4, axis=1)
+    top = np.roll(left, 2, axis=0)
+    got = trinocular_costs(left, right, top, 2, 1, 9, 0.5)
+    want = trinocular_reference(left, right, top, 2, 1, 9, 0.5)
+    for key in ("k", "s0", "s_m1", "s_p1", "kmax"):
+        np.testing.assert_array_equal(got[key], want[key], err_msg=key)
+    assert np.all(got["k"][5:20, 10:35] + 1 == 4)  # d = 4 <-> top shift round(4 * 0.5) = 2
+
+
+def test_vertical_rows():
+    assert vertical_rows(10, 4, 0.486).tolist() == [5, 5, 6, 6]
+    rows, frac = vertical_shift(10, 3, 0.486)
+    np.testing.assert_allclose(rows + frac / 16, [4.875, 5.375, 5.8125])
+
+
+def _stripes(rng, H=90, W=120, d=12, ratio=0.5):
+    """Left: random horizontal stripes (no variation along x) + faint noise; right shifted by d, top by d*ratio rows."""
+    import cv2
+
+    profile = cv2.GaussianBlur(rng.uniform(0, 255, (H + 40, 1)).astype(np.float32), (1, 0), 1.2).ravel()
+    dv = int(round(d * ratio))
+    ys = np.arange(H)
+    scene = profile[20 + ys][:, None] * np.ones((1, W + 40))
+    noise = lambda: rng.normal(0, 1.0, (H, W))  # noqa: E731
+    left = scene[:, 20:20 + W] + noise()
+    right = scene[:, 20 + d:20 + d + W] + noise()        # right(x - d) = left(x)
+    top = profile[20 + ys - dv][:, None] * np.ones((1, W)) + noise()  # top(y + dv) = left(y)
+    u8 = lambda a: np.clip(np.rint(a), 0, 255).astype(np.uint8)  # noqa: E731
+    return u8(left), u8(right), u8(top), d
+
+
+def test_horizontal_stripes_need_the_top_camera(rng):
+    left, right, top, d = _stripes(rng)
+    gt = np.full(left.shape, float(d), dtype=np.float32)
+    base = dict(window_half_px=4, min_disparity_px=4, num_disparities=20, spike_area_px=50)
+    bino = match(left, right, StereoConfig(**base))
+    tri = match(left, right, StereoConfig(**base, trinocular=True), top, baseline_m=0.144, top_offset_m=0.072)
+    mb, mt = disparity_metrics(bino.disparity_px, gt), disparity_metrics(tri.disparity_px, gt)
+    # the horizontal pair sees no texture along its epipolar lines: its results are filtered away or wrong
+    assert mt["density_pct"] > 60.0
+    assert mt["density_pct"] > mb["density_pct"] + 40.0
+    assert mt["bad_1_pct"] < 2.0
+    assert np.isnan(mb["bad_1_pct"]) or mt["bad_1_pct"] <= mb["bad_1_pct"]
