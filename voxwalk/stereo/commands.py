@@ -81,5 +81,29 @@ def eval_stereo(pred, gt, as_json):
         click.echo("mean".ljust(12) + "".join(f"{agg[k]:13.3f}" for k in keys))
 
 
-COMMANDS = [stereo]
+@click.command("calibrate")
+@click.argument("input_path", metavar="INPUT", type=click.Path(path_type=Path))
+@click.option("--out", "out_path", required=True, type=click.Path(path_type=Path), help="calibration file to write (JSON)")
+@click.option("--pattern", nargs=2, type=int, default=(9, 6), show_default=True,
+              help="inner corners of the chessboard: columns rows")
+@click.option("--square", "square_m", type=float, default=0.06, show_default=True, help="square size [m]")
+@click.option("--min-views", type=int, default=5, show_default=True, help="pairs with the board found in both images needed")
+@click.option("--fix-distortion", is_flag=True, help="assume no lens distortion (ideal pinholes)")
+@click.option("--quiet", is_flag=True, help="no progress bar")
+def calibrate(input_path, out_path, pattern, square_m, min_views, fix_distortion, quiet):
+    """Stereo calibration + rectification from chessboard pairs in INPUT (left/ and right/ images,
+    e.g. a dataset from `voxwalk capture --scene chessboard --trajectory random`).
+
+    Prints the RMS reprojection error and the baseline; `voxwalk stereo --calibration FILE` then
+    rectifies through lookup tables before matching.
+    """
+    from .calibrate import calibrate_pairs
+
+    cal = calibrate_pairs(input_path, tuple(pattern), square_m, out_path, min_views=min_views,
+                          fix_distortion=fix_distortion, progress=not quiet)
+    click.echo(f"{cal['views_found']}/{cal['views_total']} pairs used: RMS {cal['rms_px']:.3f} px, "
+               f"baseline {cal['baseline_m'] * 1e3:.2f} mm -> {out_path}")
+
+
+COMMANDS = [stereo, calibrate]
 EVAL_COMMANDS = [eval_stereo]

@@ -1,0 +1,190 @@
+"""Stereo calibration from chessboard pairs and rectification through lookup tables (OpenCV).
+
+``calibrate_pairs`` finds the inner corners in every left/right pair (``findChessboardCorners`` +
+``cornerSubPix``), calibrates each camera, then the pair (``stereoCalibrate``, intrinsics fixed),
+and computes the rectification (``stereoRectify``). The result is written as JSON:
+
+    {"format": "voxwalk-calibration", "version": 1,
+     "image_size_px": [W, H], "pattern_inner_corners": [cols, rows], "square_m": s,
+     "views_found": n, "views_total": m,
+     "left":  {"K": 3x3 [px], "distortion": [k1, k2, p1, p2, k3], "rms_px": r},
+     "right": {...},
+     "R": 3x3 (right_from_left rotation), "T_m": [x, y, z] (right_from_left translation [m]),
+     "baseline_m": |T|, "rms_px": stereo RMS reprojection error [px],
+     "rectification": {"R1", "R2": 3x3, "P1", "P2": 3x4 [px], "Q": 4x4}}
+
+:class:`Rectifier` turns it into the paper's "conversion table": one precomputed map per camera
+(``initUndistortRectifyMap``, fixed-point) applied with ``remap``; after it the pair is an ideal
+rectified pinhole pair with focal ``P1[0, 0]`` and baseline ``-P2[0, 3] / P2[0, 0]``.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import VoxwalkError
+from ..formats.atomic import atomic_write_json
+
+FORMAT = "voxwalk-calibration"
+MIN_VIEWS = 5
+
+
+def _pairs_from_input(path: Path) -> list[tuple[Path, Path]]:
+    """left/NNN.png + right/NNN.png with the same names (a voxwalk dataset or any such folder)."""
+    ldir, rdir = path / "left", path / "right"
+    if not ldir.is_dir() or not rdir.is_dir():
+        raise VoxwalkError(f"{path}: expected left/ and right/ image folders (a voxwalk dataset or chessboard pairs)")
+    lefts = sorted(p for p in ldir.iterdir() if p.suffix.lower() in (".png", ".jpg", ".jpeg", ".bmp", ".tif", ".tiff"))
+    pairs = [(p, rdir / p.name) for p in lefts if (rdir / p.name).is_file()]
+    if not pairs:
+        raise VoxwalkError(f"{path}: no left/right image pairs with the same file names")
+    return pairs
+
+
+def _read_grey(p: Path) -> np.ndarray:
+    import cv2
+
+    img = cv2.imread(str(p), cv2.IMREAD_GRAYSCALE)
+    if img is None:
+        raise VoxwalkError(f"{p}: missing or unreadable image")
+    return img
+
+
+def find_corners(img: np.ndarray, pattern: tuple[int, int]) -> np.ndarray | None:
+    """(N, 1, 2) float32 sub-pixel inner corners, or None when the board is not found."""
+    import cv2
+
+    flags = cv2.CALIB_CB_ADAPTIVE_THRESH | cv2.CALIB_CB_NORMALIZE_IMAGE
+    ok, corners = cv2.findChessboardCorners(img, pattern, flags=flags)
+    if not ok:
+        return None
+    crit = (cv2.TERM_CRITERIA_EPS + cv2.TERM_CRITERIA_MAX_ITER, 50, 1e-4)
+    return cv2.cornerSubPix(img, corners, (5, 5), (-1, -1), crit)
+
+
+def calibrate_pairs(input_path: str | Path, pattern: tuple[int, int] = (9, 6), square_m: float = 0.06,
+                    out_path: str | Path | None = None, min_views: int = MIN_VIEWS,
+                    fix_distortion: bool = False, progress: bool = False) -> dict:
+    """Calibrate a stereo pair from chessboard views; writes ``out_path`` (JSON) when given."""
+    import cv2
+
+    src = Path(input_path)
+    if not src.exists():
+        raise VoxwalkError(f"{src}: no such folder")
+    if square_m <= 0:
+        raise VoxwalkError(f"--square: expected a square size > 0 [m], got {square_m}")
+    cols, rows = pattern
+    if cols < 2 or rows < 2:
+        raise VoxwalkError(f"--pattern: expected at least 2x2 inner corners, got {cols}x{rows}")
+    obj = np.zeros((cols * rows, 3), np.float32)
+    obj[:, :2] = np.mgrid[0:cols, 0:rows].T.reshape(-1, 2) * square_m
+    pairs = _pairs_from_input(src)
+    size = None
+    objs, lpts, rpts, used = [], [], [], []
+    it = pairs
+    if progress:
+        from tqdm import tqdm
+
+        it = tqdm(pairs, desc="corners", unit="pair")
+    for lp, rp in it:
+        left, right = _read_grey(lp), _read_grey(rp)
+        if left.shape != right.shape:
+            raise VoxwalkError(f"{rp}: expected the size of {lp.name} {left.shape[1]}x{left.shape[0]}, "
+                               f"got {right.shape[1]}x{right.shape[0]}")
+        if size is None:
+            size = left.shape
+        elif left.shape != size:
+            raise VoxwalkError(f"{lp}: expected {size[1]}x{size[0]} like the first pair, got {left.shape[1]}x{left.shape[0]}")
+        cl, cr = find_corners(left, pattern), find_corners(right, pattern)
+        if cl is not None and cr is not None:
+            objs.append(obj)
+            lpts.append(cl)
+            rpts.append(cr)
+            used.append(lp.name)
+    if len(used) < min_views:
+        raise VoxwalkError(f"{src}: the {cols}x{rows} chessboard was found in both images of only {len(used)} of "
+                           f"{len(pairs)} pairs; at least {min_views} are needed")
+    H, W = size
+    flags = cv2.CALIB_FIX_K3
+    if fix_distortion:
+        flags |= cv2.CALIB_FIX_K1 | cv2.CALIB_FIX_K2 | cv2.CALIB_ZERO_TANGENT_DIST
+    rms_l, K1, d1, _, _ = cv2.calibrateCamera(objs, lpts, (W, H), None, None, flags=flags)
+    rms_r, K2, d2, _, _ = cv2.calibrateCamera(objs, rpts, (W, H), None, None, flags=flags)
+    crit = (cv2.TERM_CRITERIA_EPS + cv2.TERM_CRITERIA_MAX_ITER, 100, 1e-6)
+    rms, K1, d1, K2, d2, R, T, _, _ = cv2.stereoCalibrate(objs, lpts, rpts, K1, d1, K2, d2, (W, H),
+                                                          criteria=crit, flags=cv2.CALIB_FIX_INTRINSIC)
+    R1, R2, P1, P2, Q, _, _ = cv2.stereoRectify(K1, d1, K2, d2, (W, H), R, T, flags=cv2.CALIB_ZERO_DISPARITY, alpha=0)
+    cal = {
+        "format": FORMAT, "version": 1, "input": str(src), "image_size_px": [W, H],
+        "pattern_inner_corners": [cols, rows], "square_m": float(square_m),
+        "views_found": len(used), "views_total": len(pairs), "views_used": used,
+        "left": {"K": K1.tolist(), "distortion": d1.ravel().tolist(), "rms_px": float(rms_l)},
+        "right": {"K": K2.tolist(), "distortion": d2.ravel().tolist(), "rms_px": float(rms_r)},
+        "R": R.tolist(), "T_m": T.ravel().tolist(), "baseline_m": float(np.linalg.norm(T)), "rms_px": float(rms),
+        "rectification": {"R1": R1.tolist(), "R2": R2.tolist(), "P1": P1.tolist(), "P2": P2.tolist(), "Q": Q.tolist()},
+        "conventions": "OpenCV: x right, y down, z forward; R, T map left-camera points into the right camera",
+    }
+    if out_path is not None:
+        atomic_write_json(out_path, cal)
+    return cal
+
+
+def read_calibration(path: str | Path) -> dict:
+    path = Path(path)
+    try:
+        cal = json.loads(path.read_text())
+    except FileNotFoundError:
+        raise VoxwalkError(f"{path}: no such calibration file") from None
+    except json.JSONDecodeError as e:
+        raise VoxwalkError(f"{path}: not valid JSON (line {e.lineno}: {e.msg})") from None
+    if not isinstance(cal, dict) or cal.get("format") != FORMAT:
+        raise VoxwalkError(f"{path}: format: expected {FORMAT!r} (written by `voxwalk calibrate`)")
+    for key in ("image_size_px", "left", "right", "R", "T_m", "rectification"):
+        if key not in cal:
+            raise VoxwalkError(f"{path}: missing field '{key}'")
+    return cal
+
+
+class Rectifier:
+    """Undistort + rectify both images through precomputed lookup tables (one per camera)."""
+
+    def __init__(self, cal: dict):
+        import cv2
+
+        W, H = cal["image_size_px"]
+        self.size = (int(W), int(H))
+        rect = cal["rectification"]
+        self.P1 = np.asarray(rect["P1"], dtype=np.float64)
+        self.P2 = np.asarray(rect["P2"], dtype=np.float64)
+        self.maps = []
+        for cam, Rk, Pk in (("left", "R1", self.P1), ("right", "R2", self.P2)):
+            K = np.asarray(cal[cam]["K"], dtype=np.float64)
+            d = np.asarray(cal[cam]["distortion"], dtype=np.float64)
+            self.maps.append(cv2.initUndistortRectifyMap(K, d, np.asarray(rect[Rk]), Pk, self.size, cv2.CV_16SC2))
+
+    @property
+    def focal_px(self) -> float:
+        return float(self.P1[0, 0])
+
+    @property
+    def baseline_m(self) -> float:
+        return float(-self.P2[0, 3] / self.P2[0, 0])
+
+    @property
+    def K(self) -> np.ndarray:
+        return self.P1[:3, :3].copy()
+
+    def rectify(self, left: np.ndarray, right: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        import cv2
+
+        for name, img in (("left", left), ("right", right)):
+            if img.shape[::-1][-2:] != self.size and (img.shape[1], img.shape[0]) != self.size:
+                raise VoxwalkError(f"{name} image: expected {self.size[0]}x{self.size[1]} (the calibration's size), "
+                                   f"got {img.shape[1]}x{img.shape[0]}")
+        out = []
+        for img, (m1, m2) in zip((left, right), self.maps):
+            out.append(cv2.remap(img, m1, m2, cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT))
+        return out[0], out[1]
