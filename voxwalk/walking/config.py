@@ -21,6 +21,7 @@ class WalkConfig:
     final_hold_s: float = field(1.5, "standing still at the end [s]")
     swing_clearance_m: float = field(0.05, "swing-foot lift [m]")
     zmp_offset_x_m: float = field(0.0, "ZMP reference ahead of the sole frame [m]")
+    zmp_inward_m: float = field(0.0, "ZMP reference moved from the sole centre toward the other foot [m]")
     compensation: bool = field(True, "centre-of-mass compensation of the upper body (c_err)")
     com_ik_iterations: int = field(0, "waist corrections putting the whole-body CoM (swing leg included) on the pattern")
     # kinematic limits checked before walking
@@ -43,8 +44,8 @@ class WalkConfig:
     stabilizer: bool = field(True, "ZMP/CoM/attitude feedback stabiliser")
     k_com: float = field(0.5, "waist shift per metre of CoM error (CoM feedback)")
     k_attitude: float = field(0.0, "waist counter-rotation per radian of body tilt")
-    k_foot: float = field(0.0, "foot damping control: sole rotation rate per metre of CoP error [rad/s/m]")
-    foot_leak_s: float = field(0.5, "time constant pulling the sole rotation back to flat [s]")
+    k_foot: float = field(0.5, "foot damping control: sole rotation rate per metre of CoP error [rad/s/m]")
+    foot_leak_s: float = field(0.2, "time constant pulling the sole rotation back to flat [s]")
     # failure detection
     fall_height_ratio: float = field(0.6, "fallen below this share of the planned waist height")
     fall_tilt_rad: float = field(0.7, "fallen beyond this body roll/pitch [rad]")
@@ -68,3 +69,32 @@ class WalkConfig:
         check(self.max_step_length_m > 0, "max_step_length_m", "a positive length [m]", self.max_step_length_m)
         check(self.video_fps >= 1, "video_fps", "a positive integer", self.video_fps)
         check(self.swing_clearance_m >= 0, "swing_clearance_m", "a non-negative height [m]", self.swing_clearance_m)
+
+
+def walk_config_path(robot_name: str) -> "Path | None":
+    """``configs/walk/<robot>.yaml`` (the robot's simulator settings), if there is one."""
+    from pathlib import Path
+
+    from ..robot.config import CONFIG_DIR
+
+    p = Path(CONFIG_DIR) / "walk" / f"{robot_name}.yaml"
+    return p if p.is_file() else None
+
+
+def load_walk_config(robot_name: str = "talos", config_file=None, overrides: dict | None = None,
+                     spec_overrides: dict | None = None) -> WalkConfig:
+    """defaults < configs/walk/<robot>.yaml < a walk spec's ``walk:`` section < ``config_file``
+    < ``overrides`` (flags; None = not given)."""
+    from ..config import resolve
+
+    cfg = WalkConfig()
+    robot_file = walk_config_path(robot_name)
+    if robot_file is not None:
+        cfg = resolve(WalkConfig, robot_file, base=cfg)
+    if spec_overrides:
+        cfg = resolve(WalkConfig, None, overrides=spec_overrides, base=cfg)
+    if config_file is not None:
+        cfg = resolve(WalkConfig, config_file, base=cfg)
+    if overrides:
+        cfg = resolve(WalkConfig, None, overrides=overrides, base=cfg)
+    return cfg

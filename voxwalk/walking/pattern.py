@@ -46,6 +46,7 @@ class GeneratorParams:
     final_hold_s: float = 1.0
     swing_clearance_m: float = 0.05
     zmp_offset_x_m: float = 0.0       # ZMP target ahead of the ankle on the sole [m]
+    zmp_inward_m: float = 0.0         # ZMP target moved from the sole centre toward the other foot [m]
     com_from_waist_z_m: float = -0.142  # CoM height minus waist height in the initial posture
     vertical_correction: bool = True  # account for z'' in the cart-table output (False: ignore it)
 
@@ -102,9 +103,11 @@ class Timeline:
         z_prev = waist_z0_m
         up_prev = upper0
 
-        def foot_zmp(f: np.ndarray) -> np.ndarray:
+        def foot_zmp(f: np.ndarray, side: float) -> np.ndarray:
+            """ZMP target on a sole: offset forward and inward (side +1 left, -1 right)."""
             c, s = math.cos(f[3]), math.sin(f[3])
-            return f[:2] + p.zmp_offset_x_m * np.array([c, s])
+            ox, oy = p.zmp_offset_x_m, -side * p.zmp_inward_m
+            return f[:2] + np.array([c * ox - s * oy, s * ox + c * oy])
 
         def seg(n: int, zmp_a, zmp_b, lf_a, lf_b, rf_a, rf_b, swing: str | None, z_a, z_b,
                 up_a: UpperBody, up_b: UpperBody, z_frac: tuple[float, float], idx: int):
@@ -135,19 +138,21 @@ class Timeline:
                 rows.append(dict(zmp=zmp, lf=l, rf=r, cl=cl, cr=cr, wz=z_a + (z_b - z_a) * bz, up=up, idx=idx))
 
         n_init = max(1, int(round(p.initial_ds_s / dt)))
-        centre = 0.5 * (foot_zmp(lf) + foot_zmp(rf))
+        centre = 0.5 * (foot_zmp(lf, 1.0) + foot_zmp(rf, -1.0))
         n_hold0 = int(round(p.initial_hold_s / dt))
         if n_hold0 > 0:
             seg(n_hold0, centre, centre, lf, lf, rf, rf, None, z_prev, z_prev, up_prev, up_prev, (0, 0), -1)
         cur_zmp = centre
         if steps:
             sup0 = rf if steps[0].swing_foot == "left" else lf
-            seg(n_init, centre, foot_zmp(sup0), lf, lf, rf, rf, None, z_prev, z_prev, up_prev, up_prev, (0, 0), -1)
-            cur_zmp = foot_zmp(sup0)
+            sup0_side = -1.0 if steps[0].swing_foot == "left" else 1.0
+            seg(n_init, centre, foot_zmp(sup0, sup0_side), lf, lf, rf, rf, None, z_prev, z_prev, up_prev, up_prev, (0, 0), -1)
+            cur_zmp = foot_zmp(sup0, sup0_side)
         else:
             seg(n_init, centre, centre, lf, lf, rf, rf, None, z_prev, z_prev, up_prev, up_prev, (0, 0), -1)
         for k, st in enumerate(steps):
             sup = rf if st.swing_foot == "left" else lf
+            sup_side = -1.0 if st.swing_foot == "left" else 1.0
             target = np.array([st.foot.x_m, st.foot.y_m, 0.0, st.foot.yaw_rad])
             up_b = UpperBody(st.torso_yaw_rad, st.torso_pitch_rad, 1.0 if st.arms == "folded" else 0.0,
                              st.neck_pitch_rad)
@@ -155,19 +160,19 @@ class Timeline:
             n_ss = max(1, int(round(st.single_support_s / dt)))
             frac_ds = n_ds / (n_ds + n_ss)
             if k > 0 and n_ds > 0:
-                seg(n_ds, cur_zmp, foot_zmp(sup), lf, lf, rf, rf, None, z_prev, st.waist_height_m, up_prev, up_b,
+                seg(n_ds, cur_zmp, foot_zmp(sup, sup_side), lf, lf, rf, rf, None, z_prev, st.waist_height_m, up_prev, up_b,
                     (0.0, frac_ds), k)
             elif n_ds > 0:  # first step: the initial double support already moved the ZMP
-                seg(n_ds, foot_zmp(sup), foot_zmp(sup), lf, lf, rf, rf, None, z_prev, st.waist_height_m, up_prev,
+                seg(n_ds, foot_zmp(sup, sup_side), foot_zmp(sup, sup_side), lf, lf, rf, rf, None, z_prev, st.waist_height_m, up_prev,
                     up_b, (0.0, frac_ds), k)
             new_lf = target if st.swing_foot == "left" else lf
             new_rf = target if st.swing_foot == "right" else rf
-            seg(n_ss, foot_zmp(sup), foot_zmp(sup), lf, new_lf, rf, new_rf, st.swing_foot, z_prev, st.waist_height_m,
+            seg(n_ss, foot_zmp(sup, sup_side), foot_zmp(sup, sup_side), lf, new_lf, rf, new_rf, st.swing_foot, z_prev, st.waist_height_m,
                 up_prev, up_b, (frac_ds, 1.0), k)
             lf, rf = new_lf, new_rf
-            cur_zmp = foot_zmp(sup)
+            cur_zmp = foot_zmp(sup, sup_side)
             z_prev, up_prev = st.waist_height_m, up_b
-        end = 0.5 * (foot_zmp(lf) + foot_zmp(rf))
+        end = 0.5 * (foot_zmp(lf, 1.0) + foot_zmp(rf, -1.0))
         n_fin = max(1, int(round(p.final_ds_s / dt)))
         seg(n_fin, cur_zmp, end, lf, lf, rf, rf, None, z_prev, z_prev, up_prev, up_prev, (1, 1), -1)
         n_hold = int(round(p.final_hold_s / dt))

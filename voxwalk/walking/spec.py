@@ -35,7 +35,7 @@ from ..robot.model import load_model
 SPEC_FORMAT = "voxwalk-walk-spec"
 _SPEC_KEYS = {"format", "robot", "step_length_m", "single_support_s", "double_support_s", "first_foot",
               "segments", "arm_motion", "walk", "start", "description"}
-_SEG_KEYS = {"distance_m", "steps", "waist_height_m", "waist_drop_m", "torso_yaw_rad", "torso_pitch_rad", "arms",
+_SEG_KEYS = {"distance_m", "steps", "step_length_m", "waist_height_m", "waist_drop_m", "torso_yaw_rad", "torso_pitch_rad", "arms",
              "neck_pitch_rad"}
 
 
@@ -76,7 +76,10 @@ def spec_to_plan(spec: dict, robot_cfg: RobotConfig, source: str = "walk spec") 
         if "waist_height_m" in seg and "waist_drop_m" in seg:
             raise VoxwalkError(f"{where}: give waist_height_m or waist_drop_m, not both")
         z = float(seg.get("waist_height_m", z_std - float(seg.get("waist_drop_m", 0.0))))
-        n = int(seg["steps"]) if "steps" in seg else int(math.ceil(float(seg.get("distance_m", 1.0)) / step - 1e-9))
+        seg_step = float(seg.get("step_length_m", step))
+        if not (0 < seg_step <= 0.5):
+            raise VoxwalkError(f"{where}.step_length_m: expected a length in (0, 0.5] m, got {seg_step}")
+        n = int(seg["steps"]) if "steps" in seg else int(math.ceil(float(seg.get("distance_m", 1.0)) / seg_step - 1e-9))
         arms = seg.get("arms", "standard")
         if arms not in ("standard", "folded"):
             raise VoxwalkError(f"{where}.arms: expected 'standard' or 'folded', got {arms!r}")
@@ -84,11 +87,11 @@ def spec_to_plan(spec: dict, robot_cfg: RobotConfig, source: str = "walk spec") 
                   torso_pitch_rad=float(seg.get("torso_pitch_rad", 0.0)), arms=arms,
                   neck_pitch_rad=float(seg.get("neck_pitch_rad", 0.0)))
         for _ in range(n):
-            x += step
+            x += seg_step
             lat = half_w if side == "left" else -half_w
             p = o + fwd * x + left * lat
             steps.append(Step(index=len(steps), swing_foot=side, foot=Pose2D(float(p[0]), float(p[1]), yaw0),
-                              single_support_s=ss, double_support_s=ds, step_length_m=step, **kw))
+                              single_support_s=ss, double_support_s=ds, step_length_m=seg_step, **kw))
             side = "right" if side == "left" else "left"
             last = kw
     if last is not None:  # closing step: bring the feet together
@@ -117,3 +120,19 @@ def load_walk_input(path: str | Path, robot_cfg: RobotConfig) -> tuple[Plan, dic
     if not isinstance(overrides, dict):
         raise VoxwalkError(f"{path}: walk: expected a mapping of walk config overrides")
     return spec_to_plan(spec, robot_cfg, str(path)), overrides
+
+
+def peek_robot(path: str | Path) -> str | None:
+    """The robot named in a plan.json or walk spec (None if the file does not say)."""
+    import json
+
+    path = Path(path)
+    try:
+        if path.suffix == ".json":
+            d = json.loads(path.read_text())
+        else:
+            d = load_yaml(path)
+    except Exception:
+        return None  # the loader proper reports the error
+    r = d.get("robot") if isinstance(d, dict) else None
+    return str(r) if r else None

@@ -102,7 +102,7 @@ class WholeBodyGenerator:
         params = GeneratorParams(dt_s=cfg.dt_s, preview_s=cfg.preview_s, q_e=cfg.q_e, r=cfg.r,
                                  initial_hold_s=cfg.initial_hold_s, initial_ds_s=cfg.initial_ds_s,
                                  final_ds_s=cfg.final_ds_s, final_hold_s=cfg.final_hold_s,
-                                 swing_clearance_m=cfg.swing_clearance_m, zmp_offset_x_m=cfg.zmp_offset_x_m,
+                                 swing_clearance_m=cfg.swing_clearance_m, zmp_offset_x_m=cfg.zmp_offset_x_m, zmp_inward_m=cfg.zmp_inward_m,
                                  com_from_waist_z_m=float(self.comp.com_in_waist_m[2]),
                                  vertical_correction=cfg.vertical_correction)
         self.pattern = PatternGenerator(params, left0, right0, waist_z0_m)

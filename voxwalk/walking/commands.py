@@ -1,0 +1,58 @@
+"""``voxwalk walk``: a thin click layer over :func:`voxwalk.walking.pipeline.walk`."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import click
+
+from ..errors import VoxwalkError
+
+
+@click.command("walk")
+@click.argument("steps", type=click.Path(path_type=Path))
+@click.option("--out", type=click.Path(path_type=Path), required=True,
+              help="output folder (result.json, log.npz, plots, snapshots.png, video.mp4)")
+@click.option("--robot", default=None, help="robot config name or YAML (default: the plan's robot, else talos)")
+@click.option("--scene", default=None, help="scene name or YAML (configs/scenes/) to walk in, with contact monitoring")
+@click.option("--config", "config_file", type=click.Path(path_type=Path),
+              help="WalkConfig YAML; overrides configs/walk/<robot>.yaml and the spec's walk: section")
+@click.option("--gui", is_flag=True, help="show the PyBullet GUI (needs a display)")
+@click.option("--no-video", is_flag=True, help="skip video.mp4")
+@click.option("--compensation/--no-compensation", default=None, help="upper-body CoM compensation (c_err)")
+@click.option("--stabilizer/--no-stabilizer", default=None, help="ZMP/CoM feedback stabiliser")
+@click.option("--quiet", is_flag=True, help="no progress bar")
+def walk_cmd(steps, out, robot, scene, config_file, gui, no_video, compensation, stabilizer, quiet):
+    """Walk STEPS (plan.json, or a walk spec YAML such as configs/walk/straight_3m.yaml) with the
+    ZMP preview-control pattern generator, in PyBullet.
+
+    \b
+    voxwalk walk configs/walk/straight_3m.yaml --out runs/walk_straight
+    voxwalk walk runs/plan/plan.json --out runs/walk --scene gates
+    voxwalk walk configs/walk/arm_motion_fig9.yaml --out runs/fig9_nocomp --no-compensation
+
+    Exit status 0 also when the robot falls: result.json reports it (fell, fall_time_s, fall_cause).
+    """
+    from ..robot.config import load_robot
+    from ..scene import load_scene
+    from .config import load_walk_config
+    from .pipeline import walk
+    from .spec import load_walk_input, peek_robot
+
+    robot_name = robot or peek_robot(steps) or "talos"
+    robot_cfg = load_robot(robot_name)
+    plan, spec_over = load_walk_input(steps, robot_cfg)
+    if plan.robot and robot is None and plan.robot != robot_cfg.name:
+        raise VoxwalkError(f"{steps}: robot {plan.robot!r} has no config; pass --robot")
+    flags = {"video": False if no_video else None, "compensation": compensation, "stabilizer": stabilizer}
+    cfg = load_walk_config(robot_cfg.name, config_file, flags, spec_over)
+    scene_cfg = load_scene(scene) if scene else None
+    res = walk(plan, robot_cfg, cfg, out, scene=scene_cfg, gui=gui, progress=not quiet)
+    keys = ("fell", "fall_time_s", "fall_cause", "distance_m", "zmp_inside_share", "com_error_rms_m",
+            "zmp_error_rms_m", "max_abs_roll_rad", "max_abs_pitch_rad", "min_clearance_m", "real_time_factor")
+    click.echo(json.dumps({k: res[k] for k in keys}, indent=1))
+    click.echo(f"wrote {Path(out) / 'result.json'}")
+
+
+COMMANDS = [walk_cmd]
