@@ -1,4 +1,6 @@
-# voxwalk run on the gates scene (the defaults of RunConfig, written out). Lengths in metres.
+# voxwalk run on the gates scene: RunConfig's defaults written out (tests/online checks they agree).
+# The map and plan sections are the same as configs/run/map.yaml and configs/run/plan.yaml, which
+# the file chain of `make demo` passes to `voxwalk map` and `voxwalk plan`. Lengths in metres.
 depth: stereo                 # or gt: the renderer's exact depth
 steps_per_cycle: 2            # steps walked between two views
 scan_offsets_deg: [10.0, -8.0, 20.0]   # extra neck pitch of the initial scan and of idle views

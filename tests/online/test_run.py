@@ -71,3 +71,15 @@ def test_refuses_non_empty_out_and_bad_config(run_dir, tmp_path):
     proc = run_cli("run", "--scene", "gates", "--out", str(tmp_path / "o"), "--config", str(bad), "--quiet")
     assert proc.returncode == 2 and "steps_per_cycle: expected at least 1 step" in proc.stderr
     assert not (tmp_path / "o").exists()
+
+
+def test_bundled_run_configs_equal_the_defaults(repo_root):
+    from voxwalk.config import resolve
+    from voxwalk.mapping.config import MapConfig
+    from voxwalk.online.pipeline import RunConfig
+    from voxwalk.planning.planner import PlanConfig
+
+    d = RunConfig()
+    assert resolve(RunConfig, repo_root / "configs/run/gates.yaml") == d
+    assert resolve(MapConfig, repo_root / "configs/run/map.yaml", base=MapConfig(render=d.map.render)) == d.map
+    assert resolve(PlanConfig, repo_root / "configs/run/plan.yaml") == d.plan
