@@ -7,7 +7,7 @@ integer). The two pairs' SAD are summed per hypothesis::
 
     S(x, y, d) = 16 * S_h(x, y, d) + S_v16(x, y, d_v)      (S_v16: SAD against 16 x the interpolated top)
 
-so edges parallel to the horizontal epipolar lines, invisible to the horizontal pair, still give
+(``32 * S_h`` where the top pixel falls below the top image), so edges parallel to the horizontal epipolar lines, invisible to the horizontal pair, still give
 a sharp minimum through the vertical pair. Costs are computed one hypothesis at a time with a
 running winner-take-all (memory: a few images); the filters are shared with the binocular
 matcher, the minimum-SAD threshold scaled to two windows and the factor 16 (:data:`SCALE`).
@@ -78,7 +78,8 @@ def trinocular_costs(left, right, top, w: int, dmin: int, nd: int, ratio: float)
     """k, s0, s_m1, s_p1, kmax of the summed costs (see the module doc; costs in 1/16 grey levels).
 
     ``ratio`` = Bv / B (top offset over the horizontal baseline). A hypothesis is valid where the
-    right pixel is inside the image (d <= x) and the top one too (y + d_v <= H - 1).
+    right pixel is inside the image (d <= x); where the top pixel is not (y + d_v > H - 1) the
+    horizontal cost counts twice instead.
     """
     ref.check_pair(left, right)
     ref.check_pair(left, top, ("left", "top"))
@@ -95,8 +96,9 @@ def trinocular_costs(left, right, top, w: int, dmin: int, nd: int, ratio: float)
         t16 = (SCALE - a) * tp[r0: r0 + H + 2 * w, :] + a * tp[r0 + 1: r0 + 1 + H + 2 * w, :]
         ad = SCALE * np.abs(lp - rp[:, dmax - d: dmax - d + W + 2 * w]) + np.abs(SCALE * lp - t16)
         s = np.rint(_box(ad, w)).astype(np.int64)
-        ok = (xs >= d) & (ys * SCALE + rows[k] * SCALE + frac[k] <= (H - 1) * SCALE)
-        return np.where(ok, s, ref.BIG)
+        sh2 = np.rint(_box(2 * SCALE * np.abs(lp - rp[:, dmax - d: dmax - d + W + 2 * w]), w)).astype(np.int64)
+        top_in = ys * SCALE + rows[k] * SCALE + frac[k] <= (H - 1) * SCALE
+        return np.where(xs >= d, np.where(top_in, s, sh2), ref.BIG)
 
     return streaming_wta(cost, nd, (H, W))
 
@@ -114,6 +116,7 @@ def trinocular_reference(left, right, top, w: int, dmin: int, nd: int, ratio: fl
         t16 = (SCALE - a) * tp[r0: r0 + H + 2 * w, :] + a * tp[r0 + 1: r0 + 1 + H + 2 * w, :]
         ad = SCALE * np.abs(lp - rp[:, dmax - d: dmax - d + W + 2 * w]) + np.abs(SCALE * lp - t16)
         vol[k] = ref.box_sum(ad, w)
+        out = np.arange(H) * SCALE + rows[k] * SCALE + frac[k] > (H - 1) * SCALE
+        vol[k][out, :] = ref.box_sum(2 * SCALE * np.abs(lp - rp[:, dmax - d: dmax - d + W + 2 * w]), w)[out, :]
         vol[k][:, np.arange(W) < d] = ref.BIG
-        vol[k][np.arange(H) * SCALE + rows[k] * SCALE + frac[k] > (H - 1) * SCALE, :] = ref.BIG
     return ref.wta(vol, dmin)
