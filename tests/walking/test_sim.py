@@ -1,0 +1,77 @@
+"""Talos in PyBullet: joint mapping, a short walk end to end, and CLI errors.
+
+The long behaviours (3 m straight, ducking, twist + fold, Fig. 9/10 with and without
+compensation) run in ``examples/walk_behaviours.py`` (minutes), which checks their result.json.
+"""
+
+import json
+
+import numpy as np
+import pytest
+
+from tests.conftest import run_cli
+from voxwalk.formats.plan import Plan, Pose2D, Step
+from voxwalk.robot.config import load_robot
+from voxwalk.robot.model import load_model
+from voxwalk.walking.config import load_walk_config
+from voxwalk.walking.pipeline import walk
+from voxwalk.walking.spec import spec_to_plan
+
+
+def test_humanoid_reset_reads_back_the_configuration():
+    import pybullet as pb
+
+    from voxwalk.sim.humanoid import Humanoid, add_plane, connect
+
+    robot = load_robot("talos")
+    m = load_model(robot)
+    cid = connect()
+    try:
+        add_plane(cid)
+        h = Humanoid(cid, m)
+        q = m.standard_q()
+        q[0] += 0.3
+        q[3:7] = [0, 0, np.sin(0.2), np.cos(0.2)]
+        q[m.idx_q("torso_1_joint")] = 0.5
+        h.reset(q)
+        back = h.q()
+        assert np.allclose(back, q, atol=1e-6)
+        # the base position PyBullet stores is the inertial frame, not the base link
+        p, _ = pb.getBasePositionAndOrientation(h.body, physicsClientId=cid)
+        assert np.linalg.norm(np.array(p) - q[:3]) > 0.01
+        assert h.mass_kg == pytest.approx(m.mass_kg, rel=1e-3)
+    finally:
+        pb.disconnect(cid)
+
+
+def test_short_walk_end_to_end(tmp_path):
+    robot = load_robot("talos")
+    spec = {"format": "voxwalk-walk-spec", "step_length_m": 0.15, "segments": [{"distance_m": 0.45}]}
+    plan = spec_to_plan(spec, robot)
+    cfg = load_walk_config("talos", overrides={"video": False, "initial_hold_s": 0.8, "final_hold_s": 0.5,
+                                               "snapshot_every_s": 3.0})
+    res = walk(plan, robot, cfg, tmp_path, progress=False)
+    assert not res["fell"] and res["completed"]
+    assert res["distance_m"] == pytest.approx(res["planned_distance_m"], abs=0.03)
+    assert res["zmp_inside_share"] >= 0.99
+    assert res["com_error_rms_m"] < 0.02
+    assert res["max_abs_roll_rad"] < 0.05 and res["max_abs_pitch_rad"] < 0.05
+    assert res["max_ik_error_m"] < 1e-3
+    for f in ("result.json", "summary.json", "log.npz", "config.yaml", "plan.json", "walking_com_zmp.png",
+              "snapshots.png"):
+        assert (tmp_path / f).is_file(), f
+    log = np.load(tmp_path / "log.npz")
+    assert log["com_meas_m"].shape == (len(log["t_s"]), 3)
+    assert json.loads((tmp_path / "result.json").read_text())["fell"] is False
+
+
+def test_cli_rejects_bad_plans(tmp_path):
+    bad = tmp_path / "plan.json"
+    bad.write_text(json.dumps({"format": "voxwalk-plan", "version": 99, "steps": []}))
+    proc = run_cli("walk", str(bad), "--out", str(tmp_path / "o"))
+    assert proc.returncode == 2 and "version" in proc.stderr
+    plan = Plan("talos", Pose2D(0, 0), 1.019,
+                (Step(0, "left", Pose2D(0.2, 0.085), 0.8, 0.2, 0.55),))
+    plan.save(tmp_path / "low.json")
+    proc = run_cli("walk", str(tmp_path / "low.json"), "--out", str(tmp_path / "o2"))
+    assert proc.returncode == 2 and "steps[0]" in proc.stderr and "waist_height_m" in proc.stderr
