@@ -54,30 +54,85 @@ def resolve_urdf(cfg: RobotConfig) -> tuple[Path, list[Path]]:
     return path, pkg_dirs
 
 
+def _cache_root() -> Path:
+    return Path(os.environ.get("VOXWALK_CACHE", Path(tempfile.gettempdir()) / "voxwalk-cache"))
+
+
+def _write_cached(dst: Path, data: bytes) -> Path:
+    if not dst.exists():
+        dst.parent.mkdir(parents=True, exist_ok=True)
+        tmp = dst.with_suffix(f".tmp{os.getpid()}")
+        tmp.write_bytes(data)
+        os.replace(tmp, dst)
+    return dst
+
+
+_STL_TRI = np.dtype([("normal", "<f4", (3,)), ("v", "<f4", (3, 3)), ("attr", "<u2")])
+
+
+def read_stl(path: Path) -> np.ndarray:
+    """(T, 3, 3) float32 triangles of a binary or ASCII STL file."""
+    data = path.read_bytes()
+    if len(data) >= 84:
+        n = int(np.frombuffer(data[80:84], "<u4")[0])
+        if 84 + 50 * n == len(data):
+            return np.frombuffer(data[84:], _STL_TRI, count=n)["v"].copy()
+    if data.lstrip()[:5].lower() == b"solid":
+        v = re.findall(rb"vertex\s+(\S+)\s+(\S+)\s+(\S+)", data)
+        if v and len(v) % 3 == 0:
+            return np.asarray(v, dtype=np.float32).reshape(-1, 3, 3)
+    raise ConfigError(f"{path}: not a readable STL mesh")
+
+
+def stl_bytes(tris: np.ndarray) -> bytes:
+    """Binary STL of (T, 3, 3) triangles (normals from the winding)."""
+    t = np.asarray(tris, dtype=np.float32)
+    n = np.cross(t[:, 1] - t[:, 0], t[:, 2] - t[:, 0])
+    n /= np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-12)
+    rec = np.zeros(len(t), _STL_TRI)
+    rec["normal"], rec["v"] = n, t
+    return b"voxwalk mirrored mesh".ljust(80, b" ") + np.uint32(len(t)).tobytes() + rec.tobytes()
+
+
+def _mirrored_mesh(path: Path, signs: np.ndarray) -> Path:
+    """A copy of an STL mesh scaled by ``signs`` (+-1 per axis) with the triangle winding
+    flipped when the scale mirrors, so that renderers keep drawing the outer faces."""
+    tris = read_stl(path) * signs.astype(np.float32)
+    if np.prod(signs) < 0:
+        tris = tris[:, [0, 2, 1]]
+    key = hashlib.sha1(path.read_bytes() + signs.tobytes()).hexdigest()[:12]
+    return _write_cached(_cache_root() / "meshes" / f"{path.stem}-{key}.stl", stl_bytes(tris))
+
+
 def pybullet_urdf(cfg: RobotConfig) -> Path:
-    """A copy of the URDF with ``package://`` mesh paths made absolute (PyBullet cannot
-    resolve them), cached under the system temp folder by content hash."""
+    """A copy of the URDF for PyBullet, cached under the system temp folder by content hash:
+    ``package://`` mesh paths made absolute (PyBullet cannot resolve them), and meshes with a
+    mirroring (negative) scale replaced by mirrored copies at positive scale (PyBullet's renderer
+    would otherwise draw their inner faces: depth several cm too far on Talos's right limbs)."""
     path, pkg_dirs = resolve_urdf(cfg)
     text = path.read_text()
 
-    def sub(m: re.Match) -> str:
-        rel = m.group(1)
+    def locate(rel: str) -> Path:
         for d in pkg_dirs:
             cand = d / rel
             if cand.exists():
-                return f'filename="{cand}"'
+                return cand
         raise ConfigError(f"{path}: mesh package://{rel} not found under {', '.join(map(str, pkg_dirs))}")
 
-    out = re.sub(r'filename="package://([^"]+)"', sub, text)
+    def sub_mesh(m: re.Match) -> str:
+        rel, scale = m.group(1), m.group(2)
+        mesh = locate(rel)
+        if scale is not None:
+            sc = np.array([float(v) for v in scale.split()])
+            if len(sc) == 3 and np.any(sc < 0) and mesh.suffix.lower() == ".stl":
+                mesh = _mirrored_mesh(mesh, np.sign(sc))
+                scale = " ".join(repr(float(abs(v))) for v in sc)
+        return f'<mesh filename="{mesh}"' + (f' scale="{scale}"' if scale is not None else "")
+
+    out = re.sub(r'<mesh\s+filename="package://([^"]+)"(?:\s+scale="([^"]+)")?', sub_mesh, text)
+    out = re.sub(r'filename="package://([^"]+)"', lambda m: f'filename="{locate(m.group(1))}"', out)
     digest = hashlib.sha1(out.encode()).hexdigest()[:12]
-    cache = Path(os.environ.get("VOXWALK_CACHE", Path(tempfile.gettempdir()) / "voxwalk-cache")) / "urdf"
-    cache.mkdir(parents=True, exist_ok=True)
-    dst = cache / f"{path.stem}-{digest}.urdf"
-    if not dst.exists():
-        tmp = dst.with_suffix(f".tmp{os.getpid()}")
-        tmp.write_text(out)
-        os.replace(tmp, dst)
-    return dst
+    return _write_cached(_cache_root() / "urdf" / f"{path.stem}-{digest}.urdf", out.encode())
 
 
 class RobotModel:
