@@ -123,7 +123,10 @@ def pybullet_urdf(cfg: RobotConfig) -> Path:
         rel, scale = m.group(1), m.group(2)
         mesh = locate(rel)
         if scale is not None:
-            sc = np.array([float(v) for v in scale.split()])
+            try:
+                sc = np.array([float(v) for v in scale.split()])
+            except ValueError:  # e.g. a xacro leftover "${reflect*1}" inside a comment: keep as is
+                sc = np.ones(0)
             if len(sc) == 3 and np.any(sc < 0) and mesh.suffix.lower() == ".stl":
                 mesh = _mirrored_mesh(mesh, np.sign(sc))
                 scale = " ".join(repr(float(abs(v))) for v in sc)
