@@ -138,11 +138,59 @@ def speed(repeats: int) -> dict:
             "peak_rss_mib": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0}
 
 
+def figures(out_dir: Path) -> list[Path]:
+    """docs/images/stereo_*.png: a gates frame (left, paper, StereoBM) and the horizontal-stripes case."""
+    import cv2
+
+    from voxwalk.formats.atomic import atomic_write_image
+    from voxwalk.formats.dataset import Dataset
+    from voxwalk.stereo.config import StereoConfig
+    from voxwalk.stereo.pipeline import colorize, match, rig_geometry
+
+    written = []
+    ds_path = ROOT / "datasets" / "sample_gates"
+    if ds_path.is_dir():
+        ds = Dataset(ds_path)
+        rig = rig_geometry(ds)
+        i = min(1, len(ds) - 1)
+        left, right = ds.image(i, "left"), ds.image(i, "right")
+        tiles = [cv2.cvtColor(left, cv2.COLOR_GRAY2RGB)]
+        lo = hi = None
+        for m in ("paper", "opencv-bm"):
+            res = match(left, right, StereoConfig(matcher=m), focal_px=rig["focal_px"], baseline_m=rig["baseline_m"])
+            if lo is None:  # one colour scale for both, from the paper matcher's disparities
+                lo, hi = np.percentile(res.disparity_px[res.valid], [1, 99])
+            tiles.append(colorize(res.disparity_px, lo, hi))
+        img = np.concatenate(tiles, axis=1)
+        img = cv2.resize(img, (img.shape[1] // 2, img.shape[0] // 2), interpolation=cv2.INTER_AREA)
+        written.append(atomic_write_image(out_dir / "stereo_gates.png", img))
+    # horizontal stripes: binocular vs trinocular
+    rng = np.random.default_rng(0)
+    H, W, d, ratio = 120, 160, 12, 0.5
+    profile = cv2.GaussianBlur(rng.uniform(0, 255, (H + 40, 1)).astype(np.float32), (1, 0), 1.2).ravel()
+    ys = np.arange(H)
+    scene = profile[20 + ys][:, None] * np.ones((1, W + 40))
+    u8 = lambda a: np.clip(np.rint(a + rng.normal(0, 1.0, a.shape)), 0, 255).astype(np.uint8)  # noqa: E731
+    left, right = u8(scene[:, 20:20 + W]), u8(scene[:, 20 + d:20 + d + W])
+    top = u8(profile[20 + ys - int(d * ratio)][:, None] * np.ones((1, W)))
+    base = dict(window_half_px=4, min_disparity_px=4, num_disparities=20, spike_area_px=50)
+    tiles = [cv2.cvtColor(left, cv2.COLOR_GRAY2RGB)]
+    for tri in (False, True):
+        res = match(left, right, StereoConfig(**base, trinocular=tri), top, baseline_m=0.144, top_offset_m=0.072)
+        tiles.append(colorize(res.disparity_px, 4, 23))
+    written.append(atomic_write_image(out_dir / "stereo_stripes.png", np.concatenate(tiles, axis=1)))
+    return written
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeats", type=int, default=15)
     ap.add_argument("--quick", action="store_true", help="motorcycle at w = 7 only, 5 repeats")
+    ap.add_argument("--figures", action="store_true", help="also write docs/images/stereo_*.png")
     args = ap.parse_args()
+    if args.figures:
+        for p in figures(ROOT / "docs" / "images"):
+            print(f"wrote {p}")
     repeats = 5 if args.quick else args.repeats
     rows = accuracy_rows(args.quick)
     keys = ["density_pct", "bad_2_pct", "bad_1_pct", "invalid_pct", "avgerr_px", "rms_px"]

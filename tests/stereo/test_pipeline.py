@@ -178,3 +178,13 @@ def test_motorcycle_real_pair():
     assert paper["density_pct"] > 50.0
     assert paper["bad_2_pct"] < 10.0
     assert bm["density_pct"] > 50.0  # the baseline runs through the same interface
+
+
+def test_config_files_load():
+    from pathlib import Path
+
+    from voxwalk.config import resolve
+
+    root = Path(__file__).resolve().parents[2] / "configs" / "stereo"
+    assert resolve(StereoConfig, root / "paper.yaml") == StereoConfig()
+    assert resolve(StereoConfig, root / "middlebury.yaml").window_half_px == 7
