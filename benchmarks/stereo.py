@@ -162,7 +162,7 @@ def figures(out_dir: Path) -> list[Path]:
                 lo, hi = np.percentile(res.disparity_px[res.valid], [1, 99])
             tiles.append(colorize(res.disparity_px, lo, hi))
         img = np.concatenate(tiles, axis=1)
-        img = cv2.resize(img, (img.shape[1] // 2, img.shape[0] // 2), interpolation=cv2.INTER_AREA)
+        img = cv2.resize(img, (img.shape[1] // 3, img.shape[0] // 3), interpolation=cv2.INTER_AREA)
         written.append(atomic_write_image(out_dir / "stereo_gates.png", img))
     # horizontal stripes: binocular vs trinocular
     rng = np.random.default_rng(0)

@@ -24,6 +24,7 @@ from ..errors import VoxwalkError
 from .reference import check_pair
 
 LANES = 8
+GRAIN = 512  # iterations per band in the parallel loop (see the sad kernel)
 _BIG = 1 << 30
 
 
@@ -117,76 +118,80 @@ class SadMatcher:
         # not always demote inside this loop nest (measured 20x slower); plain stores instead.
         @ti.kernel
         def sad():
-            ti.loop_config(parallelize=NB, block_dim=1)
-            for b in range(NB):
-                y0 = b * H // NB
-                y1 = (b + 1) * H // NB
-                for xi in range(XS):
-                    for kb in range(KB):
-                        acc = ti.Vector.zero(ti.i32, V)
-                        for yy in range(y0 - w, y0 + w + 1):
-                            acc += ad(yy + P, xi, kb)
-                        cs[b, xi, kb] = acc
-                for y in range(y0, y1):
-                    ya = y + w + P
-                    yr = y - w - 1 + P
-                    # columns x' = -w-1 .. w-1 enter this row's first window
-                    for xi in range(2 * w + 1):
-                        if y > y0:
-                            u0 = U0 - (xi - w - 1)
+            # Taichi's CPU range-for uses one thread below ~1024 iterations (measured with per-thread
+            # CPU ticks): spread the bands over GRAIN iterations each so that they run in parallel.
+            ti.loop_config(block_dim=1)
+            for t in range(NB * GRAIN):
+                if t % GRAIN == 0:
+                    b = t // GRAIN
+                    y0 = b * H // NB
+                    y1 = (b + 1) * H // NB
+                    for xi in range(XS):
+                        for kb in range(KB):
+                            acc = ti.Vector.zero(ti.i32, V)
+                            for yy in range(y0 - w, y0 + w + 1):
+                                acc += ad(yy + P, xi, kb)
+                            cs[b, xi, kb] = acc
+                    for y in range(y0, y1):
+                        ya = y + w + P
+                        yr = y - w - 1 + P
+                        # columns x' = -w-1 .. w-1 enter this row's first window
+                        for xi in range(2 * w + 1):
+                            if y > y0:
+                                u0 = U0 - (xi - w - 1)
+                                s = u0 % V
+                                blk = u0 // V
+                                la = Lp[ya, xi]
+                                lr = Lp[yr, xi]
+                                for kb in range(KB):
+                                    cs[b, xi, kb] = cs[b, xi, kb] + ti.abs(la - Rs[s, ya, blk + kb]) \
+                                        - ti.abs(lr - Rs[s, yr, blk + kb])
+                        for kb in range(KB):
+                            acc = ti.Vector.zero(ti.i32, V)
+                            for xi in range(2 * w + 1):
+                                acc += cs[b, xi, kb]
+                            Srow[b, kb] = acc
+                        for x in range(W):
+                            lim = x - dmin
+                            xn = x + 2 * w + 1          # column x + w enters the window
+                            u0 = U0 - (xn - w - 1)
                             s = u0 % V
                             blk = u0 // V
-                            la = Lp[ya, xi]
-                            lr = Lp[yr, xi]
-                            for kb in range(KB):
-                                cs[b, xi, kb] = cs[b, xi, kb] + ti.abs(la - Rs[s, ya, blk + kb]) \
-                                    - ti.abs(lr - Rs[s, yr, blk + kb])
-                    for kb in range(KB):
-                        acc = ti.Vector.zero(ti.i32, V)
-                        for xi in range(2 * w + 1):
-                            acc += cs[b, xi, kb]
-                        Srow[b, kb] = acc
-                    for x in range(W):
-                        lim = x - dmin
-                        xn = x + 2 * w + 1          # column x + w enters the window
-                        u0 = U0 - (xn - w - 1)
-                        s = u0 % V
-                        blk = u0 // V
-                        la = Lp[ya, xn]
-                        lr = Lp[yr, xn]
-                        mv = ti.Vector([_BIG] * V, dt=ti.i32)
-                        # two copies of the disparity loop: the branch-free one vectorises (the lane
-                        # mask for candidates outside the right image costs ~2x where it is needed)
-                        if lim >= KB * V - 1:
-                            for kb in range(KB):
-                                mv = ti.min(mv, step(b, y, y0, x, xn, kb, ya, yr, s, blk, la, lr))
-                        else:
-                            for kb in range(KB):
-                                pk = step(b, y, y0, x, xn, kb, ya, yr, s, blk, la, lr)
-                                for j in ti.static(range(V)):
-                                    if kb * V + j > lim:
-                                        pk[j] = _BIG
-                                mv = ti.min(mv, pk)
-                        m = mv[0]
-                        for j in ti.static(range(1, V)):
-                            m = ti.min(m, mv[j])
-                        k = m & mask
-                        a = -1
-                        c = -1
-                        if lim < 0:
-                            k = -1
-                            m = -1 << bits
-                        else:
-                            # neighbours of the minimum: Srow now holds S(x, y, k) for every k
-                            kmax = ti.min(nd - 1, lim)
-                            if k >= 1:
-                                a = Srow[b, (k - 1) // V][(k - 1) % V]
-                            if k + 1 <= kmax:
-                                c = Srow[b, (k + 1) // V][(k + 1) % V]
-                        k_out[y, x] = k
-                        s0[y, x] = m >> bits
-                        sm1[y, x] = a
-                        sp1[y, x] = c
+                            la = Lp[ya, xn]
+                            lr = Lp[yr, xn]
+                            mv = ti.Vector([_BIG] * V, dt=ti.i32)
+                            # two copies of the disparity loop: the branch-free one vectorises (the lane
+                            # mask for candidates outside the right image costs ~2x where it is needed)
+                            if lim >= KB * V - 1:
+                                for kb in range(KB):
+                                    mv = ti.min(mv, step(b, y, y0, x, xn, kb, ya, yr, s, blk, la, lr))
+                            else:
+                                for kb in range(KB):
+                                    pk = step(b, y, y0, x, xn, kb, ya, yr, s, blk, la, lr)
+                                    for j in ti.static(range(V)):
+                                        if kb * V + j > lim:
+                                            pk[j] = _BIG
+                                    mv = ti.min(mv, pk)
+                            m = mv[0]
+                            for j in ti.static(range(1, V)):
+                                m = ti.min(m, mv[j])
+                            k = m & mask
+                            a = -1
+                            c = -1
+                            if lim < 0:
+                                k = -1
+                                m = -1 << bits
+                            else:
+                                # neighbours of the minimum: Srow now holds S(x, y, k) for every k
+                                kmax = ti.min(nd - 1, lim)
+                                if k >= 1:
+                                    a = Srow[b, (k - 1) // V][(k - 1) % V]
+                                if k + 1 <= kmax:
+                                    c = Srow[b, (k + 1) // V][(k + 1) % V]
+                            k_out[y, x] = k
+                            s0[y, x] = m >> bits
+                            sm1[y, x] = a
+                            sp1[y, x] = c
 
         self._shift_kernel = build_shift
         self._sad_kernel = sad
