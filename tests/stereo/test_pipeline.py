@@ -188,3 +188,20 @@ def test_config_files_load():
     root = Path(__file__).resolve().parents[2] / "configs" / "stereo"
     assert resolve(StereoConfig, root / "paper.yaml") == StereoConfig()
     assert resolve(StereoConfig, root / "middlebury.yaml").window_half_px == 7
+
+
+def test_cloud_and_dataset_eval(tmp_path, rng):
+    import open3d as o3d
+
+    ds = make_dataset(tmp_path / "ds", rng, frames=1)
+    out = tmp_path / "out"
+    cfg = StereoConfig(window_half_px=3, min_disparity_px=4, num_disparities=14, spike_area_px=20, write_cloud=True)
+    run_stereo(ds, out, cfg, progress=False)
+    depth = read_pfm(out / "depth" / "000000.pfm")
+    pc = o3d.io.read_point_cloud(str(out / "cloud" / "000000.ply"))
+    pts = np.asarray(pc.points)
+    assert len(pts) == int(np.isfinite(depth).sum())
+    np.testing.assert_allclose(np.sort(pts[:, 2]), np.sort(depth[np.isfinite(depth)]), rtol=1e-5)
+    r = CliRunner().invoke(cli, ["eval", "stereo", str(out), str(ds)])
+    assert r.exit_code == 0, r.output
+    assert "000000" in r.output and "bad_2_pct" in r.output
