@@ -135,6 +135,9 @@ def speed(repeats: int) -> dict:
             "cpu1_paper_full_ms": 1e3 * med(c_full), "cpu1_paper_sad_ms": 1e3 * med(c_sad), "cpu1_bm_ms": 1e3 * med(c_bm),
             "ratio_wall_full": med(t_full) / med(t_bm), "ratio_cpu1_full": med(c_full) / med(c_bm),
             "ratio_cpu1_sad": med(c_sad) / med(c_bm),
+            "wall_min_paper_full_ms": 1e3 * min(t_full), "wall_min_bm_ms": 1e3 * min(t_bm),
+            "ratio_wall_min_full": min(t_full) / min(t_bm),
+            "load_average_1min": float(open("/proc/loadavg").read().split()[0]) if Path("/proc/loadavg").exists() else None,
             "peak_rss_mib": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0}
 
 
@@ -206,7 +209,10 @@ def main() -> None:
           f"{sp['ratio_wall_full']:15.2f}")
     print(f"{'CPU, one thread [ms]':28s}{sp['cpu1_paper_full_ms']:20.1f}{sp['cpu1_paper_sad_ms']:15.1f}{sp['cpu1_bm_ms']:10.1f}"
           f"{sp['ratio_cpu1_full']:15.2f}")
-    print(f"Taichi compile + first frame: {sp['compile_and_first_s']:.2f} s; peak RSS {sp['peak_rss_mib']:.0f} MiB")
+    print(f"{'wall, best of the repeats':28s}{sp['wall_min_paper_full_ms']:20.1f}{'':15s}{sp['wall_min_bm_ms']:10.1f}"
+          f"{sp['ratio_wall_min_full']:15.2f}")
+    print(f"Taichi compile + first frame: {sp['compile_and_first_s']:.2f} s; peak RSS {sp['peak_rss_mib']:.0f} MiB; "
+          f"load average {sp['load_average_1min']}")
     paper = {(r_["data"], r_["w"]): r_ for r_ in rows if r_["matcher"] == "paper"}
     bmrow = {(r_["data"], r_["w"]): r_ for r_ in rows if r_["matcher"] == "opencv-bm"}
     acc = {f"{d}/w{w}": {"paper_density_pct": p["density_pct"], "paper_bad2_pct": p["bad_2_pct"],

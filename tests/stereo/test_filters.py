@@ -23,7 +23,12 @@ def test_post_filter_matches_reference(rng):
                        spike_thd_px=1.0)
     tex = ref.texture_map(left, 2)
     want_d, want_c = flt.filter_reference(costs, 2, cfg, tex)
-    got_d, got_c = flt.finish(*flt.PostFilter(*left.shape).run_arrays(costs, tex, 2, 12, cfg), cfg)
+    pf = flt.PostFilter(*left.shape)
+    got_d, got_c = flt.finish(*pf.run_arrays(costs, tex, 2, 12, cfg), cfg, pf.last_q)
+    # the kernel's quantised disparities (spike filter input) are the reference's
+    q_ref = flt.quantise(want_d)
+    both = want_c == 0
+    np.testing.assert_array_equal(pf.last_q[both], q_ref[both])
     # float32 (kernel) vs float64 (reference): only pixels at the sharpness threshold may differ
     sharp = ref.sharpness(costs["s0"], costs["s_m1"], costs["s_p1"])
     ok = np.abs(sharp - cfg.sharp_thd) > 1e-5

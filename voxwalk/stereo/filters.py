@@ -44,17 +44,29 @@ def prefilter(img: np.ndarray, size_px: int, cap: int) -> np.ndarray:
 
 
 def quantise(disp: np.ndarray) -> np.ndarray:
-    return np.round(np.nan_to_num(disp, nan=0.0, posinf=0.0) * SPIKE_SCALE).astype(np.int16)
+    """Disparity in 1/16 px as int16, floor(16 d + 0.5) (the filter kernel rounds the same way)."""
+    d = np.nan_to_num(np.asarray(disp, dtype=np.float32), nan=0.0, posinf=0.0)
+    return np.floor(d * np.float32(SPIKE_SCALE) + np.float32(0.5)).astype(np.int16)
 
 
-def spike_fast(disp: np.ndarray, valid: np.ndarray, area_px: int, thd_px: float) -> np.ndarray:
-    """True where the spike filter keeps the pixel (OpenCV filterSpeckles on 1/16 px disparities)."""
+NO_DISP_Q = -1 - SPIKE_SCALE  # never a valid quantised disparity (they are >= 0)
+
+
+def spike_fast(disp: np.ndarray, valid: np.ndarray, area_px: int, thd_px: float,
+               q: np.ndarray | None = None) -> np.ndarray:
+    """True where the spike filter keeps the pixel (OpenCV filterSpeckles on 1/16 px disparities).
+
+    ``q``: the quantised disparity with ``NO_DISP_Q`` where invalid, if already computed.
+    """
     import cv2
 
-    q = quantise(disp)
-    q[~valid] = -1 - SPIKE_SCALE  # never a valid quantised disparity (they are >= 0)
-    cv2.filterSpeckles(q, -1 - SPIKE_SCALE, area_px - 1, int(round(thd_px * SPIKE_SCALE)))
-    return valid & (q != -1 - SPIKE_SCALE)
+    if q is None:
+        q = quantise(disp)
+        q[~valid] = NO_DISP_Q
+    else:
+        q = q.copy()
+    cv2.filterSpeckles(q, NO_DISP_Q, area_px - 1, int(round(thd_px * SPIKE_SCALE)))
+    return valid & (q != NO_DISP_Q)
 
 
 def filter_reference(costs: dict, dmin: int, cfg: StereoConfig, texture: np.ndarray | None, pairs: float = 1) -> tuple:
@@ -110,65 +122,71 @@ class PostFilter:
         self.code = ti.field(ti.i32, shape=(H, W))
         self.cell_s = ti.field(ti.i32, shape=(H, W))
         self.cell_x = ti.field(ti.i32, shape=(H, W))
-        disp, code, cell_s, cell_x = self.disp, self.code, self.cell_s, self.cell_x
+        self.q = ti.field(ti.i16, shape=(H, W))
+        disp, code, cell_s, cell_x, qd = self.disp, self.code, self.cell_s, self.cell_x, self.q
         C = CODE
+        SQ, NOQ = float(SPIKE_SCALE), NO_DISP_Q
 
         @ti.kernel
         def post(k: ti.template(), s0: ti.template(), sm1: ti.template(), sp1: ti.template(), kmaxf: ti.template(),
                  tex: ti.template(),
                  dmin: ti.i32, nd: ti.i32, use_comp: ti.i32, use_limit: ti.i32, use_minsad: ti.i32, sad_thd: ti.f32,
                  use_sharp: ti.i32, sharp_thd: ti.f32, use_tex: ti.i32, tex_thd: ti.f32, use_sub: ti.i32):
-            for y in range(H):
-                # competitive filter: cell per right pixel holds the best (smallest SAD, first x)
-                for x in range(W):
-                    cell_s[y, x] = 2147483647
-                    cell_x[y, x] = -1
-                for x in range(W):
-                    kk = k[y, x]
-                    if kk >= 0:
-                        xr = x - dmin - kk
-                        if s0[y, x] < cell_s[y, xr]:
-                            cell_s[y, xr] = s0[y, x]
-                            cell_x[y, xr] = x
-                for x in range(W):
-                    kk = k[y, x]
-                    c = 0
-                    d = ti.cast(dmin + kk, ti.f32)
-                    if kk < 0:
-                        c = C["border"]
-                    else:
-                        a = sm1[y, x]
-                        b = s0[y, x]
-                        e = sp1[y, x]
-                        kmax = kmaxf[y, x]
-                        if use_comp and cell_x[y, x - dmin - kk] != x:
-                            c = C["competitive"]
-                        elif use_limit and (kk == 0 or kk == kmax):
-                            c = C["limit"]
-                        elif use_minsad and ti.cast(b, ti.f32) > sad_thd:
-                            c = C["min_sad"]
+            # rows spread over 4 iterations each: Taichi's CPU range-for is single-threaded below ~1024
+            for t in range(H * 4):
+                if t % 4 == 0:
+                    y = t // 4
+                    # competitive filter: cell per right pixel holds the best (smallest SAD, first x)
+                    for x in range(W):
+                        cell_s[y, x] = 2147483647
+                        cell_x[y, x] = -1
+                    for x in range(W):
+                        kk = k[y, x]
+                        if kk >= 0:
+                            xr = x - dmin - kk
+                            if s0[y, x] < cell_s[y, xr]:
+                                cell_s[y, xr] = s0[y, x]
+                                cell_x[y, xr] = x
+                    for x in range(W):
+                        kk = k[y, x]
+                        c = 0
+                        d = ti.cast(dmin + kk, ti.f32)
+                        if kk < 0:
+                            c = C["border"]
                         else:
-                            n = 0.0
-                            mean = 0.0
-                            if a >= 0:
-                                n += 1.0
-                                mean += ti.cast(a, ti.f32)
-                            if e >= 0:
-                                n += 1.0
-                                mean += ti.cast(e, ti.f32)
-                            sharp = 0.0
-                            if n > 0.0 and mean > 0.0:
-                                sharp = 1.0 - ti.cast(b, ti.f32) / (mean / n)
-                            if use_sharp and sharp < sharp_thd:
-                                c = C["sharpness"]
-                            elif use_tex and tex[y, x] < tex_thd:
-                                c = C["texture"]
-                        if use_sub and a >= 0 and e >= 0:
-                            den = ti.cast(a, ti.f32) - 2.0 * ti.cast(b, ti.f32) + ti.cast(e, ti.f32)
-                            if den > 0.0:
-                                d += (ti.cast(a, ti.f32) - ti.cast(e, ti.f32)) / (2.0 * den)
-                    code[y, x] = c
-                    disp[y, x] = d if kk >= 0 else ti.math.nan
+                            a = sm1[y, x]
+                            b = s0[y, x]
+                            e = sp1[y, x]
+                            kmax = kmaxf[y, x]
+                            if use_comp and cell_x[y, x - dmin - kk] != x:
+                                c = C["competitive"]
+                            elif use_limit and (kk == 0 or kk == kmax):
+                                c = C["limit"]
+                            elif use_minsad and ti.cast(b, ti.f32) > sad_thd:
+                                c = C["min_sad"]
+                            else:
+                                n = 0.0
+                                mean = 0.0
+                                if a >= 0:
+                                    n += 1.0
+                                    mean += ti.cast(a, ti.f32)
+                                if e >= 0:
+                                    n += 1.0
+                                    mean += ti.cast(e, ti.f32)
+                                sharp = 0.0
+                                if n > 0.0 and mean > 0.0:
+                                    sharp = 1.0 - ti.cast(b, ti.f32) / (mean / n)
+                                if use_sharp and sharp < sharp_thd:
+                                    c = C["sharpness"]
+                                elif use_tex and tex[y, x] < tex_thd:
+                                    c = C["texture"]
+                            if use_sub and a >= 0 and e >= 0:
+                                den = ti.cast(a, ti.f32) - 2.0 * ti.cast(b, ti.f32) + ti.cast(e, ti.f32)
+                                if den > 0.0:
+                                    d += (ti.cast(a, ti.f32) - ti.cast(e, ti.f32)) / (2.0 * den)
+                        code[y, x] = c
+                        disp[y, x] = d if kk >= 0 else ti.math.nan
+                        qd[y, x] = ti.cast(ti.floor(d * SQ + 0.5), ti.i16) if c == 0 else ti.cast(NOQ, ti.i16)
 
         self._post = post
 
@@ -185,6 +203,7 @@ class PostFilter:
         self._post(k, s0, sm1, sp1, kmax, self.tex, int(dmin), int(nd), int(cfg.competitive), int(cfg.limit),
                    int(cfg.min_sad), float(pairs * cfg.min_sad_thd * (2 * w + 1) ** 2), int(cfg.sharpness),
                    float(cfg.sharp_thd), int(use_tex), float(cfg.texture_thd), int(cfg.subpixel))
+        self.last_q = self.q.to_numpy() if cfg.spike else None  # 1/16 px disparities for the spike filter
         return self.disp.to_numpy(), self.code.to_numpy()
 
     def run_arrays(self, costs: dict, texture, dmin: int, nd: int, cfg: StereoConfig, pairs: float = 1):
@@ -194,11 +213,12 @@ class PostFilter:
         return self.run(self.k, self.s0, self.sm1, self.sp1, self.kmax, texture, dmin, nd, cfg, pairs)
 
 
-def finish(disp: np.ndarray, code: np.ndarray, cfg: StereoConfig) -> tuple[np.ndarray, np.ndarray]:
+def finish(disp: np.ndarray, code: np.ndarray, cfg: StereoConfig,
+           q: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Spike filter, then invalid pixels set to NaN: (disparity float32, code int32)."""
     code = code.copy()
     if cfg.spike:
-        keep = spike_fast(disp, code == 0, cfg.spike_area_px, cfg.spike_thd_px)
+        keep = spike_fast(disp, code == 0, cfg.spike_area_px, cfg.spike_thd_px, q)
         code[(code == 0) & ~keep] = CODE["spike"]
     out = np.where(code == 0, disp, np.nan).astype(np.float32)
     return out, code

@@ -127,7 +127,7 @@ class StereoMatcher:
             timing["sad_s"] = time.perf_counter() - t0
             disp, code = self._post.run(s.k_out, s.s0, s.sm1, s.sp1, s.kmax, texture, self.dmin, self.nd, cfg)
         t1 = time.perf_counter()
-        disp, code = flt.finish(disp, code, cfg)
+        disp, code = flt.finish(disp, code, cfg, self._post.last_q)
         timing["filters_s"] = time.perf_counter() - t1
         timing["match_s"] = time.perf_counter() - t0
         disp = np.where(code == 0, disp, np.inf).astype(np.float32)
