@@ -75,3 +75,37 @@ def test_cli_rejects_bad_plans(tmp_path):
     plan.save(tmp_path / "low.json")
     proc = run_cli("walk", str(tmp_path / "low.json"), "--out", str(tmp_path / "o2"))
     assert proc.returncode == 2 and "steps[0]" in proc.stderr and "waist_height_m" in proc.stderr
+
+
+def test_contacts_with_scene_bodies_and_clearance():
+    import pybullet as pb
+
+    from voxwalk.sim.humanoid import Humanoid, add_plane, connect
+    from voxwalk.sim.monitor import ContactAccumulator, min_clearance
+
+    robot = load_robot("talos")
+    m = load_model(robot)
+    cid = connect()
+    try:
+        floor = add_plane(cid)
+        h = Humanoid(cid, m)
+        q = m.standard_q()
+        h.reset(q)
+        # a box touching the right hand, another 0.5 m in front of the robot
+        hand = m.frame_pose(q, "arm_right_7_link")[:3, 3]
+        col = pb.createCollisionShape(pb.GEOM_BOX, halfExtents=[0.05, 0.05, 0.05], physicsClientId=cid)
+        touching = pb.createMultiBody(0, col, basePosition=(hand + [0, 0, 0.0]).tolist(), physicsClientId=cid)
+        far = pb.createMultiBody(0, col, basePosition=[0.8, 0.0, 1.0], physicsClientId=cid)
+        acc = ContactAccumulator(cid, h.body, h.link_names, h.foot_links, {floor}, {touching: "box_a", far: "box_b"})
+        for _ in range(20):
+            h.command(q)
+            pb.stepSimulation(physicsClientId=cid)
+            acc.add()
+        st = acc.state()
+        assert any(body == "box_a" for _, body in st.scene_contacts)
+        assert not any(body == "box_b" for _, body in st.scene_contacts)
+        assert all(link.startswith("arm_right") for link, _ in st.scene_contacts)
+        d = min_clearance(cid, h.body, [far])
+        assert 0.3 < d < 0.75
+    finally:
+        pb.disconnect(cid)
