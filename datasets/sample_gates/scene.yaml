@@ -28,11 +28,14 @@ gates:
   thickness_m: 0.05
   opening:
     width_m: 1.0
-    height_m: 1.44
+    height_m: 1.5
     bottom_m: 0.0
     lateral_m: 0.0
-  note: 'opening height 1.44 m = 85% of Talos''s 1.69 m standing height: forces ducking;
-    1.0 m wide as in the paper'
+  note: '1.50 m = 89% of Talos''s 1.693 m standard height: forces ducking to a waist
+    of about 0.77 m (body 1.44 m + 0.05 m margin); 85% (1.44 m) would be below the
+    lowest safe body height 1.393 m + margin, i.e. impassable. 1.0 m wide as in the
+    paper, which is narrower than the 1.077 m half-sitting width: the robot also twists
+    its waist a little here'
 - name: gate2
   distance_m: 7.0
   lateral_m: 0.0
@@ -40,12 +43,13 @@ gates:
   height_m: 2.0
   thickness_m: 0.05
   opening:
-    width_m: 0.62
+    width_m: 0.8
     height_m: 1.9
     bottom_m: 0.0
     lateral_m: 0.0
-  note: '0.62 m wide: narrower than the 0.76 m standard width, wider than the narrowest
-    twisted/folded width; tall'
+  note: '0.80 m wide (as in the paper): between the narrowest posture 0.567 m and
+    the standard 1.077 m, so with the 0.10 m margin the body must narrow to <= 0.70
+    m (waist twist 1.1 rad); 1.90 m tall: no ducking'
 - name: gate3
   distance_m: 10.0
   lateral_m: 0.0
@@ -57,8 +61,9 @@ gates:
     height_m: 1.0
     bottom_m: 0.0
     lateral_m: 0.0
-  note: '0.40 m x 1.00 m: narrower than any Talos posture and lower than its lowest
-    safe height: impassable'
+  note: '0.40 m x 1.00 m: narrower than the narrowest posture (0.567 m) and lower
+    than the lowest safe body height (1.393 m): impassable, the plan stops before
+    it'
 boxes: []
 chessboards: []
 robots: []

@@ -45,6 +45,6 @@ def test_rendered_robot_depth_is_left_right_symmetric():
     finally:
         w.close()
     m = np.isfinite(z) & np.isfinite(z[:, ::-1])
-    diff = np.abs(z - z[:, ::-1])[m]
+    diff = np.abs(z[m] - z[:, ::-1][m])
     assert m.sum() > 10_000
     assert np.median(diff) < 0.003 and np.percentile(diff, 95) < 0.05  # was 7 mm and 132 mm

@@ -142,6 +142,26 @@ def _head_top_m(model, q) -> float:
     return top
 
 
+PREVIEW_MAX_DEPTH_M = 12.0  # colour scale of the depth panel
+
+
+def preview_image(images: dict[str, np.ndarray], depth_m: np.ndarray) -> np.ndarray:
+    """uint8 RGB contact sheet of one frame at half size: left | right / top | depth (turbo,
+    red = near, white = no surface)."""
+    import cv2
+
+    def rgb(g):
+        return np.repeat(g[:, :, None], 3, axis=2) if g.ndim == 2 else g
+
+    d = np.where(np.isfinite(depth_m), np.clip(depth_m / PREVIEW_MAX_DEPTH_M, 0, 1), 1.0)
+    dep = cv2.applyColorMap((255 * (1 - d)).astype(np.uint8), cv2.COLORMAP_TURBO)[:, :, ::-1]
+    dep[~np.isfinite(depth_m)] = 255
+    top = np.hstack([rgb(images["left"]), rgb(images["right"])])
+    bottom = np.hstack([rgb(images["top"]), dep])
+    sheet = np.vstack([top, bottom])
+    return cv2.resize(sheet, (sheet.shape[1] // 2, sheet.shape[0] // 2), interpolation=cv2.INTER_AREA)
+
+
 def capture_dataset(scene: SceneConfig, robot: RobotConfig, cfg: CaptureConfig, out_dir: str | Path,
                     overwrite: bool = False, progress: bool = True) -> Path:
     """Render every frame's left, right and top images (8-bit grey, like the paper's cameras)
@@ -176,6 +196,10 @@ def capture_dataset(scene: SceneConfig, robot: RobotConfig, cfg: CaptureConfig, 
                     if cam == "left":
                         depth = z
                 writer.add_frame(images, depth, w_from_rig, w_from_cam, stamp_s=float(i))
+                if i == 0:
+                    from ..formats.atomic import atomic_write_image
+
+                    atomic_write_image(writer.path("preview.png"), preview_image(images, depth))
         finally:
             world.close()
         elapsed = time.perf_counter() - t0
