@@ -67,6 +67,7 @@ def _trajectory(scene: SceneConfig, cfg: CaptureConfig) -> Trajectory:
 
 def rig_poses(scene: SceneConfig, robot: RobotConfig, cfg: CaptureConfig) -> list[np.ndarray]:
     """``world_from_rig`` of every frame."""
+    from ..robot.envelope import PostureModel
     from ..robot.model import load_model
 
     traj = _trajectory(scene, cfg)
@@ -78,7 +79,7 @@ def rig_poses(scene: SceneConfig, robot: RobotConfig, cfg: CaptureConfig) -> lis
         else:
             q0 = model.standard_q()
             cam_h = model.world_from_rig(q0)[2, 3]
-            H = cfg.view_height_m or _head_top_m(model, q0)
+            H = cfg.view_height_m or PostureModel(robot).bounds(q0).height_m  # top of the head
             pitch, _ = view_pitch_rad(H, cam_h, robot.rig.camera.vfov_rad)
         q = model.standard_q({neck: pitch})
         base_from_rig = model.world_from_rig(q)
@@ -118,28 +119,6 @@ def rig_poses(scene: SceneConfig, robot: RobotConfig, cfg: CaptureConfig) -> lis
             out.append(w_from_cam @ rig_from_left)
         return out
     raise VoxwalkError(f"trajectory: unknown kind {traj.kind!r}")
-
-
-def _head_top_m(model, q) -> float:
-    """Height of the robot's highest collision point at ``q`` (the view must cover it)."""
-    import pinocchio as pin
-
-    gm = model.collision_model
-    gd = gm.createData()
-    pin.updateGeometryPlacements(model.model, model.data, gm, gd, q)
-    top = 0.0
-    for k, go in enumerate(gm.geometryObjects):
-        geom = go.geometry
-        try:
-            geom.computeLocalAABB()
-            aabb = geom.aabb_local
-            lo, hi = np.asarray(aabb.min_), np.asarray(aabb.max_)
-        except Exception:
-            continue
-        corners = np.array([[a, b, c] for a in (lo[0], hi[0]) for b in (lo[1], hi[1]) for c in (lo[2], hi[2])])
-        M = gd.oMg[k]
-        top = max(top, float(np.max(corners @ np.asarray(M.rotation).T[:, 2] + M.translation[2])))
-    return top
 
 
 PREVIEW_MAX_DEPTH_M = 12.0  # colour scale of the depth panel
