@@ -81,24 +81,38 @@ def trinocular_costs(left, right, top, w: int, dmin: int, nd: int, ratio: float)
     right pixel is inside the image (d <= x); where the top pixel is not (y + d_v > H - 1) the
     horizontal cost counts twice instead.
     """
+    import cv2
+
     ref.check_pair(left, right)
     ref.check_pair(left, top, ("left", "top"))
     H, W = left.shape
     rows, frac = vertical_shift(dmin, nd, ratio)
     dmax = dmin + nd - 1
-    lp, rp, tp = _padded(left, right, top, w, dmax, int(rows.max(initial=0)))
+    dv_max = int(rows.max(initial=0))
+    lp = np.pad(left, w, mode="edge")
+    rp = np.pad(right, ((w, w), (w + dmax, w)), mode="edge")
+    tp = np.pad(top, ((w, w + dv_max + 1), (w, w)), mode="edge").astype(np.int16)
+    l16 = lp.astype(np.int16) * SCALE
+    n = 2 * w + 1
+    # box sums in float32 are exact below 2^24; larger windows use float64
+    depth = cv2.CV_32F if n * n * 2 * SCALE * 255 < (1 << 24) else cv2.CV_64F
+    ftype = np.float32 if depth == cv2.CV_32F else np.float64
     xs = np.arange(W)[None, :]
     ys = np.arange(H)[:, None]
+
+    def box(img):
+        return cv2.boxFilter(img.astype(ftype), depth, (n, n), normalize=False, anchor=(w, w),
+                             borderType=cv2.BORDER_CONSTANT)[w:-w, w:-w]
 
     def cost(k: int) -> np.ndarray:
         d = dmin + k
         r0, a = int(rows[k]), int(frac[k])
+        sh = box(cv2.absdiff(lp, rp[:, dmax - d: dmax - d + W + 2 * w]))
         t16 = (SCALE - a) * tp[r0: r0 + H + 2 * w, :] + a * tp[r0 + 1: r0 + 1 + H + 2 * w, :]
-        ad = SCALE * np.abs(lp - rp[:, dmax - d: dmax - d + W + 2 * w]) + np.abs(SCALE * lp - t16)
-        s = np.rint(_box(ad, w)).astype(np.int64)
-        sh2 = np.rint(_box(2 * SCALE * np.abs(lp - rp[:, dmax - d: dmax - d + W + 2 * w]), w)).astype(np.int64)
+        sv = box(cv2.absdiff(l16, t16))
         top_in = ys * SCALE + rows[k] * SCALE + frac[k] <= (H - 1) * SCALE
-        return np.where(xs >= d, np.where(top_in, s, sh2), ref.BIG)
+        s = np.where(top_in, SCALE * sh + sv, 2 * SCALE * sh)
+        return np.where(xs >= d, np.rint(s).astype(np.int64), ref.BIG)
 
     return streaming_wta(cost, nd, (H, W))
 
