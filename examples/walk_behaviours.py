@@ -104,13 +104,14 @@ def main() -> int:
     if args.docs:
         img = ROOT / "docs" / "images"
         img.mkdir(parents=True, exist_ok=True)
-        for name in names:
-            d = args.out / name.replace("+", "_")
-            tag = name.replace("+", "_")
-            if (d / "walking_com_zmp.png").is_file():
-                shutil.copy(d / "walking_com_zmp.png", img / f"walking_{tag}_com_zmp.png")
-            if (d / "snapshots.png").is_file():
-                shutil.copy(d / "snapshots.png", img / f"walking_{tag}_snapshots.png")
+        wanted = {"straight_3m": ("com_zmp", "snapshots"), "duck": ("com_zmp", "snapshots"),
+                  "twist_fold": ("snapshots",), "arm_motion_fig9_nocomp": ("snapshots",)}
+        files = {"com_zmp": "walking_com_zmp.png", "snapshots": "snapshots.png"}
+        for tag, kinds in wanted.items():
+            for kind in kinds:
+                src = args.out / tag / files[kind]
+                if src.is_file():
+                    shutil.copy(src, img / f"walking_{tag}_{kind}.png")
         if (args.out / "fig9_compensation.png").is_file():
             shutil.copy(args.out / "fig9_compensation.png", img / "walking_fig9_compensation.png")
     return 0 if all(p for _, _, p in checks) else 1

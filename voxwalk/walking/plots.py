@@ -112,7 +112,14 @@ class Recorder:
         out = {}
         self.out.mkdir(parents=True, exist_ok=True)
         if self.snaps:
-            strip = np.concatenate([s for _, s in self.snaps], axis=1)
+            import cv2
+
+            tiles = []
+            for t, im in self.snaps:
+                im = np.ascontiguousarray(im)
+                cv2.putText(im, f"t = {t:.1f} s", (8, 20), cv2.FONT_HERSHEY_SIMPLEX, 0.5, (20, 20, 20), 1, cv2.LINE_AA)
+                tiles.append(im)
+            strip = np.concatenate(tiles, axis=1)
             atomic_write_image(self.out / "snapshots.png", strip)
             out["snapshots"] = "snapshots.png"
             out["snapshot_times_s"] = [round(t, 3) for t, _ in self.snaps]
