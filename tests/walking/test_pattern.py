@@ -90,3 +90,13 @@ def test_ticking_past_the_end_is_an_error():
     g, S = _run(_steps(2))
     with pytest.raises(VoxwalkError):
         g.tick()
+
+
+def test_adding_steps_after_the_last_one_was_walked_is_an_error():
+    steps = _steps(2)
+    g = PatternGenerator(GeneratorParams(), np.array([0, 0.085, 0, 0.0]), np.array([0, -0.085, 0, 0.0]), 1.0)
+    g.add_steps(steps)
+    while g.k <= g.timeline.steps_end:
+        g.tick()
+    with pytest.raises(VoxwalkError, match="after the previous steps ended"):
+        g.add_steps(_steps(2))

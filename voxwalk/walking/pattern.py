@@ -172,6 +172,7 @@ class Timeline:
             lf, rf = new_lf, new_rf
             cur_zmp = foot_zmp(sup, sup_side)
             z_prev, up_prev = st.waist_height_m, up_b
+        self.steps_end = len(rows)  # first tick after the last step (final double support)
         end = 0.5 * (foot_zmp(lf, 1.0) + foot_zmp(rf, -1.0))
         n_fin = max(1, int(round(p.final_ds_s / dt)))
         seg(n_fin, cur_zmp, end, lf, lf, rf, rf, None, z_prev, z_prev, up_prev, up_prev, (1, 1), -1)
@@ -216,6 +217,10 @@ class PatternGenerator:
         self.axis = PreviewAxis(self.table, 0.5 * (self.left0[:2] + self.right0[:2]))
 
     def add_steps(self, steps: list[Step]) -> None:
+        if steps and self.k > self.timeline.steps_end:
+            raise VoxwalkError(f"pattern generator: steps added at t = {self.k * self.p.dt_s:.2f} s, after the "
+                               f"previous steps ended ({self.timeline.steps_end * self.p.dt_s:.2f} s); "
+                               "add steps before the last one is walked")
         self.steps.extend(steps)
         self.timeline = Timeline(self.p, self.left0, self.right0, self.waist_z0_m, self.upper0, self.steps)
         if self.p.vertical_correction:

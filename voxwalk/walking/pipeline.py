@@ -41,8 +41,7 @@ def _sole_poses(model, q):
 
 
 def walk(plan: Plan, robot_cfg: RobotConfig, walk_cfg: WalkConfig, out_dir: str | Path | None = None,
-         scene=None, gui: bool = False, progress: bool = True, write_outputs: bool = True,
-         _log: str | None = None) -> dict:
+         scene=None, gui: bool = False, progress: bool = True, write_outputs: bool = True) -> dict:
     """Walk ``plan`` in PyBullet; returns the result dict (also written as result.json)."""
     import pybullet as pb
 
@@ -80,7 +79,6 @@ def walk(plan: Plan, robot_cfg: RobotConfig, walk_cfg: WalkConfig, out_dir: str 
                                                      cfg.spinning_friction, cfg.contact_stiffness,
                                                      cfg.contact_damping))
         # start posture: the generator's first tick, then let it settle
-        q_start = gen.q.copy()
         first = gen.tick()
         q_start = first.q
         hum.reset(q_start)
@@ -187,8 +185,6 @@ def walk(plan: Plan, robot_cfg: RobotConfig, walk_cfg: WalkConfig, out_dir: str 
     arr = {key: np.asarray(v) for key, v in log.items()}
     result = _metrics(arr, plan, x_start, fall, collisions, min_clear, obstacle_ids, sim_s, wall_s, t_render,
                       gen.pattern.duration_s, cfg)
-    if _log:
-        np.savez(_log, **arr)
     if write_outputs and out_dir is not None:
         out = Path(out_dir)
         out.mkdir(parents=True, exist_ok=True)
