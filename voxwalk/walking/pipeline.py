@@ -100,7 +100,7 @@ def walk(plan: Plan, robot_cfg: RobotConfig, walk_cfg: WalkConfig, out_dir: str 
         log: dict[str, list] = {k: [] for k in (
             "t_s", "com_ref_m", "com_meas_m", "zmp_ref_m", "zmp_model_m", "zmp_meas_m", "zmp_inside",
             "zmp_margin_m", "rpy_rad", "base_m", "waist_cmd_m", "c_err_m", "left_foot_ref", "right_foot_ref",
-            "foot_force_n", "step_index", "ik_err_m", "contact_ref", "q_cmd", "q_meas")}
+            "foot_force_n", "step_index", "ik_err_m", "contact_ref", "q_cmd", "q_meas", "zmp_ref_waist_m")}
         collisions: dict[tuple[str, str], float] = {}
         min_clear = math.inf
         q_prev = q_start
@@ -158,6 +158,9 @@ def walk(plan: Plan, robot_cfg: RobotConfig, walk_cfg: WalkConfig, out_dir: str 
             log["step_index"].append(s.step_index)
             log["ik_err_m"].append(tick.ik_err_m)
             log["contact_ref"].append(s.contact)
+            cy, sy = math.cos(s.waist_yaw_rad), math.sin(s.waist_yaw_rad)
+            d = s.zmp_ref_m - tick.waist_m[:2]
+            log["zmp_ref_waist_m"].append([cy * d[0] + sy * d[1], -sy * d[0] + cy * d[1]])  # Fig. 8's ZMP output
             log["q_cmd"].append(tick.q[7:])
             log["q_meas"].append(q_meas[7:])
             if renderer is not None:
