@@ -14,6 +14,7 @@ map:
   band_min_m: 2.0                     # accumulate 2..5 m in front of the camera
   band_max_m: 5.0
 plan:
+  width_margin_m: 0.16              # both sides together: covers the walk's lateral sway (-5..+7.5 cm)
   movable:
     p_thd: 0.8
     min_observations: 2

@@ -37,6 +37,7 @@ from ..scene import SceneConfig
 from ..stereo.config import StereoConfig
 
 UNOBSERVED_MARK = "not observed enough"  # the planner's wording for "the map ends here"
+WALK_WIDTH_MARGIN_M = 0.16  # clearance beside the body incl. the walking sway, both sides together [m]
 
 
 def _default_map() -> MapConfig:
@@ -53,7 +54,9 @@ def _default_plan() -> PlanConfig:
     # The paper's walking planning space: voxels observed at least twice; occupied = p >= 80 %.
     # Voxels observed fewer times do not block (the shadow behind an overhead bar is never seen by
     # a forward-looking camera); nothing ahead of the start is assumed free beyond 3.5 m.
-    return PlanConfig(movable=MovableConfig(p_thd=0.8, min_observations=2, prior_free_until_m=3.5,
+    # The width margin (both sides together) covers the walk's lateral sway: Talos's pelvis swings
+    # -5..+7.5 cm about the path in PyBullet (voxwalk walk log), so 0.16 m leaves 0.5 cm a side at the widest swing.
+    return PlanConfig(width_margin_m=WALK_WIDTH_MARGIN_M, movable=MovableConfig(p_thd=0.8, min_observations=2, prior_free_until_m=3.5,
                                             free_above_map=True, unobserved_is_free=True))
 
 
@@ -266,8 +269,12 @@ def run_online(scene: SceneConfig, robot: RobotConfig, cfg: RunConfig, out_dir: 
         "cycles": cycles,
     }
     if cfg.walk:
-        from ..walking.pipeline import run_walk_plan
+        from ..walking.config import load_walk_config
+        from ..walking.pipeline import walk
 
-        summary["walk"] = run_walk_plan(out_dir / "plan.json", robot, out_dir / "walk", scene=scene)
+        res = walk(result, robot, load_walk_config(robot.name, None, {}, None), out_dir / "walk", scene=scene,
+                   progress=progress)
+        summary["walk"] = {k: res.get(k) for k in ("fell", "fall_time_s", "fall_cause", "distance_m", "collisions",
+                                                   "min_clearance_m", "zmp_inside_share", "real_time_factor")}
     atomic_write_json(out_dir / "summary.json", summary)
     return summary
