@@ -14,7 +14,7 @@ num_disparities: null
 # pre-filter both images like StereoBM: clip(I - local mean, -cap, cap); 0 = raw intensities as in the paper
 prefilter_cap: 31
 # window of the pre-filter's local mean [px] (odd)
-prefilter_size_px: 9
+prefilter_size_px: 15
 # quadratic (parabola) fit around the SAD minimum (paper III-B-1)
 subpixel: true
 # competitive filter: per scan line keep only the best left pixel for each right pixel
@@ -24,7 +24,7 @@ limit: true
 # minimum-SAD filter: drop matches whose SAD is too large
 min_sad: true
 # minimum-SAD threshold: mean absolute difference per window pixel [grey levels, after the pre-filter]
-min_sad_thd: 9.0
+min_sad_thd: 9.5
 # sharpness filter, eq. (2): drop flat minima
 sharpness: true
 # Sharp_thd of eq. (2): minimum sharpness 1 - S(d)/mean(S(d-1), S(d+1))

@@ -63,7 +63,8 @@ class SadMatcher:
         self.Rraw = f(ti.u8, shape=(H, W))
         self.Rs = ti.Vector.field(V, ti.u8, shape=(V, H + 2 * P, UB))
         self.cs = ti.Vector.field(V, ti.i32, shape=(NB, XS, KB))
-        self.Srow = ti.Vector.field(V, ti.i32, shape=(NB, KB))
+        # padded by 4 vectors (128 B) so that the bands never write the same cache line
+        self.Srow = ti.Vector.field(V, ti.i32, shape=(NB, KB + 4))
         self.kidx = ti.Vector.field(V, ti.i32, shape=KB)
         self.k_out = f(ti.i32, shape=(H, W))
         self.s0 = f(ti.i32, shape=(H, W))
