@@ -109,3 +109,31 @@ def test_contacts_with_scene_bodies_and_clearance():
         assert 0.3 < d < 0.75
     finally:
         pb.disconnect(cid)
+
+
+def test_walk_session_takes_steps_while_walking():
+    """The online use: start with two steps, add the rest while the robot walks."""
+    from dataclasses import replace
+
+    from voxwalk.walking.pipeline import WalkSession
+
+    robot = load_robot("talos")
+    full = spec_to_plan({"format": "voxwalk-walk-spec", "step_length_m": 0.15, "segments": [{"distance_m": 0.3}]},
+                        robot)
+    cfg = load_walk_config("talos", overrides={"initial_hold_s": 0.8, "final_hold_s": 0.3})
+    first = replace(full, steps=full.steps[:2])
+    session = WalkSession(first, robot, cfg, None, progress=False, write_outputs=False)
+    while session.t_s < 2.0 and session.step():
+        pass
+    session.add_steps(full.steps[2:])
+    while session.step():
+        pass
+    res = session.finish()
+    assert not res["fell"] and res["completed"]
+    assert res["distance_m"] == pytest.approx(0.3, abs=0.03)
+    assert res["steps"] == len(full.steps)
+    from voxwalk.errors import VoxwalkError
+
+    with pytest.raises(VoxwalkError, match="max_step_length_m"):
+        bad = replace(full.steps[-1], foot=replace(full.steps[-1].foot, x_m=5.0))
+        WalkSession(replace(full, steps=(bad,)), robot, cfg, None, progress=False, write_outputs=False)

@@ -40,167 +40,240 @@ def _sole_poses(model, q):
     return out
 
 
-def walk(plan: Plan, robot_cfg: RobotConfig, walk_cfg: WalkConfig, out_dir: str | Path | None = None,
-         scene=None, gui: bool = False, progress: bool = True, write_outputs: bool = True) -> dict:
-    """Walk ``plan`` in PyBullet; returns the result dict (also written as result.json)."""
-    import pybullet as pb
+class WalkSession:
+    """The walk as an object: build the simulation, then ``step()`` one control period at a time
+    (an online loop can ``add_steps`` between steps, render cameras from ``q_meas``, ...), then
+    ``finish()`` for the result dict and the outputs. :func:`walk` is the plain loop.
 
-    from ..sim import monitor
-    from ..sim.humanoid import Humanoid, HumanoidSimParams, add_plane, connect, set_floor_friction
+    ``client_id``: an existing PyBullet client to use (e.g. one where the caller already built the
+    scene with :func:`voxwalk.sim.world.build_world`; pass that ``world`` too); default a new one."""
 
-    cfg = walk_cfg
-    model = load_model(robot_cfg)
-    left0, right0, z0 = initial_stance(model, plan)
-    check_steps(plan.steps, left0, right0, cfg, source="plan")
-    arm_motion = ArmMotion.from_json(plan.extra.get("arm_motion"), "plan: arm_motion")
-    gen = WholeBodyGenerator(model, cfg, left0, right0, z0, arm_motion)
-    gen.add_steps(plan.steps)
+    def __init__(self, plan: Plan, robot_cfg: RobotConfig, walk_cfg: WalkConfig, out_dir: str | Path | None = None,
+                 scene=None, gui: bool = False, progress: bool = True, write_outputs: bool = True,
+                 client_id: int | None = None, world=None):
+        import pybullet as pb
 
-    cid = connect(gui, cfg.sim_dt_s, cfg.solver_iterations)
-    world = None
-    floor_ids: set[int] = set()
-    obstacle_ids: list[int] = []
-    scene_names: dict[int, str] = {}
-    try:
-        if scene is not None:
-            from ..sim.world import build_world  # the lead's scene builder
+        from ..sim import monitor
+        from ..sim.humanoid import Humanoid, HumanoidSimParams, add_plane, connect, set_floor_friction
 
-            world = build_world(scene, cid)
-            scene_names = {bid: name for name, bid in world.body_ids.items()}
-            floor_ids = {bid for name, bid in world.body_ids.items() if "floor" in name or "ground" in name
-                         or "plane" in name}
-            obstacle_ids = [bid for bid in world.body_ids.values() if bid not in floor_ids]
-        if not floor_ids:
-            floor_ids = {add_plane(cid, cfg.foot_friction)}
-        for fid in floor_ids:
-            set_floor_friction(cid, fid, cfg.foot_friction)
-        hum = Humanoid(cid, model, HumanoidSimParams(cfg.position_gain, cfg.velocity_gain, cfg.force_scale,
-                                                     cfg.foot_friction, cfg.sim_urdf,
-                                                     cfg.spinning_friction, cfg.contact_stiffness,
-                                                     cfg.contact_damping))
-        # start posture: the generator's first tick, then let it settle
-        first = gen.tick()
-        q_start = first.q
-        hum.reset(q_start)
-        n_sub = int(round(cfg.dt_s / cfg.sim_dt_s))
-        for _ in range(int(round(cfg.settle_s / cfg.sim_dt_s))):
-            hum.command(q_start)
-            pb.stepSimulation(physicsClientId=cid)
-        stab = Stabilizer(cfg.k_com, cfg.k_attitude, cfg.k_foot, cfg.foot_leak_s, cfg.dt_s,
-                          robot_cfg.foot_length_m, robot_cfg.foot_width_m, cfg.stabilizer)
-        contacts = monitor.ContactAccumulator(cid, hum.body, hum.link_names, hum.foot_links, floor_ids, scene_names)
-        fall = monitor.FallDetector(cfg.fall_height_ratio, cfg.fall_tilt_rad)
-        L, W = robot_cfg.foot_length_m, robot_cfg.foot_width_m
+        self.pb, self.monitor = pb, monitor
+        self.plan, self.robot_cfg, self.cfg = plan, robot_cfg, walk_cfg
+        self.out_dir = Path(out_dir) if out_dir is not None else None
+        self.write_outputs = write_outputs and out_dir is not None
+        cfg = walk_cfg
+        self.model = model = load_model(robot_cfg)
+        left0, right0, z0 = initial_stance(model, plan)
+        check_steps(plan.steps, left0, right0, cfg, source="plan")
+        self._feet = {"left": left0[:2].copy(), "right": right0[:2].copy()}
+        for st in plan.steps:
+            self._feet[st.swing_foot] = np.array([st.foot.x_m, st.foot.y_m])
+        arm_motion = ArmMotion.from_json(plan.extra.get("arm_motion"), "plan: arm_motion")
+        self.gen = gen = WholeBodyGenerator(model, cfg, left0, right0, z0, arm_motion)
+        gen.add_steps(plan.steps)
+        self.own_client = client_id is None
+        if client_id is not None:
+            pb.setPhysicsEngineParameter(fixedTimeStep=cfg.sim_dt_s, numSolverIterations=cfg.solver_iterations,
+                                         numSubSteps=0, physicsClientId=client_id)
+            pb.setTimeStep(cfg.sim_dt_s, physicsClientId=client_id)
+            pb.setGravity(0, 0, -9.81, physicsClientId=client_id)
+        self.cid = cid = connect(gui, cfg.sim_dt_s, cfg.solver_iterations) if client_id is None else client_id
+        self.floor_ids: set[int] = set()
+        self.obstacle_ids: list[int] = []
+        self.scene_names: dict[int, str] = {}
+        try:
+            if scene is not None and world is None:
+                from ..sim.world import build_world  # the lead's scene builder
 
-        renderer = None
-        if write_outputs and out_dir is not None:
+                world = build_world(scene, cid)
+            if world is not None:
+                self.scene_names = {bid: name for name, bid in world.body_ids.items()}
+                self.floor_ids = {bid for name, bid in world.body_ids.items()
+                                  if "floor" in name or "ground" in name or "plane" in name}
+                self.obstacle_ids = [bid for bid in world.body_ids.values() if bid not in self.floor_ids]
+            if not self.floor_ids:
+                self.floor_ids = {add_plane(cid, cfg.foot_friction)}
+            for fid in self.floor_ids:
+                set_floor_friction(cid, fid, cfg.foot_friction)
+            self.hum = hum = Humanoid(cid, model, HumanoidSimParams(
+                cfg.position_gain, cfg.velocity_gain, cfg.force_scale, cfg.foot_friction, cfg.sim_urdf,
+                cfg.spinning_friction, cfg.contact_stiffness, cfg.contact_damping))
+            # start posture: the generator's first tick, then let it settle
+            self.tick_ = gen.tick()
+            q_start = self.tick_.q
+            hum.reset(q_start)
+            self.n_sub = int(round(cfg.dt_s / cfg.sim_dt_s))
+            for _ in range(int(round(cfg.settle_s / cfg.sim_dt_s))):
+                hum.command(q_start)
+                pb.stepSimulation(physicsClientId=cid)
+        except BaseException:
+            if self.own_client:
+                pb.disconnect(physicsClientId=cid)
+            raise
+        self.stab = Stabilizer(cfg.k_com, cfg.k_attitude, cfg.k_foot, cfg.foot_leak_s, cfg.dt_s,
+                               robot_cfg.foot_length_m, robot_cfg.foot_width_m, cfg.stabilizer)
+        self.contacts = monitor.ContactAccumulator(cid, hum.body, hum.link_names, hum.foot_links, self.floor_ids,
+                                                   self.scene_names)
+        self.fall = monitor.FallDetector(cfg.fall_height_ratio, cfg.fall_tilt_rad)
+        self.renderer = None
+        if self.write_outputs:
             from .plots import Recorder
 
-            renderer = Recorder(cid, hum.body, cfg, Path(out_dir))
-        log: dict[str, list] = {k: [] for k in (
+            self.renderer = Recorder(cid, hum.body, cfg, self.out_dir)
+        self.log: dict[str, list] = {k: [] for k in (
             "t_s", "com_ref_m", "com_meas_m", "zmp_ref_m", "zmp_model_m", "zmp_meas_m", "zmp_inside",
             "zmp_margin_m", "rpy_rad", "base_m", "waist_cmd_m", "c_err_m", "left_foot_ref", "right_foot_ref",
             "foot_force_n", "step_index", "ik_err_m", "contact_ref", "q_cmd", "q_meas", "zmp_ref_waist_m")}
-        collisions: dict[tuple[str, str], float] = {}
-        min_clear = math.inf
-        q_prev = q_start
-        tick = first
-        total = gen.pattern.timeline.n
-        pbar = tqdm(total=total, desc="walk", unit="tick", disable=not progress, leave=False)
-        t_wall0 = time.perf_counter()
-        t_render = 0.0
-        k = 0
+        self.collisions: dict[tuple[str, str], float] = {}
+        self.min_clear = math.inf
+        self.q_prev = q_start
+        self.q_meas = hum.q()
+        self.pbar = tqdm(total=gen.pattern.timeline.n, desc="walk", unit="tick", disable=not progress, leave=False)
+        self.t_wall0 = time.perf_counter()
+        self.t_render = 0.0
+        self.k = 0
+        self.done = False
+        self._result: dict | None = None
+
+    @property
+    def t_s(self) -> float:
+        """Simulated time of the pattern [s]."""
+        return self.k * self.cfg.dt_s
+
+    @property
+    def fell(self) -> bool:
+        return self.fall.fell
+
+    def add_steps(self, steps) -> None:
+        """Append steps (validated against the feet so far) to the running pattern."""
+        steps = list(steps)
+        check_steps(steps, np.r_[self._feet["left"], 0.0, 0.0], np.r_[self._feet["right"], 0.0, 0.0], self.cfg,
+                    source="added steps")
+        self.gen.add_steps(steps)
+        for st in steps:
+            self._feet[st.swing_foot] = np.array([st.foot.x_m, st.foot.y_m])
+        self.plan = Plan(self.plan.robot, self.plan.start, self.plan.initial_waist_height_m,
+                         tuple(self.plan.steps) + tuple(steps), self.plan.stop, self.plan.extra)
+        self.pbar.total = self.gen.pattern.timeline.n
+
+    def step(self) -> bool:
+        """Simulate one control period; False once the pattern is done or the robot fell."""
+        if self.done:
+            return False
+        pb, monitor, cfg, model, hum, tick = self.pb, self.monitor, self.cfg, self.model, self.hum, self.tick_
+        L, W = self.robot_cfg.foot_length_m, self.robot_cfg.foot_width_m
+        # --- simulate this tick (targets interpolated at the physics rate)
+        self.contacts.reset()
+        for i in range(self.n_sub):
+            a = (i + 1) / self.n_sub
+            hum.command((1 - a) * self.q_prev + a * tick.q)
+            pb.stepSimulation(physicsClientId=self.cid)
+            self.contacts.add()
+        self.q_prev = tick.q
+        self.k += 1
+        # --- measure
+        s = tick.sample
+        self.q_meas = q_meas = hum.q()
+        com_meas = model.com(q_meas)
+        rpy = hum.rpy()
+        cs = self.contacts.state()
+        soles = _sole_poses(model, q_meas)
+        rects = [monitor.foot_rectangle(*soles[j], L, W) for j, side in enumerate(("left", "right"))
+                 if cs.foot_force_n[side] > cfg.zmp_min_force_n]
+        inside, margin = False, float("nan")
+        if cs.zmp_m is not None and rects:
+            hull = monitor.convex_hull(np.vstack(rects))
+            margin = monitor.signed_distance_inside(cs.zmp_m, hull)
+            inside = margin >= 0
+        t_now = s.t_s
+        for pair in cs.scene_contacts:
+            self.collisions.setdefault(pair, t_now)
+        if self.obstacle_ids and self.k % max(1, int(round(cfg.clearance_every_s / cfg.dt_s))) == 0:
+            self.min_clear = min(self.min_clear, monitor.min_clearance(self.cid, hum.body, self.obstacle_ids))
+        log = self.log
+        log["t_s"].append(t_now)
+        log["com_ref_m"].append(s.com_m)
+        log["com_meas_m"].append(com_meas)
+        log["zmp_ref_m"].append(s.zmp_ref_m)
+        log["zmp_model_m"].append(s.zmp_model_m)
+        log["zmp_meas_m"].append(cs.zmp_m if cs.zmp_m is not None else [np.nan, np.nan])
+        log["zmp_inside"].append(inside)
+        log["zmp_margin_m"].append(margin)
+        log["rpy_rad"].append(rpy)
+        log["base_m"].append(q_meas[:3])
+        log["waist_cmd_m"].append(tick.waist_m)
+        log["c_err_m"].append(tick.c_err_m)
+        log["left_foot_ref"].append(s.left_foot)
+        log["right_foot_ref"].append(s.right_foot)
+        log["foot_force_n"].append([cs.foot_force_n["left"], cs.foot_force_n["right"]])
+        log["step_index"].append(s.step_index)
+        log["ik_err_m"].append(tick.ik_err_m)
+        log["contact_ref"].append(s.contact)
+        cy, sy = math.cos(s.waist_yaw_rad), math.sin(s.waist_yaw_rad)
+        d = s.zmp_ref_m - tick.waist_m[:2]
+        log["zmp_ref_waist_m"].append([cy * d[0] + sy * d[1], -sy * d[0] + cy * d[1]])  # Fig. 8's ZMP output
+        log["q_cmd"].append(tick.q[7:])
+        log["q_meas"].append(q_meas[7:])
+        if self.renderer is not None:
+            t0 = time.perf_counter()
+            self.renderer.maybe_capture(t_now, q_meas[:3])
+            self.t_render += time.perf_counter() - t0
+        self.pbar.update(1)
+        if self.fall.update(t_now, float(q_meas[2]), s.waist_z_m, float(rpy[0]), float(rpy[1]),
+                            cs.other_floor_links) or self.gen.done:
+            self.done = True
+            return False
+        # --- next posture with stabiliser feedback
+        st = self.stab.update(s.com_m, com_meas, float(rpy[0]), float(rpy[1]), s.zmp_ref_m,
+                              {"left": soles[0], "right": soles[1]}, cs.foot_cop_m, cs.foot_force_n,
+                              cfg.zmp_min_force_n)
+        self.tick_ = self.gen.tick(st.com_offset_m, st.waist_roll_rad, st.waist_pitch_rad, st.foot_rp_rad)
+        return True
+
+    def finish(self) -> dict:
+        """Stop: metrics (result dict), outputs written when ``out_dir`` was given; idempotent."""
+        if self._result is not None:
+            return self._result
+        self.pbar.close()
+        wall_s = time.perf_counter() - self.t_wall0
+        sim_s = self.k * self.cfg.dt_s
+        try:
+            if self.renderer is not None:
+                self.renderer.maybe_capture(sim_s, self.hum.q()[:3], force=True)
+        finally:
+            if self.own_client:
+                self.pb.disconnect(physicsClientId=self.cid)
+        cfg, plan = self.cfg, self.plan
+        arr = {key: np.asarray(v) for key, v in self.log.items()}
         x_start = np.array([plan.start.x_m, plan.start.y_m])
-        while True:
-            # --- simulate this tick (targets interpolated at the physics rate)
-            contacts.reset()
-            for i in range(n_sub):
-                a = (i + 1) / n_sub
-                hum.command((1 - a) * q_prev + a * tick.q)
-                pb.stepSimulation(physicsClientId=cid)
-                contacts.add()
-            q_prev = tick.q
-            k += 1
-            # --- measure
-            s = tick.sample
-            q_meas = hum.q()
-            com_meas = model.com(q_meas)
-            rpy = hum.rpy()
-            cs = contacts.state()
-            soles = _sole_poses(model, q_meas)
-            rects = [monitor.foot_rectangle(*soles[j], L, W) for j, side in enumerate(("left", "right"))
-                     if cs.foot_force_n[side] > cfg.zmp_min_force_n]
-            inside, margin = False, float("nan")
-            if cs.zmp_m is not None and rects:
-                hull = monitor.convex_hull(np.vstack(rects))
-                margin = monitor.signed_distance_inside(cs.zmp_m, hull)
-                inside = margin >= 0
-            t_now = s.t_s
-            for pair in cs.scene_contacts:
-                collisions.setdefault(pair, t_now)
-            if obstacle_ids and k % max(1, int(round(cfg.clearance_every_s / cfg.dt_s))) == 0:
-                min_clear = min(min_clear, monitor.min_clearance(cid, hum.body, obstacle_ids))
-            log["t_s"].append(t_now)
-            log["com_ref_m"].append(s.com_m)
-            log["com_meas_m"].append(com_meas)
-            log["zmp_ref_m"].append(s.zmp_ref_m)
-            log["zmp_model_m"].append(s.zmp_model_m)
-            log["zmp_meas_m"].append(cs.zmp_m if cs.zmp_m is not None else [np.nan, np.nan])
-            log["zmp_inside"].append(inside)
-            log["zmp_margin_m"].append(margin)
-            log["rpy_rad"].append(rpy)
-            log["base_m"].append(q_meas[:3])
-            log["waist_cmd_m"].append(tick.waist_m)
-            log["c_err_m"].append(tick.c_err_m)
-            log["left_foot_ref"].append(s.left_foot)
-            log["right_foot_ref"].append(s.right_foot)
-            log["foot_force_n"].append([cs.foot_force_n["left"], cs.foot_force_n["right"]])
-            log["step_index"].append(s.step_index)
-            log["ik_err_m"].append(tick.ik_err_m)
-            log["contact_ref"].append(s.contact)
-            cy, sy = math.cos(s.waist_yaw_rad), math.sin(s.waist_yaw_rad)
-            d = s.zmp_ref_m - tick.waist_m[:2]
-            log["zmp_ref_waist_m"].append([cy * d[0] + sy * d[1], -sy * d[0] + cy * d[1]])  # Fig. 8's ZMP output
-            log["q_cmd"].append(tick.q[7:])
-            log["q_meas"].append(q_meas[7:])
-            if renderer is not None:
-                t0 = time.perf_counter()
-                renderer.maybe_capture(t_now, q_meas[:3])
-                t_render += time.perf_counter() - t0
-            pbar.update(1)
-            if fall.update(t_now, float(q_meas[2]), s.waist_z_m, float(rpy[0]), float(rpy[1]), cs.other_floor_links):
-                break
-            if gen.done:
-                break
-            # --- next posture with stabiliser feedback
-            st = stab.update(s.com_m, com_meas, float(rpy[0]), float(rpy[1]), s.zmp_ref_m,
-                             {"left": soles[0], "right": soles[1]}, cs.foot_cop_m, cs.foot_force_n,
-                             cfg.zmp_min_force_n)
-            tick = gen.tick(st.com_offset_m, st.waist_roll_rad, st.waist_pitch_rad, st.foot_rp_rad)
-        pbar.close()
-        wall_s = time.perf_counter() - t_wall0
-        sim_s = k * cfg.dt_s
-        if renderer is not None:
-            renderer.maybe_capture(sim_s, hum.q()[:3], force=True)
+        result = _metrics(arr, plan, x_start, self.fall, self.collisions, self.min_clear, self.obstacle_ids, sim_s,
+                          wall_s, self.t_render, self.gen.pattern.duration_s, cfg)
+        if self.write_outputs:
+            out = self.out_dir
+            out.mkdir(parents=True, exist_ok=True)
+            atomic_write_npz(out / "log.npz", **arr)
+            write_config(cfg, out / "config.yaml")
+            plan.save(out / "plan.json")
+            from .plots import plot_com_zmp
+
+            plot_com_zmp(arr, out / "walking_com_zmp.png", title=str(plan.extra.get("name", "")))
+            result["outputs"] = self.renderer.finish() if self.renderer is not None else {}
+            result["outputs"].update({"log": "log.npz", "plot": "walking_com_zmp.png", "config": "config.yaml"})
+            atomic_write_json(out / "result.json", result)
+            atomic_write_json(out / "summary.json", result)
+        self.arrays = arr
+        self._result = result
+        return result
+
+
+def walk(plan: Plan, robot_cfg: RobotConfig, walk_cfg: WalkConfig, out_dir: str | Path | None = None,
+         scene=None, gui: bool = False, progress: bool = True, write_outputs: bool = True) -> dict:
+    """Walk ``plan`` in PyBullet; returns the result dict (also written as result.json)."""
+    session = WalkSession(plan, robot_cfg, walk_cfg, out_dir, scene, gui, progress, write_outputs)
+    try:
+        while session.step():
+            pass
     finally:
-        pb.disconnect(physicsClientId=cid)
-
-    arr = {key: np.asarray(v) for key, v in log.items()}
-    result = _metrics(arr, plan, x_start, fall, collisions, min_clear, obstacle_ids, sim_s, wall_s, t_render,
-                      gen.pattern.duration_s, cfg)
-    if write_outputs and out_dir is not None:
-        out = Path(out_dir)
-        out.mkdir(parents=True, exist_ok=True)
-        atomic_write_npz(out / "log.npz", **arr)
-        write_config(cfg, out / "config.yaml")
-        plan.save(out / "plan.json")
-        from .plots import plot_com_zmp
-
-        plot_com_zmp(arr, out / "walking_com_zmp.png", title=str(plan.extra.get("name", "")))
-        result["outputs"] = renderer.finish() if renderer is not None else {}
-        result["outputs"].update({"log": "log.npz", "plot": "walking_com_zmp.png", "config": "config.yaml"})
-        atomic_write_json(out / "result.json", result)
-        atomic_write_json(out / "summary.json", result)
+        result = session.finish()
     return result
 
 
