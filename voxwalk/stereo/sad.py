@@ -11,8 +11,8 @@ with running sums, the way the paper's recursive correlation (Kagami et al.) and
   the minimum and its index, smallest k on ties), so the inner loops are plain vector ops.
 
 Disparities are the lanes of 8-wide int32 vectors. The right image is stored column-reversed
-in 8 shifted uint8 copies (measured ~10 % faster than int32) so that the 8 lanes
-``R(x - d .. x - d - 7)`` of any pixel are one aligned vector load. Fields are allocated once per (image size, w, disparity range) in a
+(uint8, edge-clamped) so that the 8 lanes ``R(x - d .. x - d - 7)`` of any pixel are 8 consecutive
+bytes (measured: as fast as 8 pre-shifted aligned copies, and 8x less memory). Fields are allocated once per (image size, w, disparity range) in a
 :class:`SadMatcher` and reused across frames.
 """
 
@@ -61,7 +61,8 @@ class SadMatcher:
         self.Lp = f(ti.i32, shape=(H + 2 * P, XS))
         self.Lraw = f(ti.u8, shape=(H, W))
         self.Rraw = f(ti.u8, shape=(H, W))
-        self.Rs = ti.Vector.field(V, ti.u8, shape=(V, H + 2 * P, UB))
+        # right image, column-reversed and edge-clamped: Rs[row, u] = R(row, U0 - dmin - u)
+        self.Rs = ti.field(ti.u8, shape=(H + 2 * P, UB * V + 2 * V))
         self.cs = ti.Vector.field(V, ti.i32, shape=(NB, XS, KB))
         # padded by 4 vectors (128 B) so that the bands never write the same cache line
         self.Srow = ti.Vector.field(V, ti.i32, shape=(NB, KB + 4))
@@ -91,19 +92,20 @@ class SadMatcher:
             # padded left image and the 8 shifted copies of the reversed right image, edge-clamped
             for yp, xi in Lp:
                 Lp[yp, xi] = ti.cast(Lraw[ti.min(ti.max(yp - P, 0), H - 1), ti.min(ti.max(xi - w - 1, 0), W - 1)], ti.i32)
-            for s, yp, blk in Rs:
-                v = ti.Vector.zero(ti.u8, V)
+            for yp, u in Rs:
                 yy = ti.min(ti.max(yp - P, 0), H - 1)
-                for j in ti.static(range(V)):
-                    v[j] = ti.cast(Rraw[yy, ti.min(ti.max(U0 - dmin - (blk * V + s + j), 0), W - 1)], ti.u8)
-                Rs[s, yp, blk] = v
+                Rs[yp, u] = Rraw[yy, ti.min(ti.max(U0 - dmin - u, 0), W - 1)]
 
         @ti.func
-        def step(b, y, y0, x, xn, kb, ya, yr, s, blk, la, lr):
+        def rvec(yp, u):
+            return ti.Vector([ti.cast(Rs[yp, u + j], ti.i32) for j in ti.static(range(V))])
+
+        @ti.func
+        def step(b, y, y0, x, xn, kb, ya, yr, u0, la, lr):
             # column x+w enters (updated for this row), column x-w-1 leaves; returns (S << bits) | k
             cn = cs[b, xn, kb]
             if y > y0:
-                cn = cn + ti.abs(la - ti.cast(Rs[s, ya, blk + kb], ti.i32)) - ti.abs(lr - ti.cast(Rs[s, yr, blk + kb], ti.i32))
+                cn = cn + ti.abs(la - rvec(ya, u0 + kb * V)) - ti.abs(lr - rvec(yr, u0 + kb * V))
                 cs[b, xn, kb] = cn
             sv = Srow[b, kb] + cn - cs[b, x, kb]
             Srow[b, kb] = sv
@@ -113,7 +115,7 @@ class SadMatcher:
         def ad(yp, xi, kb):
             # |L(row, x') - R(row, x' - dmin - kb*V - j)|, lanes j; xi = x' + w + 1
             u0 = U0 - (xi - w - 1)
-            return ti.abs(Lp[yp, xi] - ti.cast(Rs[u0 % V, yp, u0 // V + kb], ti.i32))
+            return ti.abs(Lp[yp, xi] - rvec(yp, u0 + kb * V))
 
         # NB: no `+=` on fields in these kernels: Taichi turns it into an atomic add that it does
         # not always demote inside this loop nest (measured 20x slower); plain stores instead.
@@ -140,13 +142,11 @@ class SadMatcher:
                         for xi in range(2 * w + 1):
                             if y > y0:
                                 u0 = U0 - (xi - w - 1)
-                                s = u0 % V
-                                blk = u0 // V
                                 la = Lp[ya, xi]
                                 lr = Lp[yr, xi]
                                 for kb in range(KB):
-                                    cs[b, xi, kb] = cs[b, xi, kb] + ti.abs(la - Rs[s, ya, blk + kb]) \
-                                        - ti.abs(lr - Rs[s, yr, blk + kb])
+                                    cs[b, xi, kb] = cs[b, xi, kb] + ti.abs(la - rvec(ya, u0 + kb * V)) \
+                                        - ti.abs(lr - rvec(yr, u0 + kb * V))
                         for kb in range(KB):
                             acc = ti.Vector.zero(ti.i32, V)
                             for xi in range(2 * w + 1):
@@ -156,8 +156,6 @@ class SadMatcher:
                             lim = x - dmin
                             xn = x + 2 * w + 1          # column x + w enters the window
                             u0 = U0 - (xn - w - 1)
-                            s = u0 % V
-                            blk = u0 // V
                             la = Lp[ya, xn]
                             lr = Lp[yr, xn]
                             mv = ti.Vector([_BIG] * V, dt=ti.i32)
@@ -165,10 +163,10 @@ class SadMatcher:
                             # mask for candidates outside the right image costs ~2x where it is needed)
                             if lim >= KB * V - 1:
                                 for kb in range(KB):
-                                    mv = ti.min(mv, step(b, y, y0, x, xn, kb, ya, yr, s, blk, la, lr))
+                                    mv = ti.min(mv, step(b, y, y0, x, xn, kb, ya, yr, u0, la, lr))
                             else:
                                 for kb in range(KB):
-                                    pk = step(b, y, y0, x, xn, kb, ya, yr, s, blk, la, lr)
+                                    pk = step(b, y, y0, x, xn, kb, ya, yr, u0, la, lr)
                                     for j in ti.static(range(V)):
                                         if kb * V + j > lim:
                                             pk[j] = _BIG
