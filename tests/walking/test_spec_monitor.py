@@ -19,7 +19,7 @@ def robot():
 
 
 def test_spec_to_plan_alternates_and_closes(robot):
-    spec = {"format": "voxwalk-walk-spec", "step_length_m": 0.2,
+    spec = {"format": "voxwalk-walk-spec", "step_length_m": 0.2, "max_height_change_m": 1.0,
             "segments": [{"distance_m": 1.0}, {"distance_m": 0.6, "waist_drop_m": 0.25, "arms": "folded"}]}
     plan = spec_to_plan(spec, robot)
     steps = plan.steps
@@ -30,6 +30,14 @@ def test_spec_to_plan_alternates_and_closes(robot):
     # round trip through the plan.json contract
     again = plan_from_json(plan.to_json())
     assert again.steps == plan.steps
+
+
+def test_spec_ramps_large_height_changes(robot):
+    spec = {"format": "voxwalk-walk-spec", "step_length_m": 0.2, "max_height_change_m": 0.1,
+            "segments": [{"distance_m": 0.4}, {"distance_m": 1.0, "waist_drop_m": 0.25}, {"distance_m": 0.8}]}
+    z = np.array([s.waist_height_m for s in spec_to_plan(spec, robot).steps])
+    assert np.all(np.abs(np.diff(np.r_[z[0], z])) <= 0.1 + 1e-9)
+    assert z.min() == pytest.approx(z[0] - 0.25) and z[-1] == pytest.approx(z[0])
 
 
 def test_spec_errors_name_the_key(robot):
@@ -88,3 +96,18 @@ def test_fall_detector():
     assert f.fell and f.time_s == 2.0 and "pitch" in f.cause
     g = FallDetector()
     assert g.update(0.5, 1.0, 1.0, 0.0, 0.0, ["arm_left_7_link"]) and "arm_left_7_link" in g.cause
+
+
+def test_kinematic_check_refuses_unreachable_low_steps(robot):
+    from voxwalk.walking.wholebody import kinematic_check
+
+    m = load_model(robot)
+    cfg = load_walk_config("talos")
+    low = {"format": "voxwalk-walk-spec", "step_length_m": 0.15, "max_height_change_m": 0.2,
+           "segments": [{"distance_m": 0.45, "waist_height_m": 0.72}]}
+    plan = spec_to_plan(low, robot)
+    l, r, z = initial_stance(m, plan)
+    with pytest.raises(VoxwalkError, match=r"steps\[\d+\].*cannot follow.*leg_(left|right)_5_joint at its limit"):
+        kinematic_check(m, cfg, plan.steps, l, r, z)
+    ok = spec_to_plan(dict(low, segments=[{"distance_m": 0.45, "waist_height_m": 0.80}]), robot)
+    assert kinematic_check(m, cfg, ok.steps, l, r, z) > 0

@@ -27,6 +27,7 @@ class WalkConfig:
     # kinematic limits checked before walking
     min_waist_height_m: float = field(0.70, "lowest safe waist height [m]")
     max_waist_height_m: float = field(1.04, "highest reachable waist height [m]")
+    kinematic_check: bool = field(True, "run the pattern + leg IK over the plan first; refuse unreachable steps")
     max_step_length_m: float = field(0.40, "largest distance from the landing foot to the support foot [m]")
     # simulator
     sim_dt_s: float = field(0.0025, "physics step [s]")

@@ -22,7 +22,7 @@ from ..robot.config import RobotConfig
 from ..robot.model import load_model
 from .config import WalkConfig
 from .stabilizer import Stabilizer
-from .wholebody import ArmMotion, WholeBodyGenerator, check_steps, initial_stance
+from .wholebody import ArmMotion, WholeBodyGenerator, check_steps, initial_stance, kinematic_check
 
 
 def _sole_poses(model, q):
@@ -64,10 +64,12 @@ class WalkSession:
         self.model = model = load_model(robot_cfg)
         left0, right0, z0 = initial_stance(model, plan)
         check_steps(plan.steps, left0, right0, cfg, source="plan")
+        arm_motion = ArmMotion.from_json(plan.extra.get("arm_motion"), "plan: arm_motion")
+        if cfg.kinematic_check:
+            kinematic_check(model, cfg, plan.steps, left0, right0, z0, arm_motion)
         self._feet = {"left": left0[:2].copy(), "right": right0[:2].copy()}
         for st in plan.steps:
             self._feet[st.swing_foot] = np.array([st.foot.x_m, st.foot.y_m])
-        arm_motion = ArmMotion.from_json(plan.extra.get("arm_motion"), "plan: arm_motion")
         self.gen = gen = WholeBodyGenerator(model, cfg, left0, right0, z0, arm_motion)
         gen.add_steps(plan.steps)
         self.own_client = client_id is None

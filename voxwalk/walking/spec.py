@@ -9,6 +9,7 @@ for the steps it contains (changes blend over one step, as in the pattern genera
     single_support_s: 0.8
     double_support_s: 0.2
     first_foot: left
+    max_height_change_m: 0.10   # larger waist changes ramp over several steps
     segments:
       - {distance_m: 1.0}                              # standard posture
       - {distance_m: 1.0, waist_drop_m: 0.25}          # ducking: waist 25 cm lower
@@ -34,6 +35,7 @@ from ..robot.model import load_model
 
 SPEC_FORMAT = "voxwalk-walk-spec"
 _SPEC_KEYS = {"format", "robot", "step_length_m", "single_support_s", "double_support_s", "first_foot",
+              "max_height_change_m",
               "segments", "arm_motion", "walk", "start", "description"}
 _SEG_KEYS = {"distance_m", "steps", "step_length_m", "waist_height_m", "waist_drop_m", "torso_yaw_rad", "torso_pitch_rad", "arms",
              "neck_pitch_rad"}
@@ -55,6 +57,9 @@ def spec_to_plan(spec: dict, robot_cfg: RobotConfig, source: str = "walk spec") 
     ds = float(spec.get("double_support_s", 0.2))
     if not (0 < step <= 0.5):
         raise VoxwalkError(f"{source}: step_length_m: expected a length in (0, 0.5] m, got {step}")
+    dz_max = float(spec.get("max_height_change_m", 0.10))
+    if dz_max <= 0:
+        raise VoxwalkError(f"{source}: max_height_change_m: expected a positive height per step, got {dz_max}")
     side = spec.get("first_foot", "left")
     if side not in ("left", "right"):
         raise VoxwalkError(f"{source}: first_foot: expected 'left' or 'right', got {side!r}")
@@ -69,6 +74,7 @@ def spec_to_plan(spec: dict, robot_cfg: RobotConfig, source: str = "walk spec") 
     steps: list[Step] = []
     x = 0.0
     last = None
+    z_cur = z_std
     for i, seg in enumerate(segs):
         where = f"{source}: segments[{i}]"
         if not isinstance(seg, dict) or set(seg) - _SEG_KEYS:
@@ -87,6 +93,8 @@ def spec_to_plan(spec: dict, robot_cfg: RobotConfig, source: str = "walk spec") 
                   torso_pitch_rad=float(seg.get("torso_pitch_rad", 0.0)), arms=arms,
                   neck_pitch_rad=float(seg.get("neck_pitch_rad", 0.0)))
         for _ in range(n):
+            z_cur = z_cur + float(np.clip(z - z_cur, -dz_max, dz_max))  # ramp large height changes
+            kw = dict(kw, waist_height_m=z_cur)
             x += seg_step
             lat = half_w if side == "left" else -half_w
             p = o + fwd * x + left * lat

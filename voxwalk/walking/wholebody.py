@@ -154,3 +154,31 @@ class WholeBodyGenerator:
                 res = self.ik.solve(res.q, T_w, T_l, T_r, joints)
         self.q = res.q
         return Tick(s, res.q.copy(), up, c_err, waist, res.err_m)
+
+
+def kinematic_check(model: RobotModel, cfg: WalkConfig, steps, left0: np.ndarray, right0: np.ndarray,
+                    waist_z0_m: float, arm_motion: ArmMotion | None = None, tol_m: float = 5e-3,
+                    source: str = "plan") -> int:
+    """Run the whole-body generator open loop over ``steps`` and refuse, naming the step, a
+    walk whose feet the legs cannot follow (leg IK error above ``tol_m``, e.g. an ankle at its
+    limit on a long step at a low waist). Returns the number of ticks checked."""
+    gen = WholeBodyGenerator(model, cfg, left0, right0, waist_z0_m, arm_motion)
+    gen.add_steps(list(steps))
+    legs = list(model.cfg.joints.left_leg) + list(model.cfg.joints.right_leg)
+    n = 0
+    while not gen.done:
+        tk = gen.tick()
+        n += 1
+        if tk.ik_err_m > tol_m:
+            k = tk.sample.step_index
+            lo, hi = model.model.lowerPositionLimit, model.model.upperPositionLimit
+            at_limit = [j for j in legs if min(tk.q[model.idx_q(j)] - lo[model.idx_q(j)],
+                                                hi[model.idx_q(j)] - tk.q[model.idx_q(j)]) < 1e-4]
+            st = list(steps)[k] if 0 <= k < len(steps) else None
+            where = f"{source}: steps[{k}] (index {st.index})" if st is not None else f"{source}: t = {tk.sample.t_s:.2f} s"
+            detail = f" ({', '.join(at_limit)} at its limit)" if at_limit else ""
+            height = f" at waist height {st.waist_height_m:.3f} m" if st is not None else ""
+            raise VoxwalkError(f"{where}: the legs cannot follow the feet{height}: IK error "
+                               f"{tk.ik_err_m * 1000:.0f} mm at t = {tk.sample.t_s:.2f} s{detail}; "
+                               "use shorter steps or a higher waist")
+    return n
