@@ -88,6 +88,7 @@ def main() -> None:
         ("whole-body tick (pattern + c_err + leg IK)", f"{wholebody_us:.0f} us"),
         (f"physics only, {sim_s:.1f} s simulated (baseline)", f"{physics_s:.2f} s  (RTF {sim_s / physics_s:.2f})"),
         (f"full walk loop, {res['simulated_s']:.1f} s simulated", f"{res['wall_s']:.2f} s  (RTF {res['real_time_factor']:.2f})"),
+        ("kinematic pre-check (pattern + IK over the plan, open loop)", f"{res['kinematic_check_s']:.2f} s"),
         ("fell / ZMP inside", f"{res['fell']} / {res['zmp_inside_share']:.4f}"),
     ]
     w = max(len(r[0]) for r in rows)
@@ -100,6 +101,7 @@ def main() -> None:
         "simulated_s": res["simulated_s"], "real_time_factor": round(res["real_time_factor"], 3),
         "baseline": "pybullet physics only (standing, same simulated time)",
         "ratio_vs_baseline": round(res["wall_s"] / physics_s * (sim_s / res["simulated_s"]), 3),
+        "kinematic_check_s": round(res["kinematic_check_s"], 3),
         "fell": res["fell"], "zmp_inside_share": round(res["zmp_inside_share"], 4),
     }
     print(json.dumps(out))

@@ -65,8 +65,10 @@ class WalkSession:
         left0, right0, z0 = initial_stance(model, plan)
         check_steps(plan.steps, left0, right0, cfg, source="plan")
         arm_motion = ArmMotion.from_json(plan.extra.get("arm_motion"), "plan: arm_motion")
+        t0 = time.perf_counter()
         if cfg.kinematic_check:
             kinematic_check(model, cfg, plan.steps, left0, right0, z0, arm_motion)
+        self.kinematic_check_s = time.perf_counter() - t0
         self._feet = {"left": left0[:2].copy(), "right": right0[:2].copy()}
         for st in plan.steps:
             self._feet[st.swing_foot] = np.array([st.foot.x_m, st.foot.y_m])
@@ -262,6 +264,7 @@ class WalkSession:
             result["outputs"].update({"log": "log.npz", "plot": "walking_com_zmp.png", "config": "config.yaml"})
             atomic_write_json(out / "result.json", result)
             atomic_write_json(out / "summary.json", result)
+        result["kinematic_check_s"] = self.kinematic_check_s
         self.arrays = arr
         self._result = result
         return result

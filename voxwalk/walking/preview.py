@@ -96,6 +96,7 @@ class GainTable:
                  step_m: float = 0.01):
         self.dt_s, self.horizon_s, self.q_e, self.r, self.step_m = dt_s, horizon_s, q_e, r, step_m
         self.n_preview = int(round(horizon_s / dt_s))
+        self._memo: dict[int, tuple[float, np.ndarray, np.ndarray]] = {}
 
     def _at(self, z_m: float) -> PreviewGains:
         return _cached_gains(self.dt_s, int(round(z_m * 1000)), self.horizon_s, self.q_e, self.r)
@@ -104,6 +105,16 @@ class GainTable:
         """(G_i, G_x (3,), G_d (N,)) at height ``z_c_m`` [m]."""
         if not (0.05 < z_c_m < 5.0):
             raise ValueError(f"CoM height {z_c_m:.3f} m is outside (0.05, 5) m")
+        key = int(round(z_c_m * 1e5))  # 10 um bins: interpolated gains reused at a steady height
+        hit = self._memo.get(key)
+        if hit is not None:
+            return hit
+        if len(self._memo) > 4096:
+            self._memo.clear()
+        self._memo[key] = out = self._interp(key / 1e5)
+        return out
+
+    def _interp(self, z_c_m: float) -> tuple[float, np.ndarray, np.ndarray]:
         lo = np.floor(z_c_m / self.step_m) * self.step_m
         a = (z_c_m - lo) / self.step_m
         g0, g1 = self._at(lo), self._at(lo + self.step_m)
