@@ -282,6 +282,17 @@ def walk(plan: Plan, robot_cfg: RobotConfig, walk_cfg: WalkConfig, out_dir: str 
     return result
 
 
+def _sway(a: dict) -> float:
+    """Largest sideways distance [m] of the measured waist from the line through the feet
+    (midpoint of the two sole references, across their mean heading): what a planner's width
+    margin must cover besides the posture's own width."""
+    mid = 0.5 * (a["left_foot_ref"][:, :2] + a["right_foot_ref"][:, :2])
+    yaw = 0.5 * (a["left_foot_ref"][:, 3] + a["right_foot_ref"][:, 3])
+    d = a["base_m"][:, :2] - mid
+    lateral = -np.sin(yaw) * d[:, 0] + np.cos(yaw) * d[:, 1]
+    return float(np.max(np.abs(lateral))) if len(lateral) else 0.0
+
+
 def _rms(x: np.ndarray) -> float:
     x = x[np.all(np.isfinite(x), axis=-1)] if x.ndim > 1 else x[np.isfinite(x)]
     return float(np.sqrt(np.mean(np.sum(x**2, axis=-1) if x.ndim > 1 else x**2))) if len(x) else float("nan")
@@ -330,6 +341,7 @@ def _metrics(a, plan, x_start, fall, collisions, min_clear, obstacle_ids, sim_s,
         "rms_pitch_rad": float(np.sqrt(np.mean(rpy[:, 1] ** 2))),
         "c_err_max_m": [float(np.max(np.abs(c_err[:, 0]))), float(np.max(np.abs(c_err[:, 1])))],
         "min_waist_height_m": float(np.min(a["base_m"][:, 2])),
+        "waist_sway_max_m": _sway(a),
         "max_ik_error_m": float(np.max(a["ik_err_m"])),
         "wall_s": wall_s,
         "render_s": t_render,
