@@ -41,6 +41,12 @@ def walk_cmd(steps, out, robot, scene, config_file, gui, no_video, compensation,
     from .spec import load_walk_input, peek_robot
 
     robot_name = robot or peek_robot(steps) or "talos"
+    from ..config import load_yaml
+    from ..robot.config import robot_config_path
+
+    if load_yaml(robot_config_path(robot_name)).get("kind") == "envelope":
+        raise VoxwalkError(f"robot {robot_name!r} is a size envelope without a URDF: it cannot be simulated; "
+                           "walk with a robot that has one (e.g. --robot talos)")
     robot_cfg = load_robot(robot_name)
     plan, spec_over = load_walk_input(steps, robot_cfg)
     if plan.robot and robot is None and plan.robot != robot_cfg.name:
