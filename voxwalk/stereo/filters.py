@@ -22,15 +22,16 @@ SPIKE_SCALE = 16
 
 
 def texture_fast(left: np.ndarray, w: int, vertical: bool = False) -> np.ndarray:
-    """Same as :func:`reference.texture_map` through OpenCV's box filter (float32)."""
+    """Same as :func:`reference.texture_map` through OpenCV (float32): gradients, then the box filter."""
     import cv2
 
-    p = np.pad(left.astype(np.int16), 1, mode="edge")
-    g = np.abs(p[1:-1, 2:] - p[1:-1, :-2]).astype(np.float32)
+    p = cv2.copyMakeBorder(left, 1, 1, 1, 1, cv2.BORDER_REPLICATE)
+    g = cv2.absdiff(p[1:-1, 2:], p[1:-1, :-2])
     if vertical:
-        g += np.abs(p[2:, 1:-1] - p[:-2, 1:-1]).astype(np.float32)
-    return cv2.boxFilter(g, cv2.CV_32F, (2 * w + 1, 2 * w + 1), normalize=True,
-                         borderType=cv2.BORDER_REPLICATE) * 0.5
+        g = cv2.add(g, cv2.absdiff(p[2:, 1:-1], p[:-2, 1:-1]), dtype=cv2.CV_16U)
+    t = cv2.boxFilter(g, cv2.CV_32F, (2 * w + 1, 2 * w + 1), normalize=True, borderType=cv2.BORDER_REPLICATE)
+    t *= np.float32(0.5)
+    return t
 
 
 def prefilter(img: np.ndarray, size_px: int, cap: int) -> np.ndarray:
@@ -116,22 +117,24 @@ class PostFilter:
         self.s0 = ti.field(ti.i32, shape=(H, W))
         self.sm1 = ti.field(ti.i32, shape=(H, W))
         self.sp1 = ti.field(ti.i32, shape=(H, W))
-        self.tex = ti.field(ti.f32, shape=(H, W))
+        self._no_tex = np.zeros((H, W), dtype=np.float32)
         self.kmax = ti.field(ti.i32, shape=(H, W))
-        self.disp = ti.field(ti.f32, shape=(H, W))
-        self.code = ti.field(ti.i32, shape=(H, W))
         self.cell_s = ti.field(ti.i32, shape=(H, W))
         self.cell_x = ti.field(ti.i32, shape=(H, W))
-        self.q = ti.field(ti.i16, shape=(H, W))
-        disp, code, cell_s, cell_x, qd = self.disp, self.code, self.cell_s, self.cell_x, self.q
+        self.last_q = None
+        cell_s, cell_x = self.cell_s, self.cell_x
         C = CODE
         SQ, NOQ = float(SPIKE_SCALE), NO_DISP_Q
 
         @ti.kernel
         def post(k: ti.template(), s0: ti.template(), sm1: ti.template(), sp1: ti.template(), kmaxf: ti.template(),
-                 tex: ti.template(),
+                 tex: ti.types.ndarray(dtype=ti.f32, ndim=2),
                  dmin: ti.i32, nd: ti.i32, use_comp: ti.i32, use_limit: ti.i32, use_minsad: ti.i32, sad_thd: ti.f32,
-                 use_sharp: ti.i32, sharp_thd: ti.f32, use_tex: ti.i32, tex_thd: ti.f32, use_sub: ti.i32):
+                 use_sharp: ti.i32, sharp_thd: ti.f32, use_tex: ti.i32, tex_thd: ti.f32, use_sub: ti.i32,
+                 disp: ti.types.ndarray(dtype=ti.f32, ndim=2), code: ti.types.ndarray(dtype=ti.i32, ndim=2),
+                 qd: ti.types.ndarray(dtype=ti.i16, ndim=2), final: ti.i32):
+            # outputs straight into NumPy arrays (one pass; no field -> NumPy copies). final = 0: disparity
+            # wherever k >= 0 (NaN at the border); final = 1: disparity only where valid, inf elsewhere
             # rows spread over 4 iterations each: Taichi's CPU range-for is single-threaded below ~1024
             for t in range(H * 4):
                 if t % 4 == 0:
@@ -185,26 +188,36 @@ class PostFilter:
                                 if den > 0.0:
                                     d += (ti.cast(a, ti.f32) - ti.cast(e, ti.f32)) / (2.0 * den)
                         code[y, x] = c
-                        disp[y, x] = d if kk >= 0 else ti.math.nan
+                        if final:
+                            disp[y, x] = d if c == 0 else ti.math.inf
+                        else:
+                            disp[y, x] = d if kk >= 0 else ti.math.nan
                         qd[y, x] = ti.cast(ti.floor(d * SQ + 0.5), ti.i16) if c == 0 else ti.cast(NOQ, ti.i16)
 
         self._post = post
 
     def run(self, k, s0, sm1, sp1, kmax, texture: np.ndarray | None, dmin: int, nd: int, cfg: StereoConfig,
-            pairs: float = 1):
+            pairs: float = 1, final: bool = False):
         """Filter from Taichi fields (k, s0, sm1, sp1, kmax): (disparity float32, code int32), before spike.
 
         ``pairs`` multiplies the minimum-SAD threshold (number of windows x cost scale).
+        ``final``: the disparity is inf wherever the code is not 0 (else NaN only at the border).
+        The outputs are written by the kernel straight into NumPy arrays; ``self.last_q`` gets the
+        1/16 px disparities for the spike filter (``NO_DISP_Q`` where the code is not 0).
         """
         w = cfg.window_half_px
         use_tex = cfg.texture and texture is not None
-        if use_tex:
-            self.tex.from_numpy(np.ascontiguousarray(texture, dtype=np.float32))
-        self._post(k, s0, sm1, sp1, kmax, self.tex, int(dmin), int(nd), int(cfg.competitive), int(cfg.limit),
+        tex = np.ascontiguousarray(texture, dtype=np.float32) if use_tex else self._no_tex
+        H, W = self.shape
+        disp = np.empty((H, W), dtype=np.float32)
+        code = np.empty((H, W), dtype=np.int32)
+        q = np.empty((H, W), dtype=np.int16)
+        self._post(k, s0, sm1, sp1, kmax, tex, int(dmin), int(nd), int(cfg.competitive), int(cfg.limit),
                    int(cfg.min_sad), float(pairs * cfg.min_sad_thd * (2 * w + 1) ** 2), int(cfg.sharpness),
-                   float(cfg.sharp_thd), int(use_tex), float(cfg.texture_thd), int(cfg.subpixel))
-        self.last_q = self.q.to_numpy() if cfg.spike else None  # 1/16 px disparities for the spike filter
-        return self.disp.to_numpy(), self.code.to_numpy()
+                   float(cfg.sharp_thd), int(use_tex), float(cfg.texture_thd), int(cfg.subpixel),
+                   disp, code, q, int(final))
+        self.last_q = q
+        return disp, code
 
     def run_arrays(self, costs: dict, texture, dmin: int, nd: int, cfg: StereoConfig, pairs: float = 1):
         """Same as :meth:`run` from NumPy arrays (used by the trinocular matcher and the tests)."""
@@ -222,3 +235,18 @@ def finish(disp: np.ndarray, code: np.ndarray, cfg: StereoConfig,
         code[(code == 0) & ~keep] = CODE["spike"]
     out = np.where(code == 0, disp, np.nan).astype(np.float32)
     return out, code
+
+
+def finish_final(disp: np.ndarray, code: np.ndarray, q: np.ndarray, cfg: StereoConfig) -> tuple[np.ndarray, np.ndarray]:
+    """Spike filter in place on :meth:`PostFilter.run` ``final=True`` outputs (inf = invalid): (disparity, code).
+
+    Same result as :func:`finish` (with inf instead of NaN), without copies: ``q`` is overwritten.
+    """
+    if cfg.spike:
+        import cv2
+
+        cv2.filterSpeckles(q, NO_DISP_Q, cfg.spike_area_px - 1, int(round(cfg.spike_thd_px * SPIKE_SCALE)))
+        gone = (q == NO_DISP_Q) & (code == 0)
+        code[gone] = CODE["spike"]
+        disp[gone] = np.inf
+    return disp, code

@@ -87,6 +87,8 @@ class StereoMatcher:
         self._post = flt.PostFilter(H, W)
         if self.cfg.matcher == "paper" and not self.cfg.trinocular:
             self._sad = SadMatcher(H, W, self.cfg.window_half_px, self.dmin, self.nd, bands=self.cfg.bands)
+            # pre-filter + texture map fused with building the SAD kernel's inputs (one Taichi pass)
+            self._sad.build_prep(self.cfg.prefilter_size_px, self.cfg.prefilter_cap)
         self._shape = shape
 
     def match(self, left: np.ndarray, right: np.ndarray, top: np.ndarray | None = None) -> StereoResult:
@@ -103,6 +105,21 @@ class StereoMatcher:
             disp = np.where(code == 0, disp, np.inf).astype(np.float32)
             return StereoResult(disp, code == 0, code, {"invalid": int((code != 0).sum())}, self.dmin, self.nd, timing)
         self._ensure(left.shape)
+        if not cfg.trinocular:
+            # binocular: texture map and pre-filter window sums (OpenCV box filters) -> [Taichi:
+            # pre-filter into the padded SAD inputs; SAD + WTA; sub-pixel + filters writing the
+            # final arrays] -> spike filter (OpenCV, in place)
+            s = self._sad
+            texture = flt.texture_fast(left, cfg.window_half_px) if cfg.texture else None
+            s.run_prepared(left, right)
+            timing["sad_s"] = time.perf_counter() - t0
+            t1 = time.perf_counter()
+            disp, code = self._post.run(s.k_out, s.s0, s.sm1, s.sp1, s.kmax, texture, self.dmin, self.nd, cfg,
+                                        final=True)
+            disp, code = flt.finish_final(disp, code, self._post.last_q, cfg)
+            timing["filters_s"] = time.perf_counter() - t1
+            timing["match_s"] = time.perf_counter() - t0
+            return StereoResult(disp, code == 0, code, _removed(code), self.dmin, self.nd, timing)
         texture = None
         if cfg.texture:
             texture = flt.texture_fast(left, cfg.window_half_px, vertical=cfg.trinocular)
@@ -110,22 +127,16 @@ class StereoMatcher:
             left, right = (flt.prefilter(im, cfg.prefilter_size_px, cfg.prefilter_cap) for im in (left, right))
             if top is not None:
                 top = flt.prefilter(top, cfg.prefilter_size_px, cfg.prefilter_cap)
-        if cfg.trinocular:
-            if top is None:
-                raise VoxwalkError("trinocular: no top image given (the input has no top camera)")
-            if self.top_offset_m is None or not self.baseline_m:
-                raise VoxwalkError("trinocular: the top camera offset and the baseline are needed")
-            from .trinocular import SCALE, trinocular_costs
+        if top is None:
+            raise VoxwalkError("trinocular: no top image given (the input has no top camera)")
+        if self.top_offset_m is None or not self.baseline_m:
+            raise VoxwalkError("trinocular: the top camera offset and the baseline are needed")
+        from .trinocular import SCALE, trinocular_costs
 
-            costs = trinocular_costs(left, right, top, cfg.window_half_px, self.dmin, self.nd,
-                                     self.top_offset_m / self.baseline_m)
-            timing["sad_s"] = time.perf_counter() - t0
-            disp, code = self._post.run_arrays(costs, texture, self.dmin, self.nd, cfg, pairs=2 * SCALE)
-        else:
-            s = self._sad
-            s.run(left, right)
-            timing["sad_s"] = time.perf_counter() - t0
-            disp, code = self._post.run(s.k_out, s.s0, s.sm1, s.sp1, s.kmax, texture, self.dmin, self.nd, cfg)
+        costs = trinocular_costs(left, right, top, cfg.window_half_px, self.dmin, self.nd,
+                                 self.top_offset_m / self.baseline_m)
+        timing["sad_s"] = time.perf_counter() - t0
+        disp, code = self._post.run_arrays(costs, texture, self.dmin, self.nd, cfg, pairs=2 * SCALE)
         t1 = time.perf_counter()
         disp, code = flt.finish(disp, code, cfg, self._post.last_q)
         timing["filters_s"] = time.perf_counter() - t1

@@ -194,3 +194,18 @@ def spike_keep(disp: np.ndarray, valid: np.ndarray, area_px: int, thd: float) ->
                 keep[list(ys), list(xs)] = True
             n += 1
     return keep
+
+
+def prefilter(img: np.ndarray, size_px: int, cap: int) -> np.ndarray:
+    """clip(rint(I - mean over size x size), -cap, cap) + cap as uint8 (edge-clamped window); cap 0 = unchanged.
+
+    Exact integers: with N = size², rint(I - S/N) = floor((2 (N I - S) + N) / 2N) (N odd: no ties).
+    """
+    if cap <= 0:
+        return img
+    r = size_px // 2
+    n = (2 * r + 1) ** 2
+    i = img.astype(np.int64)
+    s = box_sum(np.pad(i, r, mode="edge"), r)
+    v = (2 * (n * i - s) + n) // (2 * n)
+    return (np.clip(v, -cap, cap) + cap).astype(np.uint8)

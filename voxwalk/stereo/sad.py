@@ -195,6 +195,74 @@ class SadMatcher:
         self._shift_kernel = build_shift
         self._sad_kernel = sad
 
+    def build_prep(self, prefilter_size_px: int, prefilter_cap: int) -> None:
+        """Compile :meth:`run_prepared`'s kernel: pre-filter + the padded SAD inputs in one pass.
+
+        Same definition as :func:`reference.prefilter` in exact integers: rint(I - S/N) =
+        floor((2 (N I - S) + N) / 2N) (no ties since N is odd), S = the window sum given by the
+        caller (OpenCV's integer box filter, SIMD). Each row is written straight into the padded
+        left image and the reversed right image (edge-replicated), rows spread over the threads.
+        """
+        ti = ensure_taichi()
+        H, W = self.shape
+        w, dmin = self.params["w"], self.params["dmin"]
+        P, XS, U0 = self._P, self._XS, self._U0
+        RW = self.Rs.shape[1]
+        rp = int(prefilter_size_px) // 2
+        Np = (2 * rp + 1) ** 2
+        cap = int(prefilter_cap)
+        Lp, Rs = self.Lp, self.Rs
+        G = 4  # iterations per row: Taichi's CPU range-for runs on one thread below ~1024 iterations
+
+        @ti.func
+        def pre(v, s):
+            out = v
+            if ti.static(cap > 0):
+                # floor division of a number made positive (+ 2N * 256): a plain truncating one
+                out = ti.min(ti.max(ti.raw_div(2 * (v * Np - s) + Np + 2 * Np * 256, 2 * Np) - 256, -cap), cap) + cap
+            return out
+
+        @ti.kernel
+        def prep(lim: ti.types.ndarray(dtype=ti.u8, ndim=2), rim: ti.types.ndarray(dtype=ti.u8, ndim=2),
+                 lsum: ti.types.ndarray(dtype=ti.i32, ndim=2), rsum: ti.types.ndarray(dtype=ti.i32, ndim=2)):
+            for t in range(H * G):
+                if t % G == 0:
+                    y = t // G
+                    lo = y + P
+                    hi = y + P
+                    if y == 0:
+                        lo = 0
+                    if y == H - 1:
+                        hi = H + 2 * P - 1
+                    for yp in range(lo, hi + 1):
+                        for xi in range(XS):
+                            x = ti.min(ti.max(xi - w - 1, 0), W - 1)
+                            Lp[yp, xi] = pre(ti.cast(lim[y, x], ti.i32), lsum[y, x])
+                        for u in range(RW):
+                            x = ti.min(ti.max(U0 - dmin - u, 0), W - 1)
+                            Rs[yp, u] = ti.cast(pre(ti.cast(rim[y, x], ti.i32), rsum[y, x]), ti.u8)
+
+        self._prep_kernel = prep
+        self._prep_size = (2 * rp + 1, cap)
+
+    def run_prepared(self, left: np.ndarray, right: np.ndarray) -> None:
+        """Pre-filter and match from the raw images (see :meth:`build_prep`); results in the fields."""
+        import cv2
+
+        check_pair(left, right)
+        if left.shape != self.shape:
+            raise VoxwalkError(f"left image: expected {self.shape[1]}x{self.shape[0]} (this matcher's size), "
+                               f"got {left.shape[1]}x{left.shape[0]}")
+        n, cap = self._prep_size
+        left, right = np.ascontiguousarray(left), np.ascontiguousarray(right)
+        if cap > 0:
+            ls, rs = (cv2.boxFilter(im, cv2.CV_32S, (n, n), normalize=False, borderType=cv2.BORDER_REPLICATE)
+                      for im in (left, right))
+        else:
+            ls = rs = np.zeros(self.shape, dtype=np.int32)
+        self._prep_kernel(left, right, ls, rs)
+        self._sad_kernel()
+
     def upload(self, left: np.ndarray, right: np.ndarray) -> None:
         check_pair(left, right)
         if left.shape != self.shape:

@@ -1,0 +1,60 @@
+"""The fused binocular chain (pre-filter, SAD + WTA, filters) against the NumPy reference chain."""
+
+import numpy as np
+import pytest
+
+from voxwalk.stereo import filters as flt
+from voxwalk.stereo import reference as ref
+from voxwalk.stereo.config import StereoConfig
+from voxwalk.stereo.pipeline import StereoMatcher
+from voxwalk.stereo.sad import SadMatcher
+
+
+def _pair(rng, H=40, W=90, shift=6):
+    left = rng.integers(0, 256, (H, W), dtype=np.uint8)
+    left[:, 60:75] = 128 + rng.integers(-1, 2, (H, 15))  # low texture
+    right = np.roll(left, -shift, axis=1).astype(np.int64) + rng.integers(-25, 26, (H, W))
+    right[:, 20:30] = rng.integers(0, 256, (H, 10))      # no true match
+    right[8:20, 40:50] = np.roll(left, -shift - 9, axis=1)[8:20, 40:50]  # a small island 9 px off: spike
+    return left, np.clip(right, 0, 255).astype(np.uint8)
+
+
+@pytest.mark.parametrize("H,W,w,dmin,nd,bands,size,cap", [(33, 57, 3, 0, 17, 3, 7, 20), (40, 50, 2, 1, 10, 1, 3, 0),
+                                                          (30, 64, 2, 2, 12, 2, 5, 31)])
+def test_prep_kernel_matches_reference(H, W, w, dmin, nd, bands, size, cap):
+    rng = np.random.default_rng(H + W + cap)
+    left = rng.integers(0, 256, (H, W), dtype=np.uint8)
+    right = np.clip(np.roll(left, -4, axis=1) + rng.integers(-30, 31, (H, W)), 0, 255).astype(np.uint8)
+    m = SadMatcher(H, W, w, dmin, nd, bands=bands)
+    m.build_prep(size, cap)
+    m.run_prepared(left, right)
+    lp, rp = ref.prefilter(left, size, cap), ref.prefilter(right, size, cap)
+    np.testing.assert_array_equal(flt.prefilter(left, size, cap), lp)  # the OpenCV version used by trinocular
+    want = ref.match_costs(lp, rp, w, dmin, nd)
+    got = {"k": m.k_out.to_numpy(), "s0": m.s0.to_numpy(), "s_m1": m.sm1.to_numpy(), "s_p1": m.sp1.to_numpy()}
+    for key, v in got.items():
+        np.testing.assert_array_equal(v, want[key], err_msg=key)
+
+
+def test_fused_chain_matches_reference(rng):
+    left, right = _pair(rng)
+    cfg = StereoConfig(window_half_px=3, min_disparity_px=2, num_disparities=16, prefilter_size_px=5,
+                       min_sad_thd=20.0, sharp_thd=0.1, texture_thd=3.0, spike_area_px=40, spike_thd_px=1.0)
+    res = StereoMatcher(cfg).match(left, right)
+    lp = ref.prefilter(left, cfg.prefilter_size_px, cfg.prefilter_cap)
+    rp = ref.prefilter(right, cfg.prefilter_size_px, cfg.prefilter_cap)
+    costs = ref.match_costs(lp, rp, 3, 2, 16)
+    want_d, want_c = flt.filter_reference(costs, 2, cfg, ref.texture_map(left, 3))
+    for name, code in flt.CODE.items():  # every filter removed something in this case
+        assert (want_c == code).any(), name
+    # float32 (kernel) vs float64 (reference): only pixels at the sharpness threshold may differ
+    sharp = ref.sharpness(costs["s0"], costs["s_m1"], costs["s_p1"])
+    ok = np.abs(sharp - cfg.sharp_thd) > 1e-5
+    assert ok.mean() > 0.99
+    np.testing.assert_array_equal(res.code[ok], want_c[ok])
+    valid = ok & (want_c == 0)
+    assert valid.mean() > 0.3
+    np.testing.assert_allclose(res.disparity_px[valid], want_d[valid], atol=1e-4)
+    assert np.all(np.isinf(res.disparity_px[res.code != 0]))
+    assert np.array_equal(res.valid, res.code == 0)
+    assert sum(res.removed.values()) == int((res.code != 0).sum())
