@@ -18,6 +18,7 @@ def random_map(seed, shape=(9, 7, 12), p_thd=0.6):
 
 @pytest.mark.parametrize("seed", range(4))
 @pytest.mark.parametrize("kw", [{}, {"min_observations": 3}, {"p_thd": 0.25}, {"unobserved_is_free": True},
+                                {"unobserved_is_free": True, "hidden_blocks": True},
                                 {"ground_clearance_m": 0.0}, {"p_thd": 0.0}])
 def test_taichi_column_scan_matches_numpy(seed, kw):
     gm = random_map(seed)

@@ -53,7 +53,10 @@ def _default_map() -> MapConfig:
 def _default_plan() -> PlanConfig:
     # The paper's walking planning space: voxels observed at least twice; occupied = p >= 80 %.
     # Voxels observed fewer times do not block (the shadow behind an overhead bar is never seen by
-    # a forward-looking camera); nothing ahead of the start is assumed free beyond 3.5 m.
+    # a forward-looking camera). ``hidden_blocks`` (off here) would keep voxels behind a measured
+    # surface blocking - the inside of a long box whose side faces the cameras see only at grazing
+    # angles - but it also blocks the never-seen shadow above an overhead bar. Nothing ahead of the
+    # start is assumed free beyond 3.5 m.
     # The width margin (both sides together) covers the walk's lateral sway: Talos's pelvis swings
     # -5..+7.5 cm about the path in PyBullet (voxwalk walk log), so 0.16 m leaves 0.5 cm a side at the widest swing.
     return PlanConfig(width_margin_m=WALK_WIDTH_MARGIN_M, movable=MovableConfig(p_thd=0.8, min_observations=2, prior_free_until_m=3.5,

@@ -17,7 +17,7 @@ from ..errors import VoxwalkError
 @ti.kernel
 def _column_scan(labels: ti.types.ndarray(dtype=ti.u8, ndim=3), o: ti.types.ndarray(dtype=ti.u16, ndim=3),
                 v: ti.types.ndarray(dtype=ti.u16, ndim=3), k0: ti.i32, min_obs: ti.i32, thd: ti.f32,
-                unobserved_is_free: ti.i32, out_k: ti.types.ndarray(dtype=ti.i32, ndim=2),
+                unobserved_is_free: ti.i32, hidden_blocks: ti.i32, out_k: ti.types.ndarray(dtype=ti.i32, ndim=2),
                 out_b: ti.types.ndarray(dtype=ti.u8, ndim=2)):
     for i, j in out_k:
         nz = labels.shape[2]
@@ -34,7 +34,7 @@ def _column_scan(labels: ti.types.ndarray(dtype=ti.u8, ndim=3), o: ti.types.ndar
                 kb = k
                 b = 0
                 break
-            if not enough and unobserved_is_free == 0:
+            if not enough and (unobserved_is_free == 0 or (hidden_blocks == 1 and lab == 2)):  # 2 = HIDDEN
                 kb = k
                 b = 1
                 break
@@ -44,7 +44,7 @@ def _column_scan(labels: ti.types.ndarray(dtype=ti.u8, ndim=3), o: ti.types.ndar
 
 
 def column_scan(labels: np.ndarray, cnt_occupied: np.ndarray, cnt_vacant: np.ndarray, k0: int, min_observations: int,
-                p_thd: float, unobserved_is_free: bool) -> tuple[np.ndarray, np.ndarray]:
+                p_thd: float, unobserved_is_free: bool, hidden_blocks: bool = False) -> tuple[np.ndarray, np.ndarray]:
     """(k_block, kind), see the module docstring."""
     if labels.ndim != 3 or labels.shape != cnt_occupied.shape or labels.shape != cnt_vacant.shape:
         raise VoxwalkError(f"column_scan: expected three (nx, ny, nz) arrays of one shape, got {labels.shape}, "
@@ -55,5 +55,6 @@ def column_scan(labels: np.ndarray, cnt_occupied: np.ndarray, cnt_vacant: np.nda
     out_b = np.empty(labels.shape[:2], np.uint8)
     ensure_taichi()
     _column_scan(np.ascontiguousarray(labels), np.ascontiguousarray(cnt_occupied), np.ascontiguousarray(cnt_vacant),
-              int(k0), int(min_observations), float(np.float32(p_thd)), int(bool(unobserved_is_free)), out_k, out_b)
+              int(k0), int(min_observations), float(np.float32(p_thd)), int(bool(unobserved_is_free)),
+                 int(bool(hidden_blocks)), out_k, out_b)
     return out_k, out_b

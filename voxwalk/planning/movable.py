@@ -26,7 +26,8 @@ from ..config import check, field
 from ..errors import VoxwalkError
 from ..mapping.grid import GridMap, Label
 
-_OBSERVED, _OCCUPIED, _VACANT = int(Label.OBSERVED), int(Label.OCCUPIED), int(Label.VACANT)
+_OBSERVED, _OCCUPIED, _VACANT, _HIDDEN = (int(Label.OBSERVED), int(Label.OCCUPIED), int(Label.VACANT),
+                                       int(Label.HIDDEN))
 BLOCK_OCCUPIED, BLOCK_UNOBSERVED, BLOCK_MAP_TOP, BLOCK_NONE = 0, 1, 2, 3
 BLOCK_NAMES = {BLOCK_OCCUPIED: "occupied", BLOCK_UNOBSERVED: "not observed", BLOCK_MAP_TOP: "map top",
                BLOCK_NONE: "free"}
@@ -38,6 +39,8 @@ class MovableConfig:
                                      "observations (CNT_o + CNT_v)")
     p_thd: float | None = field(None, "occupancy threshold on p = CNT_o / (CNT_o + CNT_v); null = the map's own")
     unobserved_is_free: bool = field(False, "count UNKNOWN, HIDDEN, OUT_OF_VIEW and rarely observed voxels as free")
+    hidden_blocks: bool = field(False, "with unobserved_is_free: HIDDEN voxels (never observed, behind a measured "
+                                       "surface: most likely the inside of an obstacle) still block")
     ground_clearance_m: float = field(0.05, "voxel centres below this height are the floor [m]")
     free_above_map: bool = field(False, "treat the space above the map's top as free (else the map top bounds "
                                         "the free height)")
@@ -177,7 +180,7 @@ def planning_masks(gridmap: GridMap, cfg: MovableConfig) -> tuple[np.ndarray, np
     occ &= enough
     unobs = ~enough
     if cfg.unobserved_is_free:
-        unobs = np.zeros_like(unobs)
+        unobs = (labels == _HIDDEN) if cfg.hidden_blocks else np.zeros_like(unobs)
     return occ, unobs
 
 
@@ -242,7 +245,7 @@ def column_scan_window(gridmap: GridMap, cfg: MovableConfig, i0: int, i1: int, k
 
         thd = gridmap.p_thd if cfg.p_thd is None else cfg.p_thd
         kb, kind = column_scan(gridmap.labels[i0:i1], gridmap.cnt_occupied[i0:i1], gridmap.cnt_vacant[i0:i1], k0,
-                               cfg.min_observations, thd, cfg.unobserved_is_free)
+                               cfg.min_observations, thd, cfg.unobserved_is_free, cfg.hidden_blocks)
         return kb - k0, kind
     occ, unobs = planning_masks_window(gridmap, cfg, i0, i1, k0)
     notfree = occ | unobs
