@@ -2,10 +2,13 @@
 
 import numpy as np
 
+import pytest
+
 from voxwalk.stereo.config import StereoConfig
 from voxwalk.stereo.metrics import disparity_metrics
-from voxwalk.stereo.pipeline import match
-from voxwalk.stereo.trinocular import trinocular_costs, trinocular_reference, vertical_rows, vertical_shift
+from voxwalk.stereo.pipeline import StereoMatcher, match
+from voxwalk.stereo.trinocular import (TrinocularSad, trinocular_costs, trinocular_reference, vertical_rows,
+                                       vertical_shift)
 
 
 def test_streaming_costs_equal_reference(rng):
@@ -18,6 +21,37 @@ def test_streaming_costs_equal_reference(rng):
     for key in ("k", "s0", "s_m1", "s_p1", "kmax"):
         np.testing.assert_array_equal(got[key], want[key], err_msg=key)
     assert np.all(got["k"][5:20, 10:35] + 1 == 4)  # d = 4 <-> top shift round(4 * 0.5) = 2
+
+
+@pytest.mark.parametrize("H,W,w,dmin,nd,ratio,bands", [(26, 40, 2, 1, 9, 0.5, 2), (31, 47, 3, 0, 17, 0.486, 3),
+                                                      (20, 60, 1, 5, 20, 0.9, 1)])
+def test_taichi_kernel_equals_numpy_costs(H, W, w, dmin, nd, ratio, bands):
+    rng = np.random.default_rng(H * W + nd)
+    left = rng.integers(0, 256, (H, W), dtype=np.uint8)
+    right = np.clip(np.roll(left, -4, axis=1) + rng.integers(-20, 21, (H, W)), 0, 255).astype(np.uint8)
+    top = np.clip(np.roll(left, 2, axis=0) + rng.integers(-20, 21, (H, W)), 0, 255).astype(np.uint8)
+    got = TrinocularSad(H, W, w, dmin, nd, ratio, bands=bands).compute(left, right, top)
+    want = trinocular_costs(left, right, top, w, dmin, nd, ratio)
+    for key in ("k", "s0", "s_m1", "s_p1", "kmax"):
+        np.testing.assert_array_equal(got[key], want[key], err_msg=key)
+    plain = trinocular_reference(left, right, top, w, dmin, nd, ratio)
+    np.testing.assert_array_equal(got["k"], plain["k"])
+    assert (got["k"] >= 0).mean() > 0.5 and np.unique(got["k"]).size > 2
+
+
+def test_taichi_chain_equals_numpy_chain(rng):
+    left, right, top, _ = _stripes(rng, H=40, W=64)
+    cfg = StereoConfig(window_half_px=3, min_disparity_px=4, num_disparities=20, spike_area_px=30, trinocular=True)
+    fast = StereoMatcher(cfg, baseline_m=0.144, top_offset_m=0.072)
+    a = fast.match(left, right, top)
+    assert fast._tri is not None  # the Taichi kernel ran
+    slow = StereoMatcher(cfg, baseline_m=0.144, top_offset_m=0.072)
+    slow._ensure(left.shape)
+    slow._tri = None              # the NumPy costs
+    b = slow.match(left, right, top)
+    np.testing.assert_array_equal(a.code, b.code)
+    np.testing.assert_array_equal(a.disparity_px, b.disparity_px)
+    assert a.density_pct > 50.0
 
 
 def test_vertical_rows():

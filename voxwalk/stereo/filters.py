@@ -246,7 +246,8 @@ def finish_final(disp: np.ndarray, code: np.ndarray, q: np.ndarray, cfg: StereoC
         import cv2
 
         cv2.filterSpeckles(q, NO_DISP_Q, cfg.spike_area_px - 1, int(round(cfg.spike_thd_px * SPIKE_SCALE)))
-        gone = (q == NO_DISP_Q) & (code == 0)
-        code[gone] = CODE["spike"]
-        disp[gone] = np.inf
+        gone = q == NO_DISP_Q
+        gone &= code == 0
+        np.copyto(code, CODE["spike"], where=gone)
+        np.copyto(disp, np.inf, where=gone)
     return disp, code

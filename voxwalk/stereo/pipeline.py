@@ -53,8 +53,8 @@ class StereoResult:
 
 
 def _removed(code: np.ndarray) -> dict[str, int]:
-    counts = np.bincount(code.ravel(), minlength=len(FILTERS) + 1)
-    return {name: int(counts[flt.CODE[name]]) for name in FILTERS}
+    # one comparison per filter: ~5x faster than np.bincount on int32 (measured, 616x472)
+    return {name: int(np.count_nonzero(code == flt.CODE[name])) for name in FILTERS}
 
 
 class StereoMatcher:
@@ -89,6 +89,15 @@ class StereoMatcher:
             self._sad = SadMatcher(H, W, self.cfg.window_half_px, self.dmin, self.nd, bands=self.cfg.bands)
             # pre-filter + texture map fused with building the SAD kernel's inputs (one Taichi pass)
             self._sad.build_prep(self.cfg.prefilter_size_px, self.cfg.prefilter_cap)
+        self._tri = None
+        if self.cfg.matcher == "paper" and self.cfg.trinocular and self.top_offset_m is not None and self.baseline_m:
+            from .trinocular import TrinocularSad
+
+            cap = self.cfg.prefilter_cap
+            vmax = 2 * cap if cap > 0 else 255
+            if TrinocularSad.fits(self.cfg.window_half_px, self.nd, vmax):  # else: the NumPy costs
+                self._tri = TrinocularSad(H, W, self.cfg.window_half_px, self.dmin, self.nd,
+                                          self.top_offset_m / self.baseline_m, bands=self.cfg.bands, max_value=vmax)
         self._shape = shape
 
     def match(self, left: np.ndarray, right: np.ndarray, top: np.ndarray | None = None) -> StereoResult:
@@ -133,15 +142,24 @@ class StereoMatcher:
             raise VoxwalkError("trinocular: the top camera offset and the baseline are needed")
         from .trinocular import SCALE, trinocular_costs
 
-        costs = trinocular_costs(left, right, top, cfg.window_half_px, self.dmin, self.nd,
-                                 self.top_offset_m / self.baseline_m)
-        timing["sad_s"] = time.perf_counter() - t0
-        disp, code = self._post.run_arrays(costs, texture, self.dmin, self.nd, cfg, pairs=2 * SCALE)
-        t1 = time.perf_counter()
-        disp, code = flt.finish(disp, code, cfg, self._post.last_q)
+        if self._tri is not None:  # Taichi kernel (exact, same costs as trinocular_costs)
+            self._tri.run(left, right, top)
+            timing["sad_s"] = time.perf_counter() - t0
+            t1 = time.perf_counter()
+            tr = self._tri
+            disp, code = self._post.run(tr.k_out, tr.s0, tr.sm1, tr.sp1, tr.kmax, texture, self.dmin, self.nd, cfg,
+                                        pairs=2 * SCALE, final=True)
+            disp, code = flt.finish_final(disp, code, self._post.last_q, cfg)
+        else:
+            costs = trinocular_costs(left, right, top, cfg.window_half_px, self.dmin, self.nd,
+                                     self.top_offset_m / self.baseline_m)
+            timing["sad_s"] = time.perf_counter() - t0
+            t1 = time.perf_counter()
+            disp, code = self._post.run_arrays(costs, texture, self.dmin, self.nd, cfg, pairs=2 * SCALE)
+            disp, code = flt.finish(disp, code, cfg, self._post.last_q)
+            disp = np.where(code == 0, disp, np.inf).astype(np.float32)
         timing["filters_s"] = time.perf_counter() - t1
         timing["match_s"] = time.perf_counter() - t0
-        disp = np.where(code == 0, disp, np.inf).astype(np.float32)
         return StereoResult(disp, code == 0, code, _removed(code), self.dmin, self.nd, timing)
 
 
