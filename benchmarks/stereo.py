@@ -1,6 +1,6 @@
 """Stereo benchmark: accuracy (motorcycle pair, captured gates frames) and speed vs cv2.StereoBM.
 
-Usage: python benchmarks/stereo.py [--repeats N] [--quick]
+Usage: python benchmarks/stereo.py [--repeats N] [--quick] [--speed-only] [--figures]
 
 Accuracy: density and Middlebury metrics (bad-2.0 over valid pixels, ...) of the paper matcher
 (SAD + sub-pixel + the seven filters) against OpenCV BM and SGBM at the same window size, on
@@ -12,7 +12,9 @@ B = 0.144 m: disparities 15..151, 137 of them), against cv2.StereoBM(blockSize 3
 numDisparities 144) on the same images in the same process after warm-up, interleaved, median
 over the repeats. Reported: (a) wall time with all threads (noisy on a shared machine), (b)
 CPU time with one thread each (cv2.setNumThreads(1), one Taichi band), the steadier figure.
-Taichi compile time (first call) is reported apart. The last line is one JSON object.
+Taichi compile time (first call) is reported apart. Also timed: the trinocular full chain
+(Taichi trinocular costs + filters, top camera 70 mm above) and the NumPy trinocular costs it
+replaced. The last line is one JSON object.
 """
 
 from __future__ import annotations
@@ -127,7 +129,34 @@ def speed(repeats: int) -> dict:
         t = time.process_time()
         bm.compute(l, r)
         c_bm.append(time.process_time() - t)
+    # trinocular full chain (Taichi costs + filters), the top camera 70 mm above the left one; the
+    # top image is the left one moved down by the vertical disparity of the scene's middle depth
+    # (the timing does not depend on content). NumPy costs (the reference) timed twice.
+    from voxwalk.stereo.trinocular import trinocular_costs
+
+    top = np.roll(l, 20, axis=0)
+    tri_reps = max(3, repeats // 3)
+    c_tri = []
+    tri1 = StereoMatcher(StereoConfig(bands=1, trinocular=True), f_px, b_m, 0.07)
+    tri1.match(l, r, top)
+    for _ in range(tri_reps):
+        t = time.process_time()
+        tri1.match(l, r, top)
+        c_tri.append(time.process_time() - t)
     cv2.setNumThreads(threads)
+    tri = StereoMatcher(StereoConfig(trinocular=True), f_px, b_m, 0.07)
+    t = time.perf_counter()
+    tri.match(l, r, top)
+    tri_compile_s = time.perf_counter() - t
+    t_tri, t_tri_np = [], []
+    for _ in range(tri_reps):
+        t = time.perf_counter()
+        tri.match(l, r, top)
+        t_tri.append(time.perf_counter() - t)
+    for _ in range(2):
+        t = time.perf_counter()
+        trinocular_costs(l, r, top, cfg.window_half_px, dmin, nd, 0.07 / b_m)
+        t_tri_np.append(time.perf_counter() - t)
     med = lambda v: float(np.median(v))  # noqa: E731
     return {"size": f"{W}x{H}", "window": 31, "min_disparity_px": dmin, "num_disparities": nd,
             "compile_and_first_s": compile_s,
@@ -137,6 +166,8 @@ def speed(repeats: int) -> dict:
             "ratio_cpu1_sad": med(c_sad) / med(c_bm),
             "wall_min_paper_full_ms": 1e3 * min(t_full), "wall_min_bm_ms": 1e3 * min(t_bm),
             "ratio_wall_min_full": min(t_full) / min(t_bm),
+            "wall_trinocular_full_ms": 1e3 * med(t_tri), "cpu1_trinocular_full_ms": 1e3 * med(c_tri),
+            "wall_trinocular_numpy_costs_ms": 1e3 * med(t_tri_np), "trinocular_compile_and_first_s": tri_compile_s,
             "load_average_1min": float(open("/proc/loadavg").read().split()[0]) if Path("/proc/loadavg").exists() else None,
             "peak_rss_mib": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0}
 
@@ -190,12 +221,13 @@ def main() -> None:
     ap.add_argument("--repeats", type=int, default=15)
     ap.add_argument("--quick", action="store_true", help="motorcycle at w = 7 only, 5 repeats")
     ap.add_argument("--figures", action="store_true", help="also write docs/images/stereo_*.png")
+    ap.add_argument("--speed-only", action="store_true", help="skip the accuracy table")
     args = ap.parse_args()
     if args.figures:
         for p in figures(ROOT / "docs" / "images"):
             print(f"wrote {p}")
     repeats = 5 if args.quick else args.repeats
-    rows = accuracy_rows(args.quick)
+    rows = [] if args.speed_only else accuracy_rows(args.quick)
     keys = ["density_pct", "bad_2_pct", "bad_1_pct", "invalid_pct", "avgerr_px", "rms_px"]
     print(f"{'data':26s}{'w':>3s}  {'matcher':12s}" + "".join(f"{k:>13s}" for k in keys))
     for row in rows:
@@ -211,6 +243,10 @@ def main() -> None:
           f"{sp['ratio_cpu1_full']:15.2f}")
     print(f"{'wall, best of the repeats':28s}{sp['wall_min_paper_full_ms']:20.1f}{'':15s}{sp['wall_min_bm_ms']:10.1f}"
           f"{sp['ratio_wall_min_full']:15.2f}")
+    print(f"{'trinocular full chain [ms]':28s}{sp['wall_trinocular_full_ms']:20.1f} wall, "
+          f"{sp['cpu1_trinocular_full_ms']:.1f} CPU one thread; NumPy trinocular costs alone "
+          f"{sp['wall_trinocular_numpy_costs_ms']:.0f} ms wall (Taichi compile + first frame "
+          f"{sp['trinocular_compile_and_first_s']:.2f} s)")
     print(f"Taichi compile + first frame: {sp['compile_and_first_s']:.2f} s; peak RSS {sp['peak_rss_mib']:.0f} MiB; "
           f"load average {sp['load_average_1min']}")
     paper = {(r_["data"], r_["w"]): r_ for r_ in rows if r_["matcher"] == "paper"}

@@ -119,8 +119,10 @@ class PostFilter:
         self.sp1 = ti.field(ti.i32, shape=(H, W))
         self._no_tex = np.zeros((H, W), dtype=np.float32)
         self.kmax = ti.field(ti.i32, shape=(H, W))
-        self.cell_s = ti.field(ti.i32, shape=(H, W))
-        self.cell_x = ti.field(ti.i32, shape=(H, W))
+        NBP, G = min(8, H), 128  # row bands x iterations each (Taichi's CPU range-for needs >= ~1024)
+        # competitive-filter cells, one row per band (stays in cache)
+        self.cell_s = ti.field(ti.i32, shape=(NBP, W))
+        self.cell_x = ti.field(ti.i32, shape=(NBP, W))
         self.last_q = None
         cell_s, cell_x = self.cell_s, self.cell_x
         C = CODE
@@ -135,21 +137,27 @@ class PostFilter:
                  qd: ti.types.ndarray(dtype=ti.i16, ndim=2), final: ti.i32):
             # outputs straight into NumPy arrays (one pass; no field -> NumPy copies). final = 0: disparity
             # wherever k >= 0 (NaN at the border); final = 1: disparity only where valid, inf elsewhere
-            # rows spread over 4 iterations each: Taichi's CPU range-for is single-threaded below ~1024
-            for t in range(H * 4):
-                if t % 4 == 0:
-                    y = t // 4
+            # bands of rows, each spread over G iterations: Taichi's CPU range-for is single-threaded
+            # below ~1024 iterations; the band's rows run in order with its cells in cache
+            ti.loop_config(block_dim=1)
+            for t in range(NBP * G):
+                band = t // G
+                lo = band * H // NBP
+                hi = (band + 1) * H // NBP
+                if t % G != 0:
+                    hi = lo
+                for y in range(lo, hi):
                     # competitive filter: cell per right pixel holds the best (smallest SAD, first x)
                     for x in range(W):
-                        cell_s[y, x] = 2147483647
-                        cell_x[y, x] = -1
+                        cell_s[band, x] = 2147483647
+                        cell_x[band, x] = -1
                     for x in range(W):
                         kk = k[y, x]
                         if kk >= 0:
                             xr = x - dmin - kk
-                            if s0[y, x] < cell_s[y, xr]:
-                                cell_s[y, xr] = s0[y, x]
-                                cell_x[y, xr] = x
+                            if s0[y, x] < cell_s[band, xr]:
+                                cell_s[band, xr] = s0[y, x]
+                                cell_x[band, xr] = x
                     for x in range(W):
                         kk = k[y, x]
                         c = 0
@@ -161,7 +169,7 @@ class PostFilter:
                             b = s0[y, x]
                             e = sp1[y, x]
                             kmax = kmaxf[y, x]
-                            if use_comp and cell_x[y, x - dmin - kk] != x:
+                            if use_comp and cell_x[band, x - dmin - kk] != x:
                                 c = C["competitive"]
                             elif use_limit and (kk == 0 or kk == kmax):
                                 c = C["limit"]
