@@ -100,6 +100,13 @@ class StereoMatcher:
                                           self.top_offset_m / self.baseline_m, bands=self.cfg.bands, max_value=vmax)
         self._shape = shape
 
+    def _pool(self):
+        if getattr(self, "_executor", None) is None:
+            from concurrent.futures import ThreadPoolExecutor
+
+            self._executor = ThreadPoolExecutor(max_workers=1, thread_name_prefix="voxwalk-stereo")
+        return self._executor
+
     def match(self, left: np.ndarray, right: np.ndarray, top: np.ndarray | None = None) -> StereoResult:
         check_pair(left, right)
         cfg = self.cfg
@@ -119,8 +126,10 @@ class StereoMatcher:
             # pre-filter into the padded SAD inputs; SAD + WTA; sub-pixel + filters writing the
             # final arrays] -> spike filter (OpenCV, in place)
             s = self._sad
-            texture = flt.texture_fast(left, cfg.window_half_px) if cfg.texture else None
+            # the texture map (OpenCV, single-threaded) runs beside the Taichi kernels
+            tex_job = self._pool().submit(flt.texture_fast, left, cfg.window_half_px) if cfg.texture else None
             s.run_prepared(left, right)
+            texture = tex_job.result() if tex_job is not None else None
             timing["sad_s"] = time.perf_counter() - t0
             t1 = time.perf_counter()
             disp, code = self._post.run(s.k_out, s.s0, s.sm1, s.sp1, s.kmax, texture, self.dmin, self.nd, cfg,
