@@ -83,3 +83,23 @@ def test_bundled_run_configs_equal_the_defaults(repo_root):
     assert resolve(RunConfig, repo_root / "configs/run/gates.yaml") == d
     assert resolve(MapConfig, repo_root / "configs/run/map.yaml", base=MapConfig(render=d.map.render)) == d.map
     assert resolve(PlanConfig, repo_root / "configs/run/plan.yaml") == d.plan
+
+
+def test_closed_loop_walks_through_while_perceiving(tmp_path):
+    """--closed-loop: the views come from the simulated robot's head while it walks in PyBullet."""
+    (tmp_path / "scene.yaml").write_text(SCENE)
+    (tmp_path / "run.yaml").write_text(CONFIG + "closed_loop: true\n")
+    out = tmp_path / "out"
+    run_cli("run", "--scene", str(tmp_path / "scene.yaml"), "--out", str(out), "--config", str(tmp_path / "run.yaml"),
+            "--quiet", check=True)
+    s = json.loads((out / "summary.json").read_text())
+    assert s["walk"]["closed_loop"] and not s["walk"]["fell"] and s["walk"]["collisions"] == []
+    assert s["walk"]["zmp_inside_share"] >= 0.99
+    assert s["gates"][0]["passed"] and not s["gates"][1]["passed"]
+    r = json.loads((out / "walk" / "result.json").read_text())
+    assert r["distance_m"] > 3.5  # through the gate, in the simulator
+    ds = Dataset(out / "capture")
+    # views after the scan come from the measured (swaying) robot, not from the planned posture:
+    # the camera's lateral position wanders as the pelvis sways from foot to foot
+    ys = [ds.world_from_cam(i)[1, 3] for i in range(len(ds))]
+    assert max(ys) - min(ys) > 0.005

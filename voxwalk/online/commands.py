@@ -17,10 +17,13 @@ from ..config import resolve
 @click.option("--steps-per-cycle", type=int, default=None, help="Steps executed between two views.")
 @click.option("--max-cycles", type=int, default=None, help="Give up after this many views.")
 @click.option("--walk/--no-walk", default=None, help="Simulate the executed steps in PyBullet at the end.")
+@click.option("--closed-loop", is_flag=True, default=None,
+              help="Walk in PyBullet while perceiving: views from the simulated robot's head.")
 @click.option("--config", "config_file", type=click.Path(dir_okay=False), default=None, help="Run config YAML.")
 @click.option("--overwrite", is_flag=True, help="Replace a previous run in --out.")
 @click.option("--quiet", is_flag=True, help="No progress bar.")
-def run_cmd(scene_name, robot_name, out_dir, depth, steps_per_cycle, max_cycles, walk, config_file, overwrite, quiet):
+def run_cmd(scene_name, robot_name, out_dir, depth, steps_per_cycle, max_cycles, walk, closed_loop, config_file,
+            overwrite, quiet):
     """The online loop: view -> stereo -> accumulate the 3D grid map -> plan -> step, repeated.
 
     Writes the views (OUT/capture, a dataset), the map (map.npz), the executed steps
@@ -32,7 +35,8 @@ def run_cmd(scene_name, robot_name, out_dir, depth, steps_per_cycle, max_cycles,
     from .pipeline import RunConfig, run_online
 
     cfg = resolve(RunConfig, config_file, {"depth": depth, "steps_per_cycle": steps_per_cycle,
-                                           "max_cycles": max_cycles, "walk": walk})
+                                           "max_cycles": max_cycles, "walk": walk,
+                                           "closed_loop": closed_loop or None})
     summary = run_online(load_scene(scene_name), load_robot(robot_name), cfg, out_dir, overwrite=overwrite,
                          progress=not quiet)
     stop = summary["stop"]

@@ -80,6 +80,9 @@ class RunConfig:
     gt_inf_as_free: bool = field(True, "with depth = gt, a pixel with no surface (inf) is a ray that hit "
                                        "nothing: its voxels are Vacant (stereo's inf stays 'no range')")
     walk: bool = field(False, "simulate the executed steps in PyBullet at the end (voxwalk walk)")
+    closed_loop: bool = field(False, "walk in PyBullet while perceiving: every view is rendered from the simulated "
+                                     "robot's measured head pose, and the planned steps are fed to the running "
+                                     "pattern generator (implies walking; `walk` is then ignored)")
 
     def __post_init__(self):
         check(self.steps_per_cycle >= 1, "steps_per_cycle", "at least 1 step", self.steps_per_cycle)
@@ -103,6 +106,48 @@ def _ends_together(st: PlannerState, steps: list[Step]) -> bool:
     last = steps[-1]
     other = "right" if last.swing_foot == "left" else "left"
     return abs(feet[other] - feet[last.swing_foot]) > 1e-6 and abs(last.foot.x_m - feet[other]) < 1e-6
+
+
+class _ClosedLoopWalker:
+    """The PyBullet walk running under the online loop: steps are appended to one
+    :class:`~voxwalk.walking.pipeline.WalkSession` as they are committed, and the simulation runs
+    until the pattern generator is one preview horizon short of the committed steps' end, so the
+    preview never sees a stop that the next plan will extend."""
+
+    def __init__(self, robot: RobotConfig, scene: SceneConfig, world, out_dir: Path, progress: bool):
+        from ..walking.config import load_walk_config
+
+        self.robot, self.scene, self.world, self.out_dir, self.progress = robot, scene, world, out_dir, progress
+        self.cfg = dataclasses.replace(load_walk_config(robot.name, None, {}, None), gaze_on_path=True)
+        self.lag_ticks = int(round(self.cfg.preview_s / self.cfg.dt_s))
+        self.session = None
+
+    def q_meas(self) -> np.ndarray | None:
+        return None if self.session is None else np.array(self.session.q_meas)
+
+    def commit(self, steps: list[Step], start: Pose2D, waist0_m: float, final: bool) -> None:
+        from ..walking.pipeline import WalkSession
+
+        if steps:
+            if self.session is None:
+                first = Plan(robot=self.robot.name, start=start, initial_waist_height_m=waist0_m, steps=tuple(steps))
+                self.session = WalkSession(first, self.robot, self.cfg, self.out_dir, self.scene,
+                                           progress=self.progress, client_id=self.world.client_id, world=self.world)
+            else:
+                self.session.add_steps(steps)
+        if self.session is None:
+            return
+        end = self.session.gen.pattern.timeline.steps_end
+        lag = 0 if final else self.lag_ticks
+        while (final or self.session.k < end - lag) and self.session.step():
+            pass
+
+    @property
+    def fell(self) -> bool:
+        return self.session is not None and self.session.fell
+
+    def finish(self) -> dict | None:
+        return None if self.session is None else self.session.finish()
 
 
 def run_online(scene: SceneConfig, robot: RobotConfig, cfg: RunConfig, out_dir: str | Path,
@@ -150,6 +195,7 @@ def run_online(scene: SceneConfig, robot: RobotConfig, cfg: RunConfig, out_dir: 
     timing = {"render_s": 0.0, "stereo_s": 0.0, "map_s": 0.0, "plan_s": 0.0}
     settings = RenderSettings()
     world = build_world(scene)
+    walker = _ClosedLoopWalker(robot, scene, world, out_dir / "walk", progress) if cfg.closed_loop else None
     t_start = time.perf_counter()
     idle = 0
     try:
@@ -170,6 +216,11 @@ def run_online(scene: SceneConfig, robot: RobotConfig, cfg: RunConfig, out_dir: 
                 # gaze stays on the walking axis while the waist twists: neck yaw = - waist yaw
                 q[yaw_q] = float(np.clip(-body.torso_yaw_rad, pm.lo[yaw_q], pm.hi[yaw_q]))
                 world_from_rig = make_transform(rot_z(0.0), (st.x_m, st.y_m, 0.0)) @ pm.robot.world_from_rig(q)
+                q_sim = walker.q_meas() if walker is not None else None
+                if q_sim is not None:  # the simulated robot's measured head; a scan offset moves only the neck
+                    q_sim[neck_q] = float(np.clip(q_sim[neck_q] + scan, lo, hi))
+                    q = q_sim
+                    world_from_rig = pm.robot.world_from_rig(q)
                 t0 = time.perf_counter()
                 images, poses, depth_gt = {}, {}, None
                 import cv2
@@ -210,8 +261,14 @@ def run_online(scene: SceneConfig, robot: RobotConfig, cfg: RunConfig, out_dir: 
                 take = steps if final else real[:cfg.steps_per_cycle]
                 if scanning:
                     final, take = False, []
+                n0 = len(executed)
                 for s in take:
                     executed.append(dataclasses.replace(s, index=len(executed)))
+                if walker is not None:
+                    walker.commit(executed[n0:], Pose2D(x0, y0, 0.0), round(h_std, 4), final)
+                    if walker.fell:
+                        stop = Stop(round(st.x_m, 4), "the robot fell in the simulation (see walk/result.json)")
+                        break
                 if take:
                     st = state_after(plan, len(take))
                     last = take[-1]
@@ -232,18 +289,23 @@ def run_online(scene: SceneConfig, robot: RobotConfig, cfg: RunConfig, out_dir: 
             else:
                 stop = Stop(round(st.x_m, 4), f"max_cycles = {cfg.max_cycles} views reached")
             writer.commit()
+        elapsed = time.perf_counter() - t_start
+        if abs(st.left_x_m - st.right_x_m) > 1e-6:  # bring the feet together
+            rear = "left" if st.left_x_m < st.right_x_m else "right"
+            last = executed[-1]
+            front_x = max(st.left_x_m, st.right_x_m)
+            half = env.feet_spread_m / 2
+            executed.append(dataclasses.replace(
+                last, index=len(executed), swing_foot=rear,
+                foot=Pose2D(front_x, st.y_m + (half if rear == "left" else -half), 0.0),
+                step_length_m=round(front_x - min(st.left_x_m, st.right_x_m), 4)))
+            if walker is not None and not walker.fell:
+                walker.commit(executed[-1:], Pose2D(x0, y0, 0.0), round(h_std, 4), True)
+        elif walker is not None and not walker.fell:
+            walker.commit([], Pose2D(x0, y0, 0.0), round(h_std, 4), True)
+        walk_result = walker.finish() if walker is not None else None
     finally:
         world.close()
-    elapsed = time.perf_counter() - t_start
-    if abs(st.left_x_m - st.right_x_m) > 1e-6:  # bring the feet together
-        rear = "left" if st.left_x_m < st.right_x_m else "right"
-        last = executed[-1]
-        front_x = max(st.left_x_m, st.right_x_m)
-        half = env.feet_spread_m / 2
-        executed.append(dataclasses.replace(
-            last, index=len(executed), swing_foot=rear,
-            foot=Pose2D(front_x, st.y_m + (half if rear == "left" else -half), 0.0),
-            step_length_m=round(front_x - min(st.left_x_m, st.right_x_m), 4)))
     gm = acc.to_gridmap()
     result = Plan(robot=env.robot, start=Pose2D(x0, y0, 0.0), initial_waist_height_m=round(h_std, 4),
                   steps=tuple(executed), stop=stop,
@@ -271,13 +333,17 @@ def run_online(scene: SceneConfig, robot: RobotConfig, cfg: RunConfig, out_dir: 
         "time_per_view_s": {k: round(v / max(len(cycles), 1), 4) for k, v in timing.items()},
         "cycles": cycles,
     }
-    if cfg.walk:
+    walk_keys = ("fell", "fall_time_s", "fall_cause", "distance_m", "collisions", "min_clearance_m",
+                 "zmp_inside_share", "real_time_factor")
+    if walk_result is not None:
+        summary["walk"] = {k: walk_result.get(k) for k in walk_keys}
+        summary["walk"]["closed_loop"] = True
+    elif cfg.walk:
         from ..walking.config import load_walk_config
         from ..walking.pipeline import walk
 
         res = walk(result, robot, load_walk_config(robot.name, None, {}, None), out_dir / "walk", scene=scene,
                    progress=progress)
-        summary["walk"] = {k: res.get(k) for k in ("fell", "fall_time_s", "fall_cause", "distance_m", "collisions",
-                                                   "min_clearance_m", "zmp_inside_share", "real_time_factor")}
+        summary["walk"] = {k: res.get(k) for k in walk_keys}
     atomic_write_json(out_dir / "summary.json", summary)
     return summary

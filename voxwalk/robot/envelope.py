@@ -37,7 +37,7 @@ from ..config import check, field, from_dict, load_yaml, to_dict
 from ..errors import ConfigError, VoxwalkError
 from .config import RobotConfig, load_robot, robot_config_path
 
-ENVELOPE_VERSION = 6
+ENVELOPE_VERSION = 7
 ARMS = ("standard", "folded")
 
 
@@ -93,6 +93,14 @@ class Bounds:
 
     @property
     def width_m(self) -> float:
+        """Width the planner needs: twice the body's largest lateral reach from the path (the
+        feet centre), since it keeps the path in the middle of the free span. A twisted torso is
+        not symmetric (Talos at 1 rad twist: y -0.30..+0.45 m), so this is more than the span."""
+        return 2.0 * max(-self.y_min_m, self.y_max_m)
+
+    @property
+    def y_span_m(self) -> float:
+        """The body's y extent, y_max - y_min."""
         return self.y_max_m - self.y_min_m
 
 
@@ -292,7 +300,8 @@ class Envelope:
 
     ``waist_heights_m`` (nh,) ascending from ``lowest_waist_height_m`` to the standard waist
     height; ``width_postures`` (np,) ordered from the standard posture (index 0) to the narrowest;
-    ``height_m`` / ``width_m`` (nh, np) the body's top above the floor and its y extent;
+    ``height_m`` / ``width_m`` (nh, np) the body's top above the floor and twice its largest
+    lateral reach from the path (:attr:`Bounds.width_m`);
     ``camera_height_m``, ``max_step_length_m``, ``knee_torque_nm`` (nh,) at the standard upper
     body; ``x_front_m`` / ``x_back_m`` the body's extent ahead of / behind the feet centre.
     """

@@ -21,9 +21,10 @@ from .pattern import UpperBody
 class UpperBodyMap:
     """:class:`UpperBody` -> {q index: angle} for the robot config's joint roles and tables."""
 
-    def __init__(self, model: RobotModel):
+    def __init__(self, model: RobotModel, gaze_on_path: bool = False):
         cfg = model.cfg
         self.m = model
+        self.gaze_on_path = gaze_on_path
         legs = set(cfg.joints.left_leg) | set(cfg.joints.right_leg)
         self.standard = {j: a for j, a in cfg.standard_posture.items() if j not in legs}
         self.folded = dict(cfg.folded_arms)
@@ -44,6 +45,8 @@ class UpperBodyMap:
         out[self.roles.waist_yaw] = out[self.roles.waist_yaw] + up.torso_yaw_rad
         out[self.roles.waist_pitch] = out[self.roles.waist_pitch] + up.torso_pitch_rad
         out[self.roles.neck_pitch] = out[self.roles.neck_pitch] + up.neck_pitch_rad
+        if self.gaze_on_path:
+            out[self.roles.neck_yaw] = out[self.roles.neck_yaw] - up.torso_yaw_rad
         for j, a in up.extra.items():
             out[j] = out.get(j, 0.0) + a
         return {j: min(max(a, self.lo[j]), self.hi[j]) for j, a in out.items()}

@@ -23,6 +23,8 @@ class WalkConfig:
     zmp_offset_x_m: float = field(0.0, "ZMP reference ahead of the sole frame [m]")
     zmp_inward_m: float = field(0.0, "ZMP reference moved from the sole centre toward the other foot [m]")
     compensation: bool = field(True, "centre-of-mass compensation of the upper body (c_err)")
+    gaze_on_path: bool = field(False, "the neck yaw cancels the waist twist, so the head keeps looking along the "
+                                      "path (voxwalk run --closed-loop sets it: its cameras are on the head)")
     com_ik_iterations: int = field(0, "waist corrections putting the whole-body CoM (swing leg included) on the pattern")
     # kinematic limits checked before walking
     min_waist_height_m: float = field(0.70, "lowest safe waist height [m]")

@@ -97,7 +97,7 @@ class WholeBodyGenerator:
     def __init__(self, model: RobotModel, cfg: WalkConfig, left0: np.ndarray, right0: np.ndarray,
                  waist_z0_m: float, arm_motion: ArmMotion | None = None):
         self.m, self.cfg = model, cfg
-        self.upper_map = UpperBodyMap(model)
+        self.upper_map = UpperBodyMap(model, cfg.gaze_on_path)
         self.comp = CoMCompensator(model, self.upper_map)
         params = GeneratorParams(dt_s=cfg.dt_s, preview_s=cfg.preview_s, q_e=cfg.q_e, r=cfg.r,
                                  initial_hold_s=cfg.initial_hold_s, initial_ds_s=cfg.initial_ds_s,
