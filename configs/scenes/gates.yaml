@@ -1,7 +1,7 @@
 # The paper's Section V world (three boards across the walking axis), scaled to Talos.
 # Robot standard walking posture (configs/robots/talos.yaml, SRDF half-sitting), measured by
 # voxwalk.robot.envelope from the URDF's collision geometry: height 1.693 m (top of the head),
-# width 1.077 m (the half-sitting grippers stand out), narrowest width 0.567 m (arms folded),
+# width 1.078 m (the half-sitting grippers stand out), narrowest width 0.567 m (arms folded),
 # lowest safe waist 0.719 m -> lowest body height 1.393 m. Planner margins: 0.05 m above the head,
 # 0.10 m beside the body (both sides together).
 # Boards: 2 m x 2 m, 5 cm thick; board mid-planes at x = 4, 7, 10 m (robot 4 m before the first,
@@ -19,14 +19,14 @@ gates:
     height_m: 2.0
     thickness_m: 0.05
     opening: {width_m: 1.0, height_m: 1.50, bottom_m: 0.0}
-    note: "1.50 m = 89% of Talos's 1.693 m standard height: forces ducking to a waist of about 0.77 m (body 1.44 m + 0.05 m margin); 85% (1.44 m) would be below the lowest safe body height 1.393 m + margin, i.e. impassable. 1.0 m wide as in the paper, which is narrower than the 1.077 m half-sitting width: the robot also twists its waist a little here"
+    note: "1.50 m = 89% of Talos's 1.693 m standard height: forces ducking to a waist of about 0.77 m (body 1.44 m + 0.05 m margin); 85% (1.44 m) would be below the lowest safe body height 1.393 m + margin, i.e. impassable. 1.0 m wide as in the paper, which is narrower than the 1.078 m half-sitting width: the robot also twists its waist a little here"
   - name: gate2
     distance_m: 7.0
     width_m: 2.0
     height_m: 2.0
     thickness_m: 0.05
     opening: {width_m: 0.80, height_m: 1.90, bottom_m: 0.0}
-    note: "0.80 m wide (as in the paper): between the narrowest posture 0.567 m and the standard 1.077 m, so with the 0.10 m margin the body must narrow to <= 0.70 m (waist twist 1.1 rad); 1.90 m tall: no ducking"
+    note: "0.80 m wide (as in the paper): between the narrowest posture 0.567 m and the standard 1.078 m, so with the 0.10 m margin the body must narrow to <= 0.70 m (arms folded); 1.90 m tall: no ducking"
   - name: gate3
     distance_m: 10.0
     width_m: 2.0
