@@ -104,7 +104,7 @@ class StereoMatcher:
         if getattr(self, "_executor", None) is None:
             from concurrent.futures import ThreadPoolExecutor
 
-            self._executor = ThreadPoolExecutor(max_workers=1, thread_name_prefix="voxwalk-stereo")
+            self._executor = ThreadPoolExecutor(max_workers=2, thread_name_prefix="voxwalk-stereo")
         return self._executor
 
     def match(self, left: np.ndarray, right: np.ndarray, top: np.ndarray | None = None) -> StereoResult:
@@ -126,9 +126,11 @@ class StereoMatcher:
             # pre-filter into the padded SAD inputs; SAD + WTA; sub-pixel + filters writing the
             # final arrays] -> spike filter (OpenCV, in place)
             s = self._sad
-            # the texture map (OpenCV, single-threaded) runs beside the Taichi kernels
-            tex_job = self._pool().submit(flt.texture_fast, left, cfg.window_half_px) if cfg.texture else None
-            s.run_prepared(left, right)
+            # OpenCV work in two worker threads: the texture map (beside the Taichi kernels) and the
+            # right image's pre-filter window sums (beside the left's)
+            pool = self._pool()
+            tex_job = pool.submit(flt.texture_fast, left, cfg.window_half_px) if cfg.texture else None
+            s.run_prepared(left, right, pool)
             texture = tex_job.result() if tex_job is not None else None
             timing["sad_s"] = time.perf_counter() - t0
             t1 = time.perf_counter()

@@ -245,8 +245,11 @@ class SadMatcher:
         self._prep_kernel = prep
         self._prep_size = (2 * rp + 1, cap)
 
-    def run_prepared(self, left: np.ndarray, right: np.ndarray) -> None:
-        """Pre-filter and match from the raw images (see :meth:`build_prep`); results in the fields."""
+    def run_prepared(self, left: np.ndarray, right: np.ndarray, pool=None) -> None:
+        """Pre-filter and match from the raw images (see :meth:`build_prep`); results in the fields.
+
+        ``pool``: an executor; the right image's window sums are then computed beside the left's.
+        """
         import cv2
 
         check_pair(left, right)
@@ -256,8 +259,11 @@ class SadMatcher:
         n, cap = self._prep_size
         left, right = np.ascontiguousarray(left), np.ascontiguousarray(right)
         if cap > 0:
-            ls, rs = (cv2.boxFilter(im, cv2.CV_32S, (n, n), normalize=False, borderType=cv2.BORDER_REPLICATE)
-                      for im in (left, right))
+            box = lambda im: cv2.boxFilter(im, cv2.CV_32S, (n, n), normalize=False,  # noqa: E731
+                                           borderType=cv2.BORDER_REPLICATE)
+            job = pool.submit(box, right) if pool is not None else None
+            ls = box(left)
+            rs = job.result() if job is not None else box(right)
         else:
             ls = rs = np.zeros(self.shape, dtype=np.int32)
         self._prep_kernel(left, right, ls, rs)
