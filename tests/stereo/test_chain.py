@@ -36,17 +36,24 @@ def test_prep_kernel_matches_reference(H, W, w, dmin, nd, bands, size, cap):
         np.testing.assert_array_equal(v, want[key], err_msg=key)
 
 
-def test_fused_chain_matches_reference(rng):
+@pytest.mark.parametrize("off", [(), ("texture", "spike"), ("subpixel", "competitive"), ("prefilter",)])
+def test_fused_chain_matches_reference(rng, off):
     left, right = _pair(rng)
+    opts = {name: False for name in off if name != "prefilter"}
+    if "prefilter" in off:
+        opts["prefilter_cap"] = 0
     cfg = StereoConfig(window_half_px=3, min_disparity_px=2, num_disparities=16, prefilter_size_px=5,
-                       min_sad_thd=20.0, sharp_thd=0.1, texture_thd=3.0, spike_area_px=40, spike_thd_px=1.0)
+                       min_sad_thd=20.0, sharp_thd=0.1, texture_thd=3.0, spike_area_px=40, spike_thd_px=1.0, **opts)
     res = StereoMatcher(cfg).match(left, right)
     lp = ref.prefilter(left, cfg.prefilter_size_px, cfg.prefilter_cap)
     rp = ref.prefilter(right, cfg.prefilter_size_px, cfg.prefilter_cap)
     costs = ref.match_costs(lp, rp, 3, 2, 16)
     want_d, want_c = flt.filter_reference(costs, 2, cfg, ref.texture_map(left, 3))
-    for name, code in flt.CODE.items():  # every filter removed something in this case
-        assert (want_c == code).any(), name
+    for name, code in flt.CODE.items():  # every filter that is on removed something in this case
+        if name not in off:
+            assert (want_c == code).any(), name
+        elif name in off:
+            assert not (res.code == code).any(), name
     # float32 (kernel) vs float64 (reference): only pixels at the sharpness threshold may differ
     sharp = ref.sharpness(costs["s0"], costs["s_m1"], costs["s_p1"])
     ok = np.abs(sharp - cfg.sharp_thd) > 1e-5
