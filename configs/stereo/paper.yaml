@@ -29,6 +29,8 @@ min_sad_thd: 9.5
 sharpness: true
 # Sharp_thd of eq. (2): minimum sharpness 1 - S(d)/mean(S(d-1), S(d+1))
 sharp_thd: 0.1
+# window side [px] for which sharp_thd holds; scaled by sharp_ref_window_px / (2w+1) (null = as is)
+sharp_ref_window_px: 15
 # texture mask filter: drop pixels whose window has too little intensity variation
 texture: true
 # texture threshold: mean |intensity gradient| along the epipolar line(s) in the window [grey levels/px]

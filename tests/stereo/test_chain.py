@@ -43,7 +43,8 @@ def test_fused_chain_matches_reference(rng, off):
     if "prefilter" in off:
         opts["prefilter_cap"] = 0
     cfg = StereoConfig(window_half_px=3, min_disparity_px=2, num_disparities=16, prefilter_size_px=5,
-                       min_sad_thd=20.0, sharp_thd=0.1, texture_thd=3.0, spike_area_px=40, spike_thd_px=1.0, **opts)
+                       min_sad_thd=20.0, sharp_thd=0.1, sharp_ref_window_px=None, texture_thd=3.0,
+                       spike_area_px=40, spike_thd_px=1.0, **opts)
     res = StereoMatcher(cfg).match(left, right)
     lp = ref.prefilter(left, cfg.prefilter_size_px, cfg.prefilter_cap)
     rp = ref.prefilter(right, cfg.prefilter_size_px, cfg.prefilter_cap)
@@ -56,7 +57,7 @@ def test_fused_chain_matches_reference(rng, off):
             assert not (res.code == code).any(), name
     # float32 (kernel) vs float64 (reference): only pixels at the sharpness threshold may differ
     sharp = ref.sharpness(costs["s0"], costs["s_m1"], costs["s_p1"])
-    ok = np.abs(sharp - cfg.sharp_thd) > 1e-5
+    ok = np.abs(sharp - cfg.sharp_thd_effective) > 1e-5
     assert ok.mean() > 0.99
     np.testing.assert_array_equal(res.code[ok], want_c[ok])
     valid = ok & (want_c == 0)

@@ -1,6 +1,7 @@
 """Filter kernel (Taichi) against the NumPy reference, and each filter on a case it must catch."""
 
 import numpy as np
+import pytest
 
 from voxwalk.config import replace
 from voxwalk.stereo import filters as flt
@@ -19,8 +20,8 @@ def _costs(rng, H=30, W=64, w=2, dmin=2, nd=12):
 
 def test_post_filter_matches_reference(rng):
     left, right, costs = _costs(rng)
-    cfg = StereoConfig(window_half_px=2, min_sad_thd=60.0, sharp_thd=0.3, texture_thd=30.0, spike_area_px=6,
-                       spike_thd_px=1.0)
+    cfg = StereoConfig(window_half_px=2, min_sad_thd=60.0, sharp_thd=0.3, sharp_ref_window_px=None,
+                       texture_thd=30.0, spike_area_px=6, spike_thd_px=1.0)
     tex = ref.texture_map(left, 2)
     want_d, want_c = flt.filter_reference(costs, 2, cfg, tex)
     pf = flt.PostFilter(*left.shape)
@@ -31,7 +32,7 @@ def test_post_filter_matches_reference(rng):
     np.testing.assert_array_equal(pf.last_q[both], q_ref[both])
     # float32 (kernel) vs float64 (reference): only pixels at the sharpness threshold may differ
     sharp = ref.sharpness(costs["s0"], costs["s_m1"], costs["s_p1"])
-    ok = np.abs(sharp - cfg.sharp_thd) > 1e-5
+    ok = np.abs(sharp - cfg.sharp_thd_effective) > 1e-5
     assert ok.mean() > 0.99
     np.testing.assert_array_equal(got_c[ok], want_c[ok])
     for name, code in flt.CODE.items():  # every filter did something in this case
@@ -104,3 +105,21 @@ def test_fast_chain_on_taichi_fields_equals_arrays(rng):
     a = pf.run(m.k_out, m.s0, m.sm1, m.sp1, m.kmax, None, 2, 12, cfg)
     b = flt.PostFilter(*left.shape).run_arrays(costs, None, 2, 12, cfg)
     np.testing.assert_array_equal(a[1], b[1])
+
+
+def test_sharpness_threshold_scales_with_the_window(rng):
+    """sharp_thd holds for a sharp_ref_window_px window and is scaled by ref / (2w + 1): the same
+    effective threshold given either way gives the same result, in the kernel and the reference."""
+    assert StereoConfig(window_half_px=7).sharp_thd_effective == pytest.approx(0.1)
+    assert StereoConfig(window_half_px=15).sharp_thd_effective == pytest.approx(0.1 * 15 / 31)
+    left, right, costs = _costs(rng)
+    scaled = StereoConfig(window_half_px=2, min_sad_thd=60.0, sharp_thd=0.1, sharp_ref_window_px=15,
+                          texture_thd=30.0, spike_area_px=6, spike_thd_px=1.0)
+    plain = StereoConfig(window_half_px=2, min_sad_thd=60.0, sharp_thd=0.3, sharp_ref_window_px=None,
+                         texture_thd=30.0, spike_area_px=6, spike_thd_px=1.0)
+    assert scaled.sharp_thd_effective == pytest.approx(plain.sharp_thd_effective)
+    tex = ref.texture_map(left, 2)
+    d1, c1 = flt.filter_reference(costs, 2, scaled, tex)
+    d2, c2 = flt.filter_reference(costs, 2, plain, tex)
+    assert np.array_equal(c1, c2) and np.array_equal(np.isfinite(d1), np.isfinite(d2))
+    assert (c1 == flt.CODE["sharpness"]).any()

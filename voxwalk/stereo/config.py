@@ -33,7 +33,11 @@ class StereoConfig:
     min_sad: bool = field(True, "minimum-SAD filter: drop matches whose SAD is too large")
     min_sad_thd: float = field(9.5, "minimum-SAD threshold: mean absolute difference per window pixel [grey levels, after the pre-filter]")
     sharpness: bool = field(True, "sharpness filter, eq. (2): drop flat minima")
-    sharp_thd: float = field(0.1, "Sharp_thd of eq. (2): minimum sharpness 1 - S(d)/mean(S(d-1), S(d+1))")
+    sharp_thd: float = field(0.1, "Sharp_thd of eq. (2): minimum sharpness 1 - S(d)/mean(S(d-1), S(d+1)), for a "
+                                  "window of sharp_ref_window_px (see sharp_thd_effective)")
+    sharp_ref_window_px: int | None = field(
+        15, "window side [px] for which sharp_thd holds; for a (2w+1) window the threshold is scaled by "
+        "sharp_ref_window_px / (2w+1), since larger windows give flatter SAD minima (null = sharp_thd as it is)")
     texture: bool = field(True, "texture mask filter: drop pixels whose window has too little intensity variation")
     texture_thd: float = field(0.3, "texture threshold: mean |intensity gradient| along the epipolar line(s) in the window [grey levels/px]")
     spike: bool = field(True, "spike filter: drop small regions bounded by disparity jumps")
@@ -58,6 +62,8 @@ class StereoConfig:
               self.prefilter_size_px)
         check(self.min_sad_thd > 0, "min_sad_thd", "> 0", self.min_sad_thd)
         check(0 <= self.sharp_thd < 1, "sharp_thd", "in [0, 1)", self.sharp_thd)
+        check(self.sharp_ref_window_px is None or self.sharp_ref_window_px >= 1, "sharp_ref_window_px",
+              "null or a window side >= 1 px", self.sharp_ref_window_px)
         check(self.texture_thd >= 0, "texture_thd", ">= 0", self.texture_thd)
         check(self.spike_area_px >= 1, "spike_area_px", ">= 1", self.spike_area_px)
         check(self.spike_thd_px > 0, "spike_thd_px", "> 0", self.spike_thd_px)
@@ -65,6 +71,13 @@ class StereoConfig:
             check(1 <= self.bands <= 256, "bands", "an integer in 1..256", self.bands)
         if self.max_range_m is not None:
             check(self.max_range_m > 0, "max_range_m", "> 0", self.max_range_m)
+
+    @property
+    def sharp_thd_effective(self) -> float:
+        """The sharpness threshold applied at this window size (eq. 2)."""
+        if self.sharp_ref_window_px is None:
+            return self.sharp_thd
+        return self.sharp_thd * self.sharp_ref_window_px / (2 * self.window_half_px + 1)
 
 
 def disparity_range(cfg: StereoConfig, focal_px: float | None, baseline_m: float | None) -> tuple[int, int]:

@@ -87,7 +87,7 @@ def filter_reference(costs: dict, dmin: int, cfg: StereoConfig, texture: np.ndar
     if cfg.min_sad:
         mark(s0 > pairs * cfg.min_sad_thd * (2 * w + 1) ** 2, "min_sad")
     if cfg.sharpness:
-        mark(ref.sharpness(s0, sm1, sp1) < cfg.sharp_thd, "sharpness")
+        mark(ref.sharpness(s0, sm1, sp1) < cfg.sharp_thd_effective, "sharpness")
     if cfg.texture and texture is not None:
         mark(texture < cfg.texture_thd, "texture")
     if cfg.subpixel:
@@ -222,7 +222,7 @@ class PostFilter:
         q = np.empty((H, W), dtype=np.int16)
         self._post(k, s0, sm1, sp1, kmax, tex, int(dmin), int(nd), int(cfg.competitive), int(cfg.limit),
                    int(cfg.min_sad), float(pairs * cfg.min_sad_thd * (2 * w + 1) ** 2), int(cfg.sharpness),
-                   float(cfg.sharp_thd), int(use_tex), float(cfg.texture_thd), int(cfg.subpixel),
+                   float(cfg.sharp_thd_effective), int(use_tex), float(cfg.texture_thd), int(cfg.subpixel),
                    disp, code, q, int(final))
         self.last_q = q
         return disp, code
