@@ -14,6 +14,8 @@ from typing import Any, Iterator
 
 import numpy as np
 
+from ..errors import VoxwalkError
+
 
 def _umask() -> int:
     mask = os.umask(0)
@@ -67,6 +69,17 @@ def _json_default(o: Any) -> Any:
 
 def atomic_write_json(path: str | Path, obj: Any) -> Path:
     return atomic_write_text(path, json.dumps(obj, indent=2, default=_json_default) + "\n")
+
+
+def read_json(path: str | Path, what: str = "file") -> Any:
+    """Parse a JSON file; one-line errors naming the file: ``no such <what>`` / not valid JSON."""
+    path = Path(path)
+    try:
+        return json.loads(path.read_text())
+    except FileNotFoundError:
+        raise VoxwalkError(f"{path}: no such {what}") from None
+    except json.JSONDecodeError as e:
+        raise VoxwalkError(f"{path}: not valid JSON (line {e.lineno}: {e.msg})") from None
 
 
 def atomic_write_npz(path: str | Path, **arrays: Any) -> Path:

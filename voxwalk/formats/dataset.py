@@ -19,7 +19,6 @@ a failed capture never leaves a half-written dataset under the final name.
 
 from __future__ import annotations
 
-import json
 import os
 import shutil
 import tempfile
@@ -29,7 +28,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import VoxwalkError
-from .atomic import _umask, atomic_write_image, atomic_write_json
+from .atomic import _umask, atomic_write_image, atomic_write_json, read_json
 from .pfm import read_pfm, write_pfm
 
 FORMAT = "voxwalk-dataset"
@@ -66,12 +65,7 @@ class Dataset:
 
     @staticmethod
     def _json(path: Path) -> Any:
-        try:
-            return json.loads(path.read_text())
-        except FileNotFoundError:
-            raise VoxwalkError(f"{path}: missing") from None
-        except json.JSONDecodeError as e:
-            raise VoxwalkError(f"{path}: not valid JSON (line {e.lineno}: {e.msg})") from None
+        return read_json(path, "dataset file")
 
     def __len__(self) -> int:
         return len(self.frames)

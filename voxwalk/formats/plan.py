@@ -33,13 +33,12 @@ The step list ends with a closing step that brings the feet together.
 
 from __future__ import annotations
 
-import json
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any, Literal
 
 from ..errors import VoxwalkError
-from .atomic import atomic_write_json
+from .atomic import atomic_write_json, read_json
 
 PLAN_FORMAT = "voxwalk-plan"
 PLAN_VERSION = 1
@@ -160,11 +159,4 @@ def plan_from_json(data: Any, source: str = "plan.json") -> Plan:
 
 
 def load_plan(path: str | Path) -> Plan:
-    path = Path(path)
-    try:
-        data = json.loads(path.read_text())
-    except FileNotFoundError:
-        raise VoxwalkError(f"{path}: no such plan file") from None
-    except json.JSONDecodeError as e:
-        raise VoxwalkError(f"{path}: not valid JSON (line {e.lineno}: {e.msg})") from None
-    return plan_from_json(data, str(path))
+    return plan_from_json(read_json(path, "plan file"), str(path))

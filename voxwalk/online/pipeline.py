@@ -28,7 +28,7 @@ from ..errors import VoxwalkError
 from ..formats.atomic import atomic_write_bytes, atomic_write_json
 from ..formats.dataset import CAMERAS, DatasetWriter
 from ..formats.plan import Plan, Pose2D, Step, Stop
-from ..geometry import make_transform, rot_z
+from ..geometry import make_transform
 from ..mapping.config import MapConfig
 from ..planning.movable import MovableConfig
 from ..planning.planner import PlanConfig, PlannerState
@@ -153,6 +153,7 @@ class _ClosedLoopWalker:
 def run_online(scene: SceneConfig, robot: RobotConfig, cfg: RunConfig, out_dir: str | Path,
                overwrite: bool = False, progress: bool = True) -> dict:
     """Run the online perception-planning loop on ``scene``; returns the summary."""
+    import cv2
     from tqdm import tqdm
 
     from ..mapping.kernels import MapAccumulator
@@ -215,7 +216,7 @@ def run_online(scene: SceneConfig, robot: RobotConfig, cfg: RunConfig, out_dir: 
                 q[neck_q] = float(np.clip(body.neck_pitch_rad + scan, lo, hi))
                 # gaze stays on the walking axis while the waist twists: neck yaw = - waist yaw
                 q[yaw_q] = float(np.clip(-body.torso_yaw_rad, pm.lo[yaw_q], pm.hi[yaw_q]))
-                world_from_rig = make_transform(rot_z(0.0), (st.x_m, st.y_m, 0.0)) @ pm.robot.world_from_rig(q)
+                world_from_rig = make_transform(np.eye(3), (st.x_m, st.y_m, 0.0)) @ pm.robot.world_from_rig(q)
                 q_sim = walker.q_meas() if walker is not None else None
                 if q_sim is not None:  # the simulated robot's measured head; a scan offset moves only the neck
                     q_sim[neck_q] = float(np.clip(q_sim[neck_q] + scan, lo, hi))
@@ -223,8 +224,6 @@ def run_online(scene: SceneConfig, robot: RobotConfig, cfg: RunConfig, out_dir: 
                     world_from_rig = pm.robot.world_from_rig(q)
                 t0 = time.perf_counter()
                 images, poses, depth_gt = {}, {}, None
-                import cv2
-
                 for cam in CAMERAS:
                     T = world_from_rig @ rig.rig_from_cam(cam)
                     rgb, z = render_view(world.client_id, rig.camera, T, settings)

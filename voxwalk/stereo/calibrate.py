@@ -20,13 +20,12 @@ rectified pinhole pair with focal ``P1[0, 0]`` and baseline ``-P2[0, 3] / P2[0, 
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 import numpy as np
 
 from ..errors import VoxwalkError
-from ..formats.atomic import atomic_write_json
+from ..formats.atomic import atomic_write_json, read_json
 
 FORMAT = "voxwalk-calibration"
 MIN_VIEWS = 5
@@ -134,12 +133,7 @@ def calibrate_pairs(input_path: str | Path, pattern: tuple[int, int] = (9, 6), s
 
 def read_calibration(path: str | Path) -> dict:
     path = Path(path)
-    try:
-        cal = json.loads(path.read_text())
-    except FileNotFoundError:
-        raise VoxwalkError(f"{path}: no such calibration file") from None
-    except json.JSONDecodeError as e:
-        raise VoxwalkError(f"{path}: not valid JSON (line {e.lineno}: {e.msg})") from None
+    cal = read_json(path, "calibration file")
     if not isinstance(cal, dict) or cal.get("format") != FORMAT:
         raise VoxwalkError(f"{path}: format: expected {FORMAT!r} (written by `voxwalk calibrate`)")
     for key in ("image_size_px", "left", "right", "R", "T_m", "rectification"):
