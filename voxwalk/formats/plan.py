@@ -1,10 +1,10 @@
 """``plan.json``: step information from the planner to the walking pattern generator.
 
-Schema (version 1; all lengths in metres, angles in radians, durations in seconds, world frame
+Schema (version 2; all lengths in metres, angles in radians, durations in seconds, world frame
 x forward / y left / z up)::
 
     {
-      "format": "voxwalk-plan", "version": 1,
+      "format": "voxwalk-plan", "version": 2,
       "robot": "talos",
       "start": {"x_m": 0.0, "y_m": 0.0, "yaw_rad": 0.0},       # feet centre at the start
       "initial_waist_height_m": 1.019,
@@ -22,17 +22,26 @@ x forward / y left / z up)::
           "step_length_m": 0.2,
           # planner's evidence (optional for hand-written walk specs):
           "free_height_m": 1.5, "free_width_m": 1.0,
-          "robot_height_m": 1.45, "robot_width_m": 0.72
+          "robot_height_m": 1.45, "robot_width_m": 0.72,
+          # version 2, navigation planner's evidence (optional):
+          "posture_class": 3,          # index into the body model's posture ladder
+          "body_clearance_m": 0.04     # least free height above the posed body (margins included)
         }, ...
       ],
-      "stop": null | {"x_m": .., "reason": ".."}               # where and why the plan ends early
+      "stop": null | {"x_m": .., "y_m": .., "kind": "blocked", "reason": ".."},  # where and why it ends
+      # version 2, optional: the goal and the searched path of body poses (feet centre, heading)
+      "goal": null | {"x_m": .., "y_m": .., "yaw_rad": null | ..},
+      "path": [[x_m, y_m, yaw_rad], ...]
     }
 
-The step list ends with a closing step that brings the feet together.
+``stop.kind`` is one of :class:`StopKind` (version 1 files, without it, read as ``blocked``). The
+step list ends with a closing step that brings the feet together. Readers accept versions 1 and 2
+and refuse any other.
 """
 
 from __future__ import annotations
 
+import enum
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any, Literal
@@ -41,7 +50,22 @@ from ..errors import VoxwalkError
 from .atomic import atomic_write_json, read_json
 
 PLAN_FORMAT = "voxwalk-plan"
-PLAN_VERSION = 1
+PLAN_VERSION = 2
+PLAN_VERSIONS_READ = (1, 2)
+
+
+class StopKind(str, enum.Enum):
+    """Why a plan or a run ends (``stop.kind`` in plan.json and summary.json)."""
+
+    GOAL_REACHED = "goal_reached"          # feet centre within tolerance of the goal
+    BLOCKED = "blocked"                    # occupied space no posture of the robot fits through
+    NO_PATH = "no_path"                    # no path to the goal, even through unobserved space
+    UNOBSERVED = "unobserved"              # the next steps need space not observed yet (look there)
+    UNOBSERVABLE = "unobservable"          # ... and looking did not observe it
+    UNREACHABLE_GOAL = "unreachable_goal"  # the goal itself is inside an obstacle / outside the map
+    KINEMATICS = "kinematics"              # the legs cannot follow (step or posture limits)
+    FELL = "fell"                          # the simulated robot fell
+    MAX_STEPS = "max_steps"                # a step or view budget ran out
 
 
 @dataclass(frozen=True)
@@ -68,12 +92,19 @@ class Step:
     free_width_m: float | None = None
     robot_height_m: float | None = None
     robot_width_m: float | None = None
+    posture_class: int | None = None
+    body_clearance_m: float | None = None
 
 
 @dataclass(frozen=True)
 class Stop:
     x_m: float
     reason: str
+    kind: StopKind = StopKind.BLOCKED
+    y_m: float | None = None
+
+    def to_json(self) -> dict:
+        return {"x_m": self.x_m, "y_m": self.y_m, "kind": StopKind(self.kind).value, "reason": self.reason}
 
 
 @dataclass(frozen=True)
@@ -88,7 +119,7 @@ class Plan:
     def to_json(self) -> dict:
         d = {"format": PLAN_FORMAT, "version": PLAN_VERSION, "robot": self.robot,
              "start": asdict(self.start), "initial_waist_height_m": self.initial_waist_height_m,
-             "steps": [asdict(s) for s in self.steps], "stop": asdict(self.stop) if self.stop else None}
+             "steps": [asdict(s) for s in self.steps], "stop": self.stop.to_json() if self.stop else None}
         d.update(self.extra)
         return d
 
@@ -112,8 +143,8 @@ def plan_from_json(data: Any, source: str = "plan.json") -> Plan:
     """Validate and convert a plan.json object; errors name the file and the step."""
     if not isinstance(data, dict) or data.get("format") != PLAN_FORMAT:
         raise VoxwalkError(f"{source}: format: expected {PLAN_FORMAT!r}")
-    if data.get("version") != PLAN_VERSION:
-        raise VoxwalkError(f"{source}: version: expected {PLAN_VERSION}, got {data.get('version')!r}")
+    if data.get("version") not in PLAN_VERSIONS_READ:
+        raise VoxwalkError(f"{source}: version: expected one of {list(PLAN_VERSIONS_READ)}, got {data.get('version')!r}")
     steps_in = data.get("steps")
     if not isinstance(steps_in, list):
         raise VoxwalkError(f"{source}: steps: expected a list")
@@ -151,7 +182,16 @@ def plan_from_json(data: Any, source: str = "plan.json") -> Plan:
     if stop is not None:
         if not isinstance(stop, dict) or "x_m" not in stop or "reason" not in stop:
             raise VoxwalkError(f"{source}: stop: expected null or an object with x_m and reason")
-        stop = Stop(float(stop["x_m"]), str(stop["reason"]))
+        try:
+            kind = StopKind(stop.get("kind", StopKind.BLOCKED.value))
+        except ValueError:
+            raise VoxwalkError(f"{source}: stop.kind: expected one of {[k.value for k in StopKind]}, "
+                               f"got {stop.get('kind')!r}") from None
+        try:
+            y = stop.get("y_m")
+            stop = Stop(float(stop["x_m"]), str(stop["reason"]), kind, None if y is None else float(y))
+        except (TypeError, ValueError):
+            raise VoxwalkError(f"{source}: stop.x_m / stop.y_m: expected numbers") from None
     known = {"format", "version", "robot", "start", "initial_waist_height_m", "steps", "stop"}
     return Plan(robot=str(data.get("robot", "")), start=_pose(data.get("start", {"x_m": 0, "y_m": 0}), f"{source}: start"),
                 initial_waist_height_m=float(data.get("initial_waist_height_m", 0.0)), steps=tuple(steps),

@@ -1,0 +1,325 @@
+"""Footsteps and posture along a searched path (the paper's rules, generalised from a straight
+line to a path of body poses).
+
+The path is resampled densely (``DENSE_STEP_M``, ``DENSE_TURN_RAD``). At every dense pose the body
+ladder's fits on the *known* map give, per waist level, the widest width level that fits. Then
+footsteps are placed greedily: each swing foot lands on its side of the furthest dense pose that
+the legs reach from the stance foot (forward reach from the waist height, side step, turn per
+step: :class:`StepLimits`), with a posture chosen by the paper's rules:
+
+* waist height as high as the space allows, lowered *early at the minimum rate*: the largest
+  ``(h - h_allow_i) / n_i`` over the dense poses ``i`` of the look-ahead, ``n_i`` the steps left
+  before the body gets there, capped at ``max_waist_change_m`` per step; with nothing limiting
+  ahead it rises back by at most the same cap;
+* step length from the height (the joint ranges' reach at the lower of the two waist heights);
+* width by the narrowing path (waist twist, then folded arms), one ladder level per step, started
+  as soon as a pose of the look-ahead needs a narrower level, relaxed only when the whole
+  look-ahead allows the wider one.
+
+The step's sweep (the dense poses its body passes) must fit on the known map at the step's
+conservative class (the higher of the two waist heights, the wider of the two widths). A step
+that cannot progress may still be taken in place to change the posture. Placement stops where the
+next pose fits only through unobserved space (``unobserved``) or not at all (``blocked``) or the
+legs cannot follow (``kinematics``).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..formats.plan import Pose2D, StopKind
+from .body import BodyModel
+from .search import PoseChecker, wrap
+
+DENSE_STEP_M = 0.02       # resampling of the path: at most this far between dense poses
+DENSE_TURN_RAD = 0.05     # ... and this much heading change
+
+
+@dataclass(frozen=True)
+class StepLimits:
+    """What one step of the walker may do, in the stance foot's frame."""
+
+    max_forward_m: float      # swing foot ahead of the stance foot (at the standard waist; scaled by reach)
+    max_backward_m: float
+    max_side_m: float         # extra lateral spread beyond the nominal feet spread
+    min_spread_m: float       # feet never closer than this (centre to centre, laterally)
+    max_turn_rad: float       # swing foot yaw relative to the stance foot
+
+
+@dataclass(frozen=True)
+class PostureRules:
+    max_waist_change_m: float
+    lookahead_m: float
+    nominal_step_length_m: float
+    step_reach_fraction: float
+    min_step_length_m: float
+
+
+@dataclass
+class PlacedStep:
+    swing: str
+    foot: Pose2D
+    waist_height_m: float
+    u_level: int
+    body_class: int
+    body_pose: tuple[float, float, float]
+    sweep: tuple[int, int]          # dense indices the body passed
+    clearance_m: float | None = None
+
+
+@dataclass
+class Placement:
+    steps: list[PlacedStep]
+    stop_kind: StopKind | None
+    stop_reason: str
+    stop_index: int                 # dense index where placement stopped
+    dense: np.ndarray               # (N, 3)
+    fits_known: np.ndarray          # (N, K)
+    fits_opt: np.ndarray            # (N, K)
+    final_feet: dict = field(default_factory=dict)
+
+
+def densify(poses: np.ndarray) -> np.ndarray:
+    """(M, 3) poses at most DENSE_STEP_M / DENSE_TURN_RAD apart, through the given ones."""
+    out = [poses[0]]
+    for a, b in zip(poses[:-1], poses[1:]):
+        d = math.hypot(b[0] - a[0], b[1] - a[1])
+        dyaw = wrap(b[2] - a[2])
+        n = max(1, int(math.ceil(max(d / DENSE_STEP_M, abs(dyaw) / DENSE_TURN_RAD))))
+        for t in np.arange(1, n + 1) / n:
+            out.append(np.array([a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1]), wrap(a[2] + t * dyaw)]))
+    return np.array(out)
+
+
+def foot_at(pose, side: str, spread_m: float) -> Pose2D:
+    x, y, yaw = pose
+    o = spread_m / 2 if side == "left" else -spread_m / 2
+    return Pose2D(float(x - math.sin(yaw) * o), float(y + math.cos(yaw) * o), float(wrap(yaw)))
+
+
+def mid_pose(a: Pose2D, b: Pose2D) -> tuple[float, float, float]:
+    return (0.5 * (a.x_m + b.x_m), 0.5 * (a.y_m + b.y_m), wrap(a.yaw_rad + 0.5 * wrap(b.yaw_rad - a.yaw_rad)))
+
+
+def reachable(stance: Pose2D, land: Pose2D, swing: str, lim: StepLimits, fwd_max_m: float, spread_m: float) -> bool:
+    """Whether the swing foot can land at ``land`` from ``stance`` (in the stance foot's frame)."""
+    c, s = math.cos(stance.yaw_rad), math.sin(stance.yaw_rad)
+    dx, dy = land.x_m - stance.x_m, land.y_m - stance.y_m
+    fx, fy = c * dx + s * dy, -s * dx + c * dy
+    lat = fy if swing == "left" else -fy
+    if not (-lim.max_backward_m - 1e-9 <= fx <= fwd_max_m + 1e-9):
+        return False
+    if not (lim.min_spread_m - 1e-9 <= lat <= spread_m + lim.max_side_m + 1e-9):
+        return False
+    return abs(wrap(land.yaw_rad - stance.yaw_rad)) <= lim.max_turn_rad + 1e-9
+
+
+def _allow_tables(fits: np.ndarray, body: BodyModel) -> tuple[np.ndarray, np.ndarray]:
+    """Per dense pose: the highest fitting waist level index (-1 none; 0 = standard) and, per
+    waist level, the widest fitting width level (large = none)."""
+    nw, nu = len(body.waist_levels_m), len(body.u_levels)
+    # ladder order in BodyModel: waist from standard (high) down, width inner
+    grid = np.zeros((fits.shape[0], nw, nu), bool)
+    for c in body.classes:
+        wl = nw - 1 - int(np.searchsorted(body.waist_levels_m, c.waist_height_m - 1e-9))
+        ul = int(np.searchsorted(body.u_levels, c.u - 1e-9))
+        grid[:, wl, ul] = fits[:, c.index]
+    any_u = grid.any(axis=2)
+    hl = np.where(any_u.any(axis=1), np.argmax(any_u, axis=1), -1)
+    ul = np.where(any_u, np.argmax(grid, axis=2), 10 ** 6)
+    return hl, ul
+
+
+class _Ladder:
+    """Waist levels (0 = standard, increasing = lower) and width levels of a body model."""
+
+    def __init__(self, body: BodyModel):
+        self.body = body
+        self.waist_desc = body.waist_levels_m[::-1].copy()   # level -> waist height
+        self.nw, self.nu = len(self.waist_desc), len(body.u_levels)
+        self.cls = np.full((self.nw, self.nu), -1, int)
+        for c in body.classes:
+            wl = self.nw - 1 - int(np.searchsorted(body.waist_levels_m, c.waist_height_m - 1e-9))
+            ul = int(np.searchsorted(body.u_levels, c.u - 1e-9))
+            self.cls[wl, ul] = c.index
+
+    def level_at_or_above(self, h: float) -> int:
+        """The waist level whose height is the lowest one >= h (its body is at least as tall)."""
+        ok = np.nonzero(self.waist_desc >= h - 1e-6)[0]
+        return int(ok[-1]) if len(ok) else 0
+
+
+def _progress(dense: np.ndarray, turn_equiv_m: float) -> np.ndarray:
+    d = np.hypot(np.diff(dense[:, 0]), np.diff(dense[:, 1]))
+    t = np.abs([wrap(a) for a in np.diff(dense[:, 2])]) * turn_equiv_m
+    return np.concatenate([[0.0], np.cumsum(np.maximum(d, t))])
+
+
+class _Placer:
+    """State of one greedy placement (see :func:`place_steps`)."""
+
+    def __init__(self, dense, fits_known, fits_opt, body, env, lim, rules, checker):
+        self.dense, self.fk, self.fo, self.body, self.env = dense, fits_known, fits_opt, body, env
+        self.lim, self.rules, self.checker = lim, rules, checker
+        self.lad = _Ladder(body)
+        self.hl_tab, self.ul_tab = _allow_tables(fits_known, body)
+        self.hl_opt, _ = _allow_tables(fits_opt, body)
+        self.spread = env.feet_spread_m
+        self.N = len(dense)
+        self.s = _progress(dense, self.spread / 2)
+
+    def step_len(self, h: float) -> float:
+        r = self.rules
+        return max(r.min_step_length_m, min(r.nominal_step_length_m,
+                                            r.step_reach_fraction * self.env.step_length_limit_m(h)))
+
+    def lookahead(self, b: int) -> list[int]:
+        out = []
+        for i in range(b + 1, self.N):
+            if self.s[i] - self.s[b] > self.rules.lookahead_m or self.hl_tab[i] < 0:
+                break
+            out.append(i)
+        return out
+
+    def preferred(self, b: int, h: float, ul: int) -> tuple[float, int]:
+        """The paper's rules: (waist, width level) for the next step."""
+        lad, env, r = self.lad, self.env, self.rules
+        ahead = self.lookahead(b)
+        L = self.step_len(h)
+        if ahead:
+            ha = lad.waist_desc[self.hl_tab[ahead]]
+            n = np.maximum(np.ceil((self.s[ahead] - self.s[b]) / max(L, r.min_step_length_m) - 1e-9), 1.0)
+            rate = float(np.max((h - ha) / n))
+            h_next = h - min(rate, r.max_waist_change_m) if rate > 1e-9 else \
+                min(h + r.max_waist_change_m, float(ha.min()))
+        else:
+            h_next = h + r.max_waist_change_m if self.hl_tab[b] == 0 else h
+        h_next = float(np.clip(h_next, env.lowest_waist_height_m, env.standard_waist_height_m))
+        wl_next = lad.level_at_or_above(h_next)
+        need = np.array([self.ul_tab[i, lad.level_at_or_above(min(h_next, lad.waist_desc[self.hl_tab[i]]))]
+                         for i in ahead], dtype=np.int64)
+        ul_next = ul
+        if len(need):
+            n = np.maximum(np.ceil((self.s[ahead] - self.s[b]) / max(L, r.min_step_length_m) - 1e-9), 1.0)
+            # one width level per step, started when the steps left are no more than twice the
+            # levels still to go (early, not at the last moment)
+            late = (need > ul) & (n <= 2 * (need - ul) + 1)
+            if late.any():
+                ul_next = min(ul + 1, lad.nu - 1)
+        if ul_next == ul and ul > 0 and (not len(need) or need.max() <= ul - 1) and self.ul_tab[b, wl_next] <= ul - 1:
+            ul_next = ul - 1
+        return h_next, ul_next
+
+    def candidates(self, h: float, ul: int, h_pref: float, ul_pref: int) -> list[tuple[float, int]]:
+        r, env = self.rules, self.env
+        hs = [h_pref]
+        for hc in (h - r.max_waist_change_m, h, h + r.max_waist_change_m):
+            hc = float(np.clip(hc, env.lowest_waist_height_m, env.standard_waist_height_m))
+            if all(abs(hc - x) > 1e-6 for x in hs):
+                hs.append(hc)
+        us = sorted(range(self.lad.nu), key=lambda u: (abs(u - ul_pref), u))
+        return [(hc, uc) for hc in hs for uc in us]
+
+    def classes(self, h: float, ul: int, hc: float, uc: int) -> tuple[int, int]:
+        """(before, after) classes of a step changing (h, ul) -> (hc, uc), both at the higher waist."""
+        wl = self.lad.level_at_or_above(max(h, hc))
+        return int(self.lad.cls[wl, ul]), int(self.lad.cls[wl, uc])
+
+    def fits_sweep(self, sweep, c0: int, c1: int, bp) -> bool:
+        if not all(self.fk[i, c0] and self.fk[i, c1] for i in sweep):
+            return False
+        if self.checker is not None:
+            ok_k, _ = self.checker.fits(*bp)
+            return bool(ok_k[c0] and ok_k[c1])
+        return True
+
+    def landing(self, feet, idx, swing, b, h, ul, hc, uc):
+        """The furthest reachable landing (j, foot, body pose, body index) for posture (hc, uc)."""
+        stance = "right" if swing == "left" else "left"
+        L = self.step_len(min(h, hc))
+        c0, c1 = self.classes(h, ul, hc, uc)
+        cands = []
+        for j in range(idx[swing] + 1, self.N):
+            land = foot_at(self.dense[j], swing, self.spread)
+            if reachable(feet[stance], land, swing, self.lim, L, self.spread):
+                cands.append(j)
+            elif self.s[j] - self.s[idx[stance]] > L + self.lim.max_side_m + 0.5:
+                break
+        for j in reversed(cands):
+            land = foot_at(self.dense[j], swing, self.spread)
+            bp = mid_pose(feet[stance], land)
+            b_new = max(b, (idx[stance] + j) // 2)
+            if self.fits_sweep(range(b, b_new + 1), c0, c1, bp):
+                return j, land, bp, b_new, c1
+        return None
+
+    def stop_at(self, b: int, h: float, ul: int) -> tuple[StopKind, str]:
+        d = self.dense
+        i_bad = min(b + 1, self.N - 1)
+        for i in range(b + 1, self.N):
+            if self.hl_tab[i] < 0:
+                i_bad = i
+                break
+        where = f"({d[i_bad, 0]:.2f}, {d[i_bad, 1]:.2f}) m"
+        if self.hl_tab[i_bad] < 0 and self.hl_opt[i_bad] >= 0:
+            return StopKind.UNOBSERVED, f"the body at {where} would enter space not observed enough"
+        if self.hl_tab[i_bad] < 0:
+            return StopKind.BLOCKED, f"no posture of the robot fits at {where}"
+        return StopKind.KINEMATICS, (f"cannot adapt the posture in time before {where} (waist {h:.3f} m, "
+                                     f"width level {ul})")
+
+
+MAX_IN_PLACE_STEPS = 4  # posture changes in place before giving up
+
+
+def place_steps(dense: np.ndarray, fits_known: np.ndarray, fits_opt: np.ndarray, body: BodyModel, env,
+                lim: StepLimits, rules: PostureRules, feet: dict, swing: str, waist_m: float, u_level: int,
+                max_steps: int, checker: PoseChecker | None = None) -> Placement:
+    """Greedy footstep placement along ``dense`` (see the module docstring). ``feet``: the current
+    'left'/'right' :class:`Pose2D`; ``swing``: the next swing foot; ``waist_m``/``u_level``: the
+    current posture. The body starts at dense[0]."""
+    P = _Placer(dense, fits_known, fits_opt, body, env, lim, rules, checker)
+    N = P.N
+    idx = {"left": 0, "right": 0}
+    b, h, ul = 0, float(waist_m), int(u_level)
+    out: list[PlacedStep] = []
+    in_place = 0
+    for _ in range(max_steps):
+        if idx["left"] == N - 1 and idx["right"] == N - 1:
+            return Placement(out, None, "", b, dense, fits_known, fits_opt, dict(feet))
+        h_pref, ul_pref = P.preferred(b, h, ul)
+        placed, post = None, None
+        for hc, uc in P.candidates(h, ul, h_pref, ul_pref):
+            placed = P.landing(feet, idx, swing, b, h, ul, hc, uc)
+            if placed is not None:
+                post = (hc, uc)
+                break
+        if placed is None and in_place < MAX_IN_PLACE_STEPS:
+            # a step in place towards the best posture of the next pose that the current one misses
+            stance = "right" if swing == "left" else "left"
+            for hc, uc in P.candidates(h, ul, h_pref, ul_pref):
+                if abs(hc - h) < 1e-6 and uc == ul:
+                    continue
+                c0, c1 = P.classes(h, ul, hc, uc)
+                if P.fits_sweep([b], c0, c1, mid_pose(feet[stance], feet[swing])):
+                    placed = (idx[swing], feet[swing], mid_pose(feet[stance], feet[swing]), b, c1)
+                    post = (hc, uc)
+                    break
+            in_place += 1
+        else:
+            in_place = 0
+        if placed is None:
+            kind, reason = P.stop_at(b, h, ul)
+            return Placement(out, kind, reason, b, dense, fits_known, fits_opt, dict(feet))
+        j, land, bp, b_new, cls = placed
+        h, ul = round(post[0], 6), post[1]
+        out.append(PlacedStep(swing, land, h, ul, cls, bp, (b, b_new)))
+        feet[swing] = land
+        idx[swing] = j
+        b = b_new
+        swing = "right" if swing == "left" else "left"
+    return Placement(out, StopKind.MAX_STEPS, f"max_steps = {max_steps} reached", b, dense, fits_known,
+                     fits_opt, dict(feet))

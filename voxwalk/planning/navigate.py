@@ -1,0 +1,339 @@
+"""Whole-body navigation to a goal on the 3D grid map: ``plan_to_goal(map, ...) -> Plan``.
+
+1. *Free space* (:mod:`.freespace`): per map column the free height from the floor, once with
+   only observed free space free (``known``) and once with unexplored space free (``optimistic``).
+2. *Body* (:mod:`.body`): the posed robot's collision geometry from its URDF, voxelised per
+   posture class of a ladder (waist heights x width postures), with clearance margins and the
+   walker's sway.
+3. *Path* (:mod:`.search`): hybrid A* over body poses (x, y, heading) with forward, turning, side
+   and in-place moves; each pose costs the walking time of its cheapest fitting posture times
+   that posture's cost (so a detour beats ducking when it is cheaper, and the robot ducks where
+   there is no way around), with a penalty where it passes only through unobserved space.
+4. *Footsteps and posture* (:mod:`.footsteps`): the paper's rules along the path (waist as high as
+   the space allows, changed early at the minimum rate; step length from the height; width by
+   twisting, then folding the arms), placed only where the body fits the *known* map.
+5. *Stop*: a typed :class:`~voxwalk.formats.plan.StopKind` with its position and a reason for
+   people; when the next steps need unobserved space, ``plan.extra["view_targets_m"]`` lists the
+   3-D points the cameras must see (the loop looks there).
+
+The plan's ``extra["nav_state"]`` is the robot's state after the last step: the next call's start.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+from ..config import check, field
+from ..errors import VoxwalkError
+from ..formats.plan import Plan, Pose2D, Step, Stop, StopKind
+from ..mapping.grid import GridMap
+from ..robot.envelope import Envelope
+from .body import BodyConfig, BodyModel
+from .footsteps import PostureRules, StepLimits, densify, foot_at, mid_pose, place_steps
+from .freespace import FreeSpace, free_space
+from .movable import MovableConfig
+from .search import PoseChecker, SearchParams, search, wrap
+from .view import neck_pitch_rad
+
+
+@dataclass(frozen=True)
+class NavConfig:
+    movable: MovableConfig = field(MovableConfig(p_thd=0.8, min_observations=2, free_above_map=True),
+                                   "what is free in the map (unobserved_is_free is ignored: both readings are used)")
+    body: BodyConfig = field(BodyConfig(), "the body images of the posture ladder (margins, sway)")
+    stride_m: float = field(0.20, "search: length of a stride [m]")
+    short_stride_m: float = field(0.10, "search: length of a short stride [m]")
+    side_step_m: float = field(0.10, "search: length of a side step [m]")
+    key_res_m: float = field(0.10, "search: lattice of the closed set [m]")
+    max_expansions: int = field(40000, "search: give up after this many expanded poses")
+    heuristic_weight: float = field(1.2, "search: weight of the heuristic (1 = optimal A*, more = faster, "
+                                         "paths at most this factor costlier)")
+    goal_tol_m: float = field(0.10, "the goal is reached when the feet centre is this close [m]")
+    goal_yaw_tol_rad: float = field(0.20, "... and, when a goal heading is given, the heading this close [rad]")
+    unknown_penalty: float = field(1.0, "extra cost factor of a move whose body passes unobserved space")
+    side_cost_factor: float = field(1.5, "cost factor of side steps against forward strides")
+    turn_cost_s: float = field(0.6, "cost of turning by one heading bin in place [s]")
+    duck_cost: float = field(1.0, "extra cost factor at the lowest safe waist height (linear in between)")
+    twist_cost: float = field(0.5, "extra cost factor at the largest waist twist (linear in between)")
+    fold_cost: float = field(0.8, "extra cost factor with the arms folded")
+    nominal_step_length_m: float = field(0.20, "step length at the standard waist height [m]")
+    step_reach_fraction: float = field(0.7, "at most this fraction of the joint ranges' longest step")
+    min_step_length_m: float = field(0.03, "shortest step [m]")
+    max_waist_change_m: float = field(0.03, "largest waist-height change per step [m]")
+    lookahead_m: float = field(3.0, "walking planning space: how far along the path the posture rules look [m]")
+    max_side_step_m: float = field(0.10, "largest lateral step beyond the nominal feet spread [m]")
+    max_backward_step_m: float = field(0.05, "largest step backwards [m]")
+    min_feet_spread_m: float = field(0.15, "feet never closer than this, centre to centre [m]")
+    max_turn_step_rad: float = field(0.30, "largest foot yaw change in one step [rad]")
+    single_support_s: float = field(0.8, "single-support duration [s]")
+    double_support_s: float = field(0.2, "double-support duration [s]")
+    max_steps: int = field(400, "steps planned in one call at most")
+    start_free_radius_m: float = field(0.45, "a disk this large around the start is free a priori where the map "
+                                             "has seen no obstacle (the robot stands in it) [m]")
+    view_control: bool = field(True, "neck pitch from eq. (8)-(10) when nothing needs looking at; false = level")
+
+    def __post_init__(self):
+        for k in ("stride_m", "short_stride_m", "side_step_m", "key_res_m", "goal_tol_m", "goal_yaw_tol_rad",
+                  "turn_cost_s", "nominal_step_length_m", "min_step_length_m", "max_waist_change_m", "lookahead_m",
+                  "min_feet_spread_m", "max_turn_step_rad", "single_support_s"):
+            v = getattr(self, k)
+            check(isinstance(v, (int, float)) and math.isfinite(v) and v > 0, k, "a positive finite number", v)
+        for k in ("unknown_penalty", "side_cost_factor", "duck_cost", "twist_cost", "fold_cost", "max_side_step_m",
+                  "max_backward_step_m", "double_support_s", "start_free_radius_m"):
+            v = getattr(self, k)
+            check(isinstance(v, (int, float)) and math.isfinite(v) and v >= 0, k, "a non-negative finite number", v)
+        check(math.isfinite(self.heuristic_weight) and self.heuristic_weight >= 1, "heuristic_weight",
+              "a factor >= 1", self.heuristic_weight)
+        check(self.side_cost_factor >= 1, "side_cost_factor", "a factor >= 1", self.side_cost_factor)
+        check(0 < self.step_reach_fraction <= 1, "step_reach_fraction", "a fraction in (0, 1]", self.step_reach_fraction)
+        check(self.min_step_length_m <= self.nominal_step_length_m, "min_step_length_m",
+              "<= nominal_step_length_m", self.min_step_length_m)
+        check(1 <= self.max_expansions <= 10_000_000, "max_expansions", "an integer in 1..1e7", self.max_expansions)
+        check(1 <= self.max_steps <= 100_000, "max_steps", "an integer in 1..1e5", self.max_steps)
+
+
+@dataclass(frozen=True)
+class Goal:
+    x_m: float
+    y_m: float
+    yaw_rad: float | None = None
+
+    def __post_init__(self):
+        for k in ("x_m", "y_m") + (("yaw_rad",) if self.yaw_rad is not None else ()):
+            v = getattr(self, k)
+            if not isinstance(v, (int, float)) or not math.isfinite(v):
+                raise VoxwalkError(f"goal {k}: expected a finite number, got {v!r}")
+
+
+@dataclass(frozen=True)
+class NavState:
+    """The robot between two steps: both feet, the next swing foot, the waist height and the
+    width level of the posture ladder (0 = standard)."""
+
+    left: Pose2D
+    right: Pose2D
+    next_swing: str = "left"
+    waist_height_m: float | None = None
+    u_level: int = 0
+
+    @classmethod
+    def standing(cls, x_m: float, y_m: float, yaw_rad: float, spread_m: float, waist_height_m: float | None = None):
+        p = (x_m, y_m, yaw_rad)
+        return cls(foot_at(p, "left", spread_m), foot_at(p, "right", spread_m), "left", waist_height_m, 0)
+
+    @property
+    def body_pose(self) -> tuple[float, float, float]:
+        return mid_pose(self.left, self.right)
+
+    def feet_together(self, tol_m: float = 1e-4) -> bool:
+        c, s = math.cos(self.left.yaw_rad), math.sin(self.left.yaw_rad)
+        dx, dy = self.left.x_m - self.right.x_m, self.left.y_m - self.right.y_m
+        return abs(c * dx + s * dy) < tol_m and abs(wrap(self.left.yaw_rad - self.right.yaw_rad)) < 1e-4
+
+    def to_json(self) -> dict:
+        return {"left": asdict(self.left), "right": asdict(self.right), "next_swing": self.next_swing,
+                "waist_height_m": self.waist_height_m, "u_level": self.u_level}
+
+    @classmethod
+    def from_json(cls, d: dict) -> "NavState":
+        try:
+            return cls(Pose2D(**d["left"]), Pose2D(**d["right"]), str(d["next_swing"]),
+                       None if d.get("waist_height_m") is None else float(d["waist_height_m"]), int(d["u_level"]))
+        except (KeyError, TypeError, ValueError) as e:
+            raise VoxwalkError(f"nav_state: expected left/right feet, next_swing, waist_height_m, u_level ({e})") from None
+
+
+class Navigator:
+    """Plans on one robot and one map resolution; keeps the body model and the costs."""
+
+    def __init__(self, env: Envelope, body: BodyModel, cfg: NavConfig = NavConfig()):
+        self.env, self.body, self.cfg = env, body, cfg
+        h_std, h_min = env.standard_waist_height_m, env.lowest_waist_height_m
+        ymax = max((abs(w.torso_yaw_rad) for w in env.width_postures if w.arms == "standard"), default=0.0) or 1.0
+        cost, tpm = [], []
+        for c in body.classes:
+            duck = (h_std - c.waist_height_m) / max(h_std - h_min, 1e-9)
+            twist = abs(c.torso_yaw_rad) / ymax if c.arms == "standard" else 0.0
+            cost.append(1.0 + cfg.duck_cost * duck + cfg.twist_cost * twist + cfg.fold_cost * (c.arms == "folded"))
+            tpm.append((cfg.single_support_s + cfg.double_support_s) / self.step_length_m(c.waist_height_m))
+        self.class_cost, self.time_per_m = np.array(cost), np.array(tpm)
+        self.limits = StepLimits(cfg.nominal_step_length_m, cfg.max_backward_step_m, cfg.max_side_step_m,
+                                 cfg.min_feet_spread_m, cfg.max_turn_step_rad)
+        self.rules = PostureRules(cfg.max_waist_change_m, cfg.lookahead_m, cfg.nominal_step_length_m,
+                                  cfg.step_reach_fraction, cfg.min_step_length_m)
+        self.params = SearchParams(cfg.stride_m, cfg.short_stride_m, cfg.side_step_m, cfg.key_res_m, cfg.goal_tol_m,
+                                   cfg.goal_yaw_tol_rad, cfg.unknown_penalty, cfg.side_cost_factor, cfg.turn_cost_s,
+                                   cfg.max_expansions, cfg.heuristic_weight)
+
+    def step_length_m(self, waist_m: float) -> float:
+        c = self.cfg
+        return max(c.min_step_length_m, min(c.nominal_step_length_m,
+                                            c.step_reach_fraction * self.env.step_length_limit_m(waist_m)))
+
+    # ------------------------------------------------------------------------------------
+    def free_space(self, gm: GridMap, start_xy: tuple[float, float] | None = None,
+                   prior_mask: np.ndarray | None = None) -> FreeSpace:
+        if abs(gm.spec.resolution_m - self.body.res_m) > 1e-9:
+            raise VoxwalkError(f"map resolution {gm.spec.resolution_m} m: expected the body model's "
+                               f"{self.body.res_m} m")
+        disks = [] if start_xy is None else [(start_xy[0], start_xy[1], self.cfg.start_free_radius_m)]
+        return free_space(gm, self.cfg.movable, self.body.radius_cells + 2, disks, prior_mask)
+
+    def plan(self, gm: GridMap, state: NavState, goal: Goal, fs: FreeSpace | None = None) -> Plan:
+        """Plan from ``state`` to ``goal`` on ``gm`` (see the module docstring)."""
+        env, cfg = self.env, self.cfg
+        h = env.standard_waist_height_m if state.waist_height_m is None else float(state.waist_height_m)
+        if not env.lowest_waist_height_m - 1e-3 <= h <= env.standard_waist_height_m + 1e-3:
+            raise VoxwalkError(f"start waist_height_m: expected {env.lowest_waist_height_m:.3f}.."
+                               f"{env.standard_waist_height_m:.3f} m, got {h}")
+        start = state.body_pose
+        fs = fs if fs is not None else self.free_space(gm, start[:2])
+        checker = PoseChecker(fs, self.body, self.class_cost, self.time_per_m)
+        extra = {"goal": {"x_m": goal.x_m, "y_m": goal.y_m, "yaw_rad": goal.yaw_rad},
+                 "start_state": state.to_json(), "planner": "navigate"}
+        if not fs.inside(goal.x_m, goal.y_m):
+            x0, x1, y0, y1 = fs.extent_m()
+            return self._done(state, [], Stop(goal.x_m, f"goal ({goal.x_m:.2f}, {goal.y_m:.2f}) m is outside the map "
+                                              f"(x {x0:.2f}..{x1:.2f}, y {y0:.2f}..{y1:.2f} m)",
+                                              StopKind.UNREACHABLE_GOAL, goal.y_m), extra, [])
+        if not self._goal_possible(checker, goal):
+            return self._done(state, [], Stop(goal.x_m, f"goal ({goal.x_m:.2f}, {goal.y_m:.2f}) m: no posture of the "
+                                              f"robot fits there (inside or against an obstacle)",
+                                              StopKind.UNREACHABLE_GOAL, goal.y_m), extra, [])
+        gdist = math.hypot(goal.x_m - start[0], goal.y_m - start[1])
+        if gdist <= cfg.goal_tol_m and (goal.yaw_rad is None or abs(wrap(goal.yaw_rad - start[2])) <= cfg.goal_yaw_tol_rad):
+            return self._done(state, [], Stop(start[0], "goal reached", StopKind.GOAL_REACHED, start[1]), extra, [])
+        res = search(fs, checker, start, (goal.x_m, goal.y_m, goal.yaw_rad), self.params)
+        extra["search"] = {"expansions": res.expansions, "cost_s": None if not res.found else round(res.cost_s, 3)}
+        if not res.found:
+            return self._done(state, [], Stop(start[0], res.reason, StopKind.NO_PATH, start[1]), extra, [])
+        poses = res.poses.copy()
+        if goal.yaw_rad is not None:
+            poses[-1, 2] = goal.yaw_rad
+        extra["path"] = [[round(float(v), 4) for v in p] for p in poses]
+        dense = densify(poses)
+        fk = np.zeros((len(dense), len(self.body.classes)), bool)
+        fo = np.zeros_like(fk)
+        for i, p in enumerate(dense):
+            fk[i], fo[i] = checker.fits(*p)
+        fk[0] = fk[0] | fo[0]  # the body stands where it stands
+        feet = {"left": state.left, "right": state.right}
+        ul = min(max(int(state.u_level), 0), len(self.body.u_levels) - 1)
+        pl = place_steps(dense, fk, fo, self.body, env, self.limits, self.rules, feet, state.next_swing, h, ul,
+                         cfg.max_steps, checker)
+        steps = [self._step(k, ps, fs, checker) for k, ps in enumerate(pl.steps)]
+        last_h = pl.steps[-1].waist_height_m if pl.steps else h
+        last_ul = pl.steps[-1].u_level if pl.steps else ul
+        swing = ("right" if pl.steps[-1].swing == "left" else "left") if pl.steps else state.next_swing
+        st = NavState(pl.final_feet["left"], pl.final_feet["right"], swing, last_h, last_ul)
+        targets = []
+        if pl.stop_kind is not None:
+            close, st = self.closing_step(st, steps[-1] if steps else None)
+            if close is not None:
+                steps.append(close)
+        if pl.stop_kind is None:
+            bx, by, _ = st.body_pose
+            stop = Stop(round(bx, 4), "goal reached", StopKind.GOAL_REACHED, round(by, 4))
+        else:
+            i = min(pl.stop_index + 1, len(dense) - 1)
+            targets = self.view_targets(fs, checker, dense, pl.stop_index)
+            stop = Stop(round(float(dense[i, 0]), 4), pl.stop_reason, pl.stop_kind, round(float(dense[i, 1]), 4))
+        return self._done(st, steps, stop, extra, targets)
+
+    # ------------------------------------------------------------------------------------
+    def _goal_possible(self, checker: PoseChecker, goal: Goal) -> bool:
+        yaws = [goal.yaw_rad] if goal.yaw_rad is not None else \
+            [k * 2 * math.pi / self.body.cfg.heading_bins for k in range(self.body.cfg.heading_bins)]
+        return any(checker.best(goal.x_m, goal.y_m, y)[0] >= 0 for y in yaws)
+
+    def body_clearance(self, fs: FreeSpace, cls: int, pose) -> tuple[float, float]:
+        """(least free height above the posed body incl. margins, least free height over its
+        footprint) on the known map [m]."""
+        i, j = fs.index(pose[0], pose[1])
+        di, dj, tops = self.body.table(self.body.heading_bin(pose[2]))
+        t = tops[cls]
+        m = t > 0
+        hv = fs.known[i + di[m], j + dj[m]]
+        return float(np.min(hv - t[m])), float(np.min(hv))
+
+    def _step(self, k: int, ps, fs: FreeSpace, checker: PoseChecker) -> Step:
+        env, cfg = self.env, self.cfg
+        c = self.body.classes[ps.body_class]
+        wp = env.posture_at(float(self.body.u_levels[ps.u_level]))
+        clear, free_h = self.body_clearance(fs, ps.body_class, ps.body_pose)
+        view_h = env.standard_height_m + self.body.cfg.height_margin_m
+        qn = neck_pitch_rad(view_h, env.camera_height_at(ps.waist_height_m), env.vfov_rad)[0] if cfg.view_control else 0.0
+        fin = lambda v: None if not math.isfinite(v) else round(v, 4)  # noqa: E731
+        return Step(index=k, swing_foot=ps.swing, foot=Pose2D(round(ps.foot.x_m, 6), round(ps.foot.y_m, 6),
+                                                              round(ps.foot.yaw_rad, 6)),
+                    single_support_s=cfg.single_support_s, double_support_s=cfg.double_support_s,
+                    waist_height_m=round(ps.waist_height_m, 6), torso_yaw_rad=round(wp.torso_yaw_rad, 6),
+                    torso_pitch_rad=round(env.standard_torso_pitch_rad, 6), arms=wp.arms,
+                    neck_pitch_rad=round(qn, 6), step_length_m=0.0, free_height_m=fin(free_h), free_width_m=None,
+                    robot_height_m=round(c.height_m, 4), robot_width_m=round(c.width_m, 4),
+                    posture_class=int(ps.body_class), body_clearance_m=fin(clear))
+
+    def view_targets(self, fs: FreeSpace, checker: PoseChecker, dense: np.ndarray, i0: int,
+                     max_points: int = 200) -> list[list[float]]:
+        """3-D points [m] the cameras must observe for the body to go on from dense pose ``i0``:
+        the columns under the next poses' bodies whose known free height is below the body top
+        while the optimistic one is not, at the height where the unobserved part starts."""
+        pts = []
+        for i in range(i0, min(i0 + 40, len(dense))):
+            x, y, yaw = dense[i]
+            cls, unk = checker.best(x, y, yaw)
+            if cls < 0 or not unk:
+                continue
+            ii, jj = fs.index(x, y)
+            di, dj, tops = self.body.table(self.body.heading_bin(yaw))
+            t = tops[cls]
+            hk = fs.known[ii + di, jj + dj]
+            bad = (t > 0) & (hk < t)
+            if not bad.any():
+                continue
+            cx = fs.x0_m + (ii + di[bad] - fs.pad) * fs.res_m
+            cy = fs.y0_m + (jj + dj[bad] - fs.pad) * fs.res_m
+            cz = np.minimum(hk[bad], t[bad]) + 0.5 * fs.res_m
+            pts.append(np.stack([cx, cy, cz], 1))
+            if sum(len(p) for p in pts) >= 4 * max_points:
+                break
+        if not pts:
+            return []
+        p = np.concatenate(pts)
+        if len(p) > max_points:
+            p = p[np.linspace(0, len(p) - 1, max_points).astype(int)]
+        return [[round(float(v), 3) for v in q] for q in p]
+
+    def closing_step(self, st: NavState, last: Step | None) -> tuple[Step | None, NavState]:
+        """The step that brings the rear foot beside the front one, in the posture of ``last``
+        (None if the feet are already together). The one place a closing step is built."""
+        if st.feet_together():
+            return None, st
+        c, s = math.cos(st.left.yaw_rad), math.sin(st.left.yaw_rad)
+        ahead_left = c * (st.left.x_m - st.right.x_m) + s * (st.left.y_m - st.right.y_m) > 0
+        front, rear = ("left", "right") if ahead_left else ("right", "left")
+        fp = st.left if front == "left" else st.right
+        half = self.env.feet_spread_m / 2 * (1.0 if front == "left" else -1.0)
+        body = (fp.x_m + math.sin(fp.yaw_rad) * half, fp.y_m - math.cos(fp.yaw_rad) * half, fp.yaw_rad)
+        land = foot_at(body, rear, self.env.feet_spread_m)
+        new = NavState(land if rear == "left" else st.left, land if rear == "right" else st.right,
+                       front, st.waist_height_m, st.u_level)
+        h = self.env.standard_waist_height_m if st.waist_height_m is None else st.waist_height_m
+        base = last if last is not None else Step(0, rear, land, self.cfg.single_support_s,
+                                                  self.cfg.double_support_s, h)
+        step = Step(**{**asdict(base), "foot": Pose2D(round(land.x_m, 6), round(land.y_m, 6), round(land.yaw_rad, 6)),
+                       "swing_foot": rear, "index": 0 if last is None else last.index + 1, "step_length_m": 0.0})
+        return step, new
+
+    def _done(self, st: NavState, steps: list[Step], stop: Stop, extra: dict, targets: list) -> Plan:
+        extra = dict(extra)
+        extra["nav_state"] = st.to_json()
+        extra["view_targets_m"] = targets
+        bx, by, byaw = mid_pose(*(Pose2D(**extra["start_state"][k]) for k in ("left", "right")))
+        return Plan(robot=self.env.robot, start=Pose2D(round(bx, 6), round(by, 6), round(byaw, 6)),
+                    initial_waist_height_m=round(self.env.standard_waist_height_m if extra["start_state"]["waist_height_m"]
+                                                 is None else extra["start_state"]["waist_height_m"], 6),
+                    steps=tuple(steps), stop=stop, extra=extra)

@@ -1,0 +1,248 @@
+"""Path search over body poses (x, y, heading) on the free-height maps, with the posed body.
+
+A hybrid A* (continuous poses, closed set on a lattice of ``key_res_m`` and the body model's
+heading bins) with the walker's motion primitives: a stride forward, a shorter one, a stride
+turning by one heading bin, a turn in place, and side steps either way. Each successor pose (and
+the middle of a stride) is checked against the map with every posture class of the body ladder
+at once (:meth:`BodyModel.fits`); its cost is the walking time of the move in the cheapest class
+that fits, times that class's posture cost (ducking, twisting and folding cost time and
+stability), times ``1 + unknown_penalty`` where only the optimistic reading (unobserved = free)
+lets the body through. So a detour is taken when it is cheaper than ducking, and ducking when
+there is no way around. The heuristic is the geodesic distance to the goal on the optimistic
+map (scikit-image's minimum-cost-path), at the standard posture's speed (admissible: every
+posture cost is >= 1).
+"""
+
+from __future__ import annotations
+
+import heapq
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import VoxwalkError
+from .body import BodyModel
+from .freespace import FreeSpace
+
+
+@dataclass(frozen=True)
+class SearchParams:
+    stride_m: float
+    short_stride_m: float
+    side_step_m: float
+    key_res_m: float
+    goal_tol_m: float
+    goal_yaw_tol_rad: float
+    unknown_penalty: float
+    side_cost_factor: float
+    turn_cost_s: float
+    max_expansions: int
+    heuristic_weight: float
+
+
+@dataclass
+class SearchResult:
+    """``poses`` (N, 3) x, y, yaw from the start to the goal (empty when none); ``classes`` (N,)
+    the cheapest fitting class at each pose (-1 at the start); ``unknown`` (N,) whether the pose
+    fits only through unobserved space; ``cost_s``; ``expansions``; ``reason`` when empty."""
+
+    poses: np.ndarray
+    classes: np.ndarray
+    unknown: np.ndarray
+    cost_s: float
+    expansions: int
+    reason: str = ""
+
+    @property
+    def found(self) -> bool:
+        return len(self.poses) > 0
+
+
+def wrap(a: float) -> float:
+    return (a + math.pi) % (2 * math.pi) - math.pi
+
+
+class PoseChecker:
+    """Cheapest fitting posture class of a body pose, memoised on the search lattice."""
+
+    def __init__(self, fs: FreeSpace, body: BodyModel, class_cost: np.ndarray, time_per_m: np.ndarray):
+        self.fs, self.body = fs, body
+        self.class_cost, self.time_per_m = class_cost, time_per_m
+        self.order = np.argsort(class_cost * time_per_m, kind="stable")  # cheapest first
+        self.memo: dict[tuple, tuple[int, bool]] = {}
+
+    def fits(self, x: float, y: float, yaw: float) -> tuple[np.ndarray, np.ndarray]:
+        """(known, optimistic) (K,) bool fits at a pose."""
+        i, j = self.fs.index(x, y)
+        hb = self.body.heading_bin(yaw)
+        if not (0 <= i < self.fs.known.shape[0] and 0 <= j < self.fs.known.shape[1]):
+            k = len(self.body.classes)
+            return np.zeros(k, bool), np.zeros(k, bool)
+        ok_k = self.body.fits(self.fs.known, i, j, hb)
+        ok_o = self.body.fits(self.fs.optimistic, i, j, hb)
+        return ok_k, ok_o | ok_k
+
+    def best(self, x: float, y: float, yaw: float) -> tuple[int, bool]:
+        """(class, unknown): the cheapest class fitting on the known map, else on the optimistic
+        one (unknown = True); (-1, False) when none fits."""
+        i, j = self.fs.index(x, y)
+        key = (i, j, self.body.heading_bin(yaw))
+        if key in self.memo:
+            return self.memo[key]
+        hb = key[2]
+        if not (0 <= i < self.fs.known.shape[0] and 0 <= j < self.fs.known.shape[1]):
+            out = (-1, False)
+        else:
+            k = self.body.first_fit(self.fs.known, i, j, hb, self.order)
+            out = (k, False) if k >= 0 else (self.body.first_fit(self.fs.optimistic, i, j, hb, self.order), True)
+            if out[0] < 0:
+                out = (-1, False)
+        self.memo[key] = out
+        return out
+
+
+def heuristic_field(fs: FreeSpace, checker: PoseChecker, goal_xy: tuple[float, float]) -> np.ndarray:
+    """(nx, ny) lower bound of the time [s] from each column to the goal: the geodesic
+    (scikit-image's minimum-cost path) over per-column costs [s/m] of the cheapest posture class
+    whose body could stand there at some heading on the optimistic map. A necessary condition
+    is used: the free height over a disk of the feet region's radius around the column is at least
+    the class's top at the body centre (so under a beam only the ducked classes count)."""
+    import cv2
+    from skimage.graph import MCP_Geometric
+
+    body = checker.body
+    opt = np.ascontiguousarray(fs.unpadded("optimistic"), np.float32)
+    r = max(int(round(HEURISTIC_DISK_M / fs.res_m)), 1)
+    ker = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * r + 1, 2 * r + 1))
+    hmin = cv2.erode(np.minimum(opt, 1e3), ker, borderType=cv2.BORDER_CONSTANT, borderValue=0.0)
+    centre = np.array([img[body.half_x, body.half_y] for img in body.images], np.float64)
+    per_m = checker.class_cost * checker.time_per_m
+    order = np.argsort(centre, kind="stable")
+    tops_sorted = centre[order]
+    cummin = np.minimum.accumulate(per_m[order])
+    k = np.searchsorted(tops_sorted, hmin.astype(np.float64), side="right") - 1
+    costs = np.where(k >= 0, cummin[np.maximum(k, 0)], np.inf)
+    gi, gj = fs.index(*goal_xy)
+    gi, gj = gi - fs.pad, gj - fs.pad
+    costs[gi, gj] = max(float(np.min(per_m)), 1e-6)
+    mcp = MCP_Geometric(costs, fully_connected=True)
+    cum, _ = mcp.find_costs([(gi, gj)])
+    return cum * fs.res_m
+
+
+HEURISTIC_DISK_M = 0.10  # radius around a body centre that every posture's feet region covers
+
+
+def _primitives(p: SearchParams, dtheta: float) -> list[tuple[str, float, float, float]]:
+    """(name, forward, left, turn) moves in the heading frame."""
+    s, ss, side = p.stride_m, p.short_stride_m, p.side_step_m
+    out = [("forward", s, 0.0, 0.0), ("forward", ss, 0.0, 0.0)]
+    for sgn in (1.0, -1.0):
+        a = sgn * dtheta
+        out.append(("arc", s * math.cos(a / 2), s * math.sin(a / 2), a))
+        out.append(("turn", 0.0, 0.0, a))
+        out.append(("side", 0.0, sgn * side, 0.0))
+    return out
+
+
+def search(fs: FreeSpace, checker: PoseChecker, start: tuple[float, float, float],
+           goal: tuple[float, float, float | None], p: SearchParams) -> SearchResult:
+    """A* from ``start`` to within ``goal_tol_m`` (and ``goal_yaw_tol_rad`` when the goal has a yaw)."""
+    body = checker.body
+    nb = body.cfg.heading_bins
+    dth = 2 * math.pi / nb
+    hfield = heuristic_field(fs, checker, goal[:2])
+
+    def h_of(x, y):
+        i, j = fs.index(x, y)
+        i, j = i - fs.pad, j - fs.pad
+        if not (0 <= i < hfield.shape[0] and 0 <= j < hfield.shape[1]):
+            return math.inf
+        return float(hfield[i, j])
+
+    def at_goal(x, y, yaw):
+        if math.hypot(x - goal[0], y - goal[1]) > p.goal_tol_m:
+            return False
+        return goal[2] is None or abs(wrap(yaw - goal[2])) <= p.goal_yaw_tol_rad
+
+    sx, sy, syaw = start
+    h0 = h_of(sx, sy)
+    if not math.isfinite(h0):
+        return SearchResult(np.zeros((0, 3)), np.zeros(0, int), np.zeros(0, bool), math.inf, 0,
+                            "no path: the goal is cut off from the start even through unobserved space")
+    prims = _primitives(p, dth)
+    key = lambda x, y, yaw: (round(x / p.key_res_m), round(y / p.key_res_m), body.heading_bin(yaw))  # noqa: E731
+    start_node = (sx, sy, syaw, -1, False)
+    g = {key(sx, sy, syaw): 0.0}
+    parent: dict[tuple, tuple | None] = {key(sx, sy, syaw): None}
+    nodes = {key(sx, sy, syaw): start_node}
+    heap = [(h0, 0, key(sx, sy, syaw))]
+    closed = set()
+    count = 0
+    expansions = 0
+    while heap:
+        f, _, k = heapq.heappop(heap)
+        if k in closed:
+            continue
+        closed.add(k)
+        x, y, yaw, _, _ = nodes[k]
+        if at_goal(x, y, yaw):
+            return _trace(k, parent, nodes, g[k], expansions)
+        expansions += 1
+        if expansions > p.max_expansions:
+            break
+        succ = list(prims)
+        d_goal = math.hypot(goal[0] - x, goal[1] - y)
+        if d_goal <= p.stride_m:  # try to land exactly on the goal
+            c, s = math.cos(yaw), math.sin(yaw)
+            dx, dy = goal[0] - x, goal[1] - y
+            succ.append(("snap", c * dx + s * dy, -s * dx + c * dy, 0.0))
+        for name, fw, lf, turn in succ:
+            c, s = math.cos(yaw), math.sin(yaw)
+            nx_, ny_ = x + c * fw - s * lf, y + s * fw + c * lf
+            nyaw = wrap(yaw + turn)
+            kk = key(nx_, ny_, nyaw)
+            if kk in closed:
+                continue
+            cls, unk = checker.best(nx_, ny_, nyaw)
+            if cls < 0:
+                continue
+            dist = math.hypot(fw, lf)
+            if dist > 0.5 * p.short_stride_m + 1e-9:  # the middle of the move, too
+                mc, munk = checker.best(x + 0.5 * (c * fw - s * lf), y + 0.5 * (s * fw + c * lf), wrap(yaw + turn / 2))
+                if mc < 0:
+                    continue
+                if checker.class_cost[mc] * checker.time_per_m[mc] > checker.class_cost[cls] * checker.time_per_m[cls]:
+                    cls = mc
+                unk = unk or munk
+            cost = checker.class_cost[cls] * (
+                dist * checker.time_per_m[cls] * (p.side_cost_factor if abs(lf) > abs(fw) else 1.0)
+                + (p.turn_cost_s * abs(turn) / dth))
+            if unk:
+                cost *= 1.0 + p.unknown_penalty
+            ng = g[k] + cost
+            if ng < g.get(kk, math.inf) - 1e-12:
+                hh = h_of(nx_, ny_)
+                if not math.isfinite(hh):
+                    continue
+                g[kk] = ng
+                parent[kk] = k
+                nodes[kk] = (nx_, ny_, nyaw, cls, unk)
+                count += 1
+                heapq.heappush(heap, (ng + p.heuristic_weight * hh, count, kk))
+    why = (f"no path found within {p.max_expansions} expansions" if expansions > p.max_expansions
+           else "no path: every way to the goal is blocked for every posture of the robot")
+    return SearchResult(np.zeros((0, 3)), np.zeros(0, int), np.zeros(0, bool), math.inf, expansions, why)
+
+
+def _trace(k, parent, nodes, cost, expansions) -> SearchResult:
+    seq = []
+    while k is not None:
+        seq.append(nodes[k])
+        k = parent[k]
+    seq.reverse()
+    if not seq:
+        raise VoxwalkError("search: empty path")
+    poses = np.array([[n[0], n[1], n[2]] for n in seq])
+    return SearchResult(poses, np.array([n[3] for n in seq]), np.array([n[4] for n in seq]), cost, expansions)
