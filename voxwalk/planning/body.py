@@ -37,6 +37,8 @@ from ..robot.config import RobotConfig
 from ..robot.envelope import Envelope, EnvelopeConfig, Posture, PostureModel
 
 BODY_VERSION = 1
+LAZY_CLASSES = 6  # classes checked one by one (cheapest first) before checking the rest at once
+HEADING_SAMPLES_PER_BIN = 3  # headings within a bin that its rotated table covers (ends and middle)
 
 
 @dataclass(frozen=True)
@@ -157,26 +159,31 @@ class BodyModel:
 
     def table(self, hbin: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(di, dj, tops): integer cell offsets (M,) of the body rotated to heading ``hbin`` and
-        the tops (K, M) per class (0 = no body in that cell for that class). Each rotated cell
-        takes the highest top of the heading-frame cells within half a cell of it (conservative)."""
+        the tops (K, M) per class (0 = no body in that cell for that class). Conservative over the
+        whole bin: the body is rotated to several headings within +-half a bin, and each rotated
+        cell takes the highest top of the heading-frame cells whose square touches it; so a check
+        at the bin's heading covers every heading the bin stands for (a turn is covered by its two
+        end bins)."""
         if hbin in self._tables:
             return self._tables[hbin]
-        yaw = hbin * 2 * math.pi / self.cfg.heading_bins
+        half = math.pi / self.cfg.heading_bins
         any_body = (self.images > 0).any(axis=0)
         ii, jj = np.nonzero(any_body)
         xs = (ii - self.half_x) * self.res_m
         ys = (jj - self.half_y) * self.res_m
-        c, s = math.cos(yaw), math.sin(yaw)
-        # each heading-frame cell is a square: its four corners' rotated cells all get its top
         keys, vals = [], []
-        for ox in (-0.49, 0.49):
-            for oy in (-0.49, 0.49):
-                px, py = xs + ox * self.res_m, ys + oy * self.res_m
-                wx, wy = c * px - s * py, s * px + c * py
-                di = np.round(wx / self.res_m).astype(np.int64)
-                dj = np.round(wy / self.res_m).astype(np.int64)
-                keys.append(np.stack([di, dj], 1))
-                vals.append(self.images[:, ii, jj])
+        vals_one = self.images[:, ii, jj]
+        for yaw in hbin * 2 * half + np.linspace(-half, half, HEADING_SAMPLES_PER_BIN):
+            c, s = math.cos(yaw), math.sin(yaw)
+            # each heading-frame cell is a square: its four corners' rotated cells all get its top
+            for ox in (-0.49, 0.49):
+                for oy in (-0.49, 0.49):
+                    px, py = xs + ox * self.res_m, ys + oy * self.res_m
+                    wx, wy = c * px - s * py, s * px + c * py
+                    di = np.round(wx / self.res_m).astype(np.int64)
+                    dj = np.round(wy / self.res_m).astype(np.int64)
+                    keys.append(np.stack([di, dj], 1))
+                    vals.append(vals_one)
         keys = np.concatenate(keys)
         vals = np.concatenate(vals, axis=1)
         uniq, inv = np.unique(keys, axis=0, return_inverse=True)
@@ -217,8 +224,24 @@ class BodyModel:
             return int(order[0])
         if (h < common).any():
             return -1
-        ok = (h[None, :] >= tops).all(axis=1)[order]
-        return int(order[int(np.argmax(ok))]) if ok.any() else -1
+        per = self.sparse(hbin)
+        for n, k in enumerate(order):
+            if n == LAZY_CLASSES:  # many fail: all the rest at once
+                rest = order[n:]
+                ok = (h[None, :] >= tops[rest]).all(axis=1)
+                return int(rest[int(np.argmax(ok))]) if ok.any() else -1
+            m, t = per[k]
+            if (h.take(m) >= t).all():
+                return int(k)
+        return -1
+
+    def sparse(self, hbin: int) -> list[tuple[np.ndarray, np.ndarray]]:
+        """Per class: (indices of its cells in :meth:`table`'s offsets, their tops)."""
+        key = ("sparse", hbin)
+        if key not in self._tables:
+            _, _, tops = self.table(hbin)
+            self._tables[key] = [(np.nonzero(tops[k] > 0)[0], tops[k][tops[k] > 0]) for k in range(len(tops))]
+        return self._tables[key]
 
     def fits(self, free_h: np.ndarray, i: int, j: int, hbin: int) -> np.ndarray:
         """(K,) bool: which posture classes fit at map column (i, j) with heading bin ``hbin`` on a

@@ -1,7 +1,7 @@
 """Footsteps and posture along a searched path (the paper's rules, generalised from a straight
 line to a path of body poses).
 
-The path is resampled densely (``DENSE_STEP_M``, ``DENSE_TURN_RAD``). At every dense pose the body
+The path is resampled where the search checked it (every 5 cm and half heading bin). At every dense pose the body
 ladder's fits on the *known* map give, per waist level, the widest width level that fits. Then
 footsteps are placed greedily: each swing foot lands on its side of the furthest dense pose that
 the legs reach from the stance foot (forward reach from the waist height, side step, turn per
@@ -32,10 +32,7 @@ import numpy as np
 
 from ..formats.plan import Pose2D, StopKind
 from .body import BodyModel
-from .search import PoseChecker, wrap
-
-DENSE_STEP_M = 0.02       # resampling of the path: at most this far between dense poses
-DENSE_TURN_RAD = 0.05     # ... and this much heading change
+from .search import PoseChecker, sweep_samples, wrap
 
 
 @dataclass(frozen=True)
@@ -82,16 +79,37 @@ class Placement:
     final_feet: dict = field(default_factory=dict)
 
 
-def densify(poses: np.ndarray) -> np.ndarray:
-    """(M, 3) poses at most DENSE_STEP_M / DENSE_TURN_RAD apart, through the given ones."""
-    out = [poses[0]]
+LANDING_STEP_M = 0.01  # spacing of the landing positions between the search's checked poses
+
+
+def densify(poses: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """((M, 3) poses, (M,) bool checked): poses through the given ones, every ``LANDING_STEP_M``,
+    where ``checked`` marks the cut the search made to check each move's sweep
+    (:func:`~voxwalk.planning.search.sweep_samples`): only those carry the search's evidence."""
+    out, checked = [poses[0]], [True]
     for a, b in zip(poses[:-1], poses[1:]):
         d = math.hypot(b[0] - a[0], b[1] - a[1])
         dyaw = wrap(b[2] - a[2])
-        n = max(1, int(math.ceil(max(d / DENSE_STEP_M, abs(dyaw) / DENSE_TURN_RAD))))
-        for t in np.arange(1, n + 1) / n:
+        n = sweep_samples(d, dyaw)
+        sub = max(1, int(math.ceil(d / n / LANDING_STEP_M - 1e-9)))
+        for k in range(1, n * sub + 1):
+            t = k / (n * sub)
             out.append(np.array([a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1]), wrap(a[2] + t * dyaw)]))
-    return np.array(out)
+            checked.append(k % sub == 0)
+    return np.array(out), np.array(checked)
+
+
+def spread_fits(fits: np.ndarray, checked: np.ndarray) -> np.ndarray:
+    """Fits at the unchecked poses: those of the nearest checked pose (the search's samples are
+    the evidence; the clearance margins cover the body between two samples)."""
+    out = fits.copy()
+    idx = np.nonzero(checked)[0]
+    for a, b in zip(idx[:-1], idx[1:]):
+        if b > a + 1:
+            mid = (a + b) // 2
+            out[a + 1:mid + 1] = fits[a]
+            out[mid + 1:b] = fits[b]
+    return out
 
 
 def foot_at(pose, side: str, spread_m: float) -> Pose2D:
@@ -161,8 +179,9 @@ def _progress(dense: np.ndarray, turn_equiv_m: float) -> np.ndarray:
 class _Placer:
     """State of one greedy placement (see :func:`place_steps`)."""
 
-    def __init__(self, dense, fits_known, fits_opt, body, env, lim, rules, checker):
+    def __init__(self, dense, fits_known, fits_opt, body, env, lim, rules, checker, target_cls=None):
         self.dense, self.fk, self.fo, self.body, self.env = dense, fits_known, fits_opt, body, env
+        self.target_cls = target_cls
         self.lim, self.rules, self.checker = lim, rules, checker
         self.lad = _Ladder(body)
         self.hl_tab, self.ul_tab = _allow_tables(fits_known, body)
@@ -229,11 +248,15 @@ class _Placer:
         return int(self.lad.cls[wl, ul]), int(self.lad.cls[wl, uc])
 
     def fits_sweep(self, sweep, c0: int, c1: int, bp) -> bool:
-        if not all(self.fk[i, c0] and self.fk[i, c1] for i in sweep):
+        """Every pose of the sweep fits the posture before or after the step (the change happens
+        during it), the poses where it ends fit the posture after, and so does the body between
+        the feet where the step lands."""
+        sweep = list(sweep)
+        if not all(self.fk[i, c0] or self.fk[i, c1] for i in sweep) or not self.fk[sweep[-1], c1]:
             return False
         if self.checker is not None:
             ok_k, _ = self.checker.fits(*bp)
-            return bool(ok_k[c0] and ok_k[c1])
+            return bool(ok_k[c1])
         return True
 
     def landing(self, feet, idx, swing, b, h, ul, hc, uc):
@@ -256,6 +279,25 @@ class _Placer:
                 return j, land, bp, b_new, c1
         return None
 
+    def towards_target(self, b: int, h: float, ul: int) -> list[tuple[float, int]]:
+        """In-place candidates: towards the search's class at the first pose ahead that the
+        current posture does not fit (waist by at most the rate cap, width level directly)."""
+        if self.target_cls is None:
+            return []
+        wl = self.lad.level_at_or_above(h)
+        cur = self.lad.cls[wl, ul]
+        for i in range(b + 1, self.N):
+            if self.fk[i, cur]:
+                continue
+            t = int(self.target_cls[i])
+            if t < 0:
+                return []
+            c = self.body.classes[t]
+            dh = float(np.clip(c.waist_height_m - h, -self.rules.max_waist_change_m, self.rules.max_waist_change_m))
+            ut = int(np.searchsorted(self.body.u_levels, c.u - 1e-9))
+            return [(h + dh, ut), (h + dh, ul), (h, ut)]
+        return []
+
     def stop_at(self, b: int, h: float, ul: int) -> tuple[StopKind, str]:
         d = self.dense
         i_bad = min(b + 1, self.N - 1)
@@ -272,16 +314,18 @@ class _Placer:
                                      f"width level {ul})")
 
 
-MAX_IN_PLACE_STEPS = 4  # posture changes in place before giving up
+MAX_IN_PLACE_STEPS = 12  # posture changes in place in a row before giving up
 
 
 def place_steps(dense: np.ndarray, fits_known: np.ndarray, fits_opt: np.ndarray, body: BodyModel, env,
                 lim: StepLimits, rules: PostureRules, feet: dict, swing: str, waist_m: float, u_level: int,
-                max_steps: int, checker: PoseChecker | None = None) -> Placement:
+                max_steps: int, checker: PoseChecker | None = None,
+                target_cls: np.ndarray | None = None) -> Placement:
     """Greedy footstep placement along ``dense`` (see the module docstring). ``feet``: the current
     'left'/'right' :class:`Pose2D`; ``swing``: the next swing foot; ``waist_m``/``u_level``: the
-    current posture. The body starts at dense[0]."""
-    P = _Placer(dense, fits_known, fits_opt, body, env, lim, rules, checker)
+    current posture. The body starts at dense[0]. ``target_cls`` (M,): the search's cheapest
+    fitting class per dense pose (-1 none), the goal of in-place posture changes."""
+    P = _Placer(dense, fits_known, fits_opt, body, env, lim, rules, checker, target_cls)
     N = P.N
     idx = {"left": 0, "right": 0}
     b, h, ul = 0, float(waist_m), int(u_level)
@@ -298,9 +342,10 @@ def place_steps(dense: np.ndarray, fits_known: np.ndarray, fits_opt: np.ndarray,
                 post = (hc, uc)
                 break
         if placed is None and in_place < MAX_IN_PLACE_STEPS:
-            # a step in place towards the best posture of the next pose that the current one misses
+            # a step in place towards the posture the search found for the next pose that the
+            # current posture does not fit
             stance = "right" if swing == "left" else "left"
-            for hc, uc in P.candidates(h, ul, h_pref, ul_pref):
+            for hc, uc in P.towards_target(b, h, ul) + P.candidates(h, ul, h_pref, ul_pref):
                 if abs(hc - h) < 1e-6 and uc == ul:
                     continue
                 c0, c1 = P.classes(h, ul, hc, uc)

@@ -32,7 +32,7 @@ from ..formats.plan import Plan, Pose2D, Step, Stop, StopKind
 from ..mapping.grid import GridMap
 from ..robot.envelope import Envelope
 from .body import BodyConfig, BodyModel
-from .footsteps import PostureRules, StepLimits, densify, foot_at, mid_pose, place_steps
+from .footsteps import PostureRules, StepLimits, densify, foot_at, mid_pose, place_steps, spread_fits
 from .freespace import FreeSpace, free_space
 from .movable import MovableConfig
 from .search import PoseChecker, SearchParams, search, wrap
@@ -49,7 +49,7 @@ class NavConfig:
     side_step_m: float = field(0.10, "search: length of a side step [m]")
     key_res_m: float = field(0.10, "search: lattice of the closed set [m]")
     max_expansions: int = field(40000, "search: give up after this many expanded poses")
-    heuristic_weight: float = field(1.2, "search: weight of the heuristic (1 = optimal A*, more = faster, "
+    heuristic_weight: float = field(1.5, "search: weight of the heuristic (1 = optimal A*, more = faster, "
                                          "paths at most this factor costlier)")
     goal_tol_m: float = field(0.10, "the goal is reached when the feet centre is this close [m]")
     goal_yaw_tol_rad: float = field(0.20, "... and, when a goal heading is given, the heading this close [rad]")
@@ -214,16 +214,22 @@ class Navigator:
         if goal.yaw_rad is not None:
             poses[-1, 2] = goal.yaw_rad
         extra["path"] = [[round(float(v), 4) for v in p] for p in poses]
-        dense = densify(poses)
+        dense, checked = densify(poses)
         fk = np.zeros((len(dense), len(self.body.classes)), bool)
         fo = np.zeros_like(fk)
-        for i, p in enumerate(dense):
-            fk[i], fo[i] = checker.fits(*p)
+        for i in np.nonzero(checked)[0]:
+            fk[i], fo[i] = checker.fits(*dense[i])
+        fk, fo = spread_fits(fk, checked), spread_fits(fo, checked)
+        target = np.array([checker.best(*p)[0] if c else -1 for p, c in zip(dense, checked)])
+        for i in range(len(target)):  # unchecked poses: the next checked one's class
+            if not checked[i]:
+                nxt = i + int(np.argmax(checked[i:]))
+                target[i] = target[nxt]
         fk[0] = fk[0] | fo[0]  # the body stands where it stands
         feet = {"left": state.left, "right": state.right}
         ul = min(max(int(state.u_level), 0), len(self.body.u_levels) - 1)
         pl = place_steps(dense, fk, fo, self.body, env, self.limits, self.rules, feet, state.next_swing, h, ul,
-                         cfg.max_steps, checker)
+                         cfg.max_steps, checker, target)
         steps = [self._step(k, ps, fs, checker) for k, ps in enumerate(pl.steps)]
         last_h = pl.steps[-1].waist_height_m if pl.steps else h
         last_ul = pl.steps[-1].u_level if pl.steps else ul

@@ -59,6 +59,11 @@ class SearchResult:
         return len(self.poses) > 0
 
 
+def sweep_samples(dist_m: float, turn_rad: float) -> int:
+    """Intervals a move is cut into for checking its sweep (the same cut :func:`densify` makes)."""
+    return max(1, int(math.ceil(max(dist_m / SWEEP_SAMPLE_M, abs(turn_rad) / SWEEP_SAMPLE_RAD) - 1e-9)))
+
+
 def wrap(a: float) -> float:
     return (a + math.pi) % (2 * math.pi) - math.pi
 
@@ -131,6 +136,8 @@ def heuristic_field(fs: FreeSpace, checker: PoseChecker, goal_xy: tuple[float, f
     return cum * fs.res_m
 
 
+SWEEP_SAMPLE_M = 0.05  # a move's body is checked at least this often along it (the margins cover between)
+SWEEP_SAMPLE_RAD = 0.13  # ... and at least every half heading bin of 15 deg while it turns
 HEURISTIC_DISK_M = 0.10  # radius around a body centre that every posture's feet region covers
 
 
@@ -198,8 +205,8 @@ def search(fs: FreeSpace, checker: PoseChecker, start: tuple[float, float, float
             c, s = math.cos(yaw), math.sin(yaw)
             dx, dy = goal[0] - x, goal[1] - y
             succ.append(("snap", c * dx + s * dy, -s * dx + c * dy, 0.0))
+        c, s = math.cos(yaw), math.sin(yaw)
         for name, fw, lf, turn in succ:
-            c, s = math.cos(yaw), math.sin(yaw)
             nx_, ny_ = x + c * fw - s * lf, y + s * fw + c * lf
             nyaw = wrap(yaw + turn)
             kk = key(nx_, ny_, nyaw)
@@ -209,13 +216,18 @@ def search(fs: FreeSpace, checker: PoseChecker, start: tuple[float, float, float
             if cls < 0:
                 continue
             dist = math.hypot(fw, lf)
-            if dist > 0.5 * p.short_stride_m + 1e-9:  # the middle of the move, too
-                mc, munk = checker.best(x + 0.5 * (c * fw - s * lf), y + 0.5 * (s * fw + c * lf), wrap(yaw + turn / 2))
+            n_mid = sweep_samples(dist, turn)
+            bad = False
+            for t in np.arange(1, n_mid) / max(n_mid, 1):  # the sweep between the two poses
+                mc, munk = checker.best(x + t * (c * fw - s * lf), y + t * (s * fw + c * lf), wrap(yaw + t * turn))
                 if mc < 0:
-                    continue
+                    bad = True
+                    break
                 if checker.class_cost[mc] * checker.time_per_m[mc] > checker.class_cost[cls] * checker.time_per_m[cls]:
                     cls = mc
                 unk = unk or munk
+            if bad:
+                continue
             cost = checker.class_cost[cls] * (
                 dist * checker.time_per_m[cls] * (p.side_cost_factor if abs(lf) > abs(fw) else 1.0)
                 + (p.turn_cost_s * abs(turn) / dth))
