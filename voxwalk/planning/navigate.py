@@ -231,6 +231,7 @@ class Navigator:
         pl = place_steps(dense, fk, fo, self.body, env, self.limits, self.rules, feet, state.next_swing, h, ul,
                          cfg.max_steps, checker, target)
         steps = [self._step(k, ps, fs, checker) for k, ps in enumerate(pl.steps)]
+        extra["u_levels"] = [int(ps.u_level) for ps in pl.steps]
         last_h = pl.steps[-1].waist_height_m if pl.steps else h
         last_ul = pl.steps[-1].u_level if pl.steps else ul
         swing = ("right" if pl.steps[-1].swing == "left" else "left") if pl.steps else state.next_swing
@@ -238,8 +239,10 @@ class Navigator:
         targets = []
         if pl.stop_kind is not None:
             close, st = self.closing_step(st, steps[-1] if steps else None)
+            extra["closing_step"] = close is not None
             if close is not None:
                 steps.append(close)
+                extra["u_levels"].append(st.u_level)
         if pl.stop_kind is None:
             bx, by, _ = st.body_pose
             stop = Stop(round(bx, 4), "goal reached", StopKind.GOAL_REACHED, round(by, 4))

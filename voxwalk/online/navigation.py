@@ -1,0 +1,327 @@
+"""``voxwalk run --goal X Y``: the online loop navigating to a goal.
+
+Each view: render the head rig (from the simulated robot's measured pose with ``--closed-loop``,
+else from the planned posture at the planned body pose) with the neck aimed by the gaze rule →
+stereo (or exact depth) → accumulate into a grid map sized from the start, the goal and a margin →
+:class:`~voxwalk.planning.navigate.Navigator` plans from the current state (search, posture,
+footsteps; only space observed free is stepped into) → execute the first ``steps_per_cycle``
+steps → repeat until a typed stop.
+
+Gaze: when the plan stops because its next steps need space not observed yet, the neck (pitch and
+yaw, within their limits) points the cameras at the centroid of those voxels (the underside of an
+overhead obstacle, the sides of a passage, the floor ahead); otherwise at the path a distance D
+ahead, with the neck pitch of eq. (8)-(10). Before the first step the robot looks around with the
+``initial_gaze_deg`` directions. When ``max_idle_views`` views in a row allow no step, the run stops
+with the plan's reason (``unobservable`` when it was waiting for unobserved space), never by
+walking into it. The neck angles used for a view are those of the rendering: the simulated neck
+is not moved (its mass is small against the 90 kg robot).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from ..config import check, field, write_config
+from ..errors import VoxwalkError
+from ..formats.atomic import atomic_write_bytes, atomic_write_json
+from ..formats.dataset import CAMERAS, DatasetWriter
+from ..formats.plan import Plan, Pose2D, Step, Stop, StopKind
+from ..geometry import make_transform, rot_z
+from ..mapping.config import MapConfig, check_memory
+from ..planning.navigate import Goal, NavConfig, NavState, Navigator
+from ..planning.search import wrap
+from ..planning.view import neck_pitch_rad
+
+FINAL_KINDS = (StopKind.NO_PATH, StopKind.UNREACHABLE_GOAL)   # no point in looking again
+
+
+@dataclass(frozen=True)
+class NavRunConfig:
+    planner: NavConfig = field(NavConfig(), "the navigation planner")
+    map_margin_m: float = field(2.0, "the walking map covers the start and the goal and this much around them [m]")
+    map_top_m: float = field(2.0, "height of the walking map's top [m] (above it counts as free)")
+    band_min_m: float = field(1.0, "accumulate voxels from this far in front of the camera [m] (the gates "
+                                   "defaults use 2 m; navigation needs the near floor)")
+    band_max_m: float = field(5.0, "... up to this far [m]")
+    initial_gaze_deg: tuple[tuple[float, float], ...] = field(
+        ((20.0, 0.0), (35.0, 0.0), (30.0, 40.0), (30.0, -40.0)),
+        "(neck pitch down, neck yaw left) [deg] of the views before the first step")
+    gaze_distance_m: float | None = field(None, "with nothing to look at, aim at the path this far ahead [m]; "
+                                                "null = D of eq. (8)-(10)")
+    traversed_radius_m: float = field(0.20, "columns within this of a body pose the robot has stood on are free "
+                                            "(its own body swept them) [m]")
+    max_views: int = field(300, "give up after this many views")
+
+    def __post_init__(self):
+        for k in ("map_margin_m", "map_top_m", "band_max_m", "traversed_radius_m"):
+            v = getattr(self, k)
+            check(math.isfinite(v) and v > 0, k, "a positive finite length in metres", v)
+        check(math.isfinite(self.band_min_m) and 0 <= self.band_min_m < self.band_max_m, "band_min_m",
+              "0 <= band_min_m < band_max_m", self.band_min_m)
+        check(self.gaze_distance_m is None or (math.isfinite(self.gaze_distance_m) and self.gaze_distance_m > 0),
+              "gaze_distance_m", "null or a positive distance in metres", self.gaze_distance_m)
+        check(1 <= self.max_views <= 100_000, "max_views", "an integer in 1..100000", self.max_views)
+        for g in self.initial_gaze_deg:
+            check(len(g) == 2 and all(math.isfinite(v) for v in g), "initial_gaze_deg",
+                  "a list of (pitch, yaw) pairs of finite degrees", self.initial_gaze_deg)
+
+
+def nav_map_config(base: MapConfig, nav: NavRunConfig, start_xy, goal_xy) -> MapConfig:
+    """The walking map around the start and the goal (the base config's resolution and p_thd)."""
+    m = nav.map_margin_m
+    lo = (min(start_xy[0], goal_xy[0]) - m, min(start_xy[1], goal_xy[1]) - m, base.bounds_min_m[2])
+    hi = (max(start_xy[0], goal_xy[0]) + m, max(start_xy[1], goal_xy[1]) + m, nav.map_top_m)
+    cfg = dataclasses.replace(base, bounds_min_m=lo, bounds_max_m=hi, band_min_m=nav.band_min_m,
+                              band_max_m=nav.band_max_m)
+    check_memory(cfg.grid_spec(), cfg.max_memory_mb)
+    return cfg
+
+
+def nav_state_after(plan: Plan, n: int) -> NavState:
+    """The state once the first ``n`` steps of a :meth:`Navigator.plan` are executed."""
+    if not 0 <= n <= len(plan.steps):
+        raise VoxwalkError(f"nav_state_after: n: expected 0..{len(plan.steps)}, got {n}")
+    st = NavState.from_json(plan.extra["start_state"])
+    ul = plan.extra.get("u_levels", [])
+    feet = {"left": st.left, "right": st.right}
+    h, u, swing = st.waist_height_m, st.u_level, st.next_swing
+    for k, s in enumerate(plan.steps[:n]):
+        feet[s.swing_foot] = s.foot
+        h = s.waist_height_m
+        u = ul[k] if k < len(ul) else u
+        swing = "right" if s.swing_foot == "left" else "left"
+    return NavState(feet["left"], feet["right"], swing, h, u)
+
+
+def gaze(head_xyz: np.ndarray, heading_rad: float, target_xyz: np.ndarray, pitch_lim, yaw_lim) -> tuple[float, float]:
+    """(neck pitch down, neck yaw left) [rad] that aim the optical axis from ``head_xyz`` at
+    ``target_xyz`` for a torso facing ``heading_rad``, clipped to the limits."""
+    d = np.asarray(target_xyz, float) - np.asarray(head_xyz, float)
+    yaw = wrap(math.atan2(d[1], d[0]) - heading_rad)
+    pitch = math.atan2(-d[2], max(math.hypot(d[0], d[1]), 1e-6))
+    return float(np.clip(pitch, *pitch_lim)), float(np.clip(yaw, *yaw_lim))
+
+
+class _Gaze:
+    """Where the next view looks (see the module docstring)."""
+
+    def __init__(self, nav_cfg: NavRunConfig, env, pm, robot):
+        self.cfg, self.env, self.pm = nav_cfg, env, pm
+        self.neck_q = pm.robot.idx_q(robot.joints.neck_pitch)
+        self.yaw_q = pm.robot.idx_q(robot.joints.neck_yaw)
+        m = 0.02
+        self.pitch_lim = (pm.lo[self.neck_q] + m, pm.hi[self.neck_q] - m)
+        self.yaw_lim = (pm.lo[self.yaw_q] + m, pm.hi[self.yaw_q] - m)
+
+    def angles(self, view: int, q: np.ndarray, world_from_head: np.ndarray, heading: float, waist_m: float,
+               last_plan: Plan | None) -> tuple[float, float, str]:
+        init = self.cfg.initial_gaze_deg
+        if view < len(init):
+            p, y = (math.radians(v) for v in init[view])
+            return float(np.clip(p, *self.pitch_lim)), float(np.clip(y, *self.yaw_lim)), "initial scan"
+        head = world_from_head[:3, 3]
+        targets = [] if last_plan is None else last_plan.extra.get("view_targets_m") or []
+        if targets:
+            c = np.mean(np.asarray(targets, float), axis=0)
+            p, y = gaze(head, heading, c, self.pitch_lim, self.yaw_lim)
+            return p, y, "unobserved space"
+        qn, D = neck_pitch_rad(self.env.standard_height_m, self.env.camera_height_at(waist_m), self.env.vfov_rad,
+                               self.pitch_lim)
+        D = self.cfg.gaze_distance_m or (D if math.isfinite(D) else 3.0)
+        path = [] if last_plan is None else last_plan.extra.get("path") or []
+        yaw = 0.0
+        if len(path) > 1:
+            P = np.asarray(path, float)
+            d = np.hypot(P[:, 0] - head[0], P[:, 1] - head[1])
+            k = int(np.argmin(np.abs(d - D)))
+            yaw = float(np.clip(wrap(math.atan2(P[k, 1] - head[1], P[k, 0] - head[0]) - heading), *self.yaw_lim))
+        return float(qn), yaw, "path ahead (eq. 8-10)"
+
+
+def _traversed_mask(spec, poses: list[tuple[float, float, float]], r: float) -> np.ndarray:
+    xs, ys = spec.axis_centers(0), spec.axis_centers(1)
+    m = np.zeros((len(xs), len(ys)), bool)
+    for (x, y, _) in poses:
+        i0, i1 = np.searchsorted(xs, [x - r, x + r])
+        j0, j1 = np.searchsorted(ys, [y - r, y + r])
+        if i1 > i0 and j1 > j0:
+            m[i0:i1, j0:j1] |= (xs[i0:i1, None] - x) ** 2 + (ys[None, j0:j1] - y) ** 2 <= r * r
+    return m
+
+
+class NavigationRun:
+    """One ``voxwalk run --goal`` (see the module docstring); :meth:`run` returns the summary."""
+
+    def __init__(self, scene, robot, cfg, out_dir: Path, progress: bool = True):
+        from ..mapping.kernels import MapAccumulator
+        from ..planning.body import body_model
+        from ..robot.envelope import PostureModel, robot_envelope
+        from ..stereo.pipeline import StereoMatcher
+
+        self.scene, self.robot, self.cfg, self.out_dir, self.progress = scene, robot, cfg, out_dir, progress
+        if cfg.goal_xy_m is None:
+            raise VoxwalkError("run: goal_xy_m: expected a goal (x, y) for a navigation run")
+        self.goal = Goal(float(cfg.goal_xy_m[0]), float(cfg.goal_xy_m[1]), cfg.goal_yaw_rad)
+        self.env = robot_envelope(robot, cfg.plan.envelope)
+        self.pm = PostureModel(robot, cfg.plan.envelope)
+        self.start = (float(scene.start_xy_m[0]), float(scene.start_xy_m[1]), float(scene.start_yaw_rad))
+        self.map_cfg = nav_map_config(cfg.map, cfg.nav, self.start[:2], (self.goal.x_m, self.goal.y_m))
+        self.map_cfg = dataclasses.replace(self.map_cfg, inf_as_free=self.map_cfg.inf_as_free or
+                                           (cfg.depth == "gt" and cfg.gt_inf_as_free))
+        self.spec = self.map_cfg.grid_spec()
+        rig = robot.rig
+        self.K, self.f_px, self.B = rig.camera.K, float(rig.camera.K[0, 0]), rig.baseline_m
+        self.acc = MapAccumulator(self.spec, self.map_cfg, image_size=(rig.camera.width_px, rig.camera.height_px))
+        self.matcher = StereoMatcher(cfg.stereo, self.f_px, self.B, rig.top_offset_m) if cfg.depth == "stereo" else None
+        self.body = body_model(robot, self.env, self.spec.resolution_m, cfg.nav.planner.body, cfg.plan.envelope)
+        self.nav = Navigator(self.env, self.body, cfg.nav.planner)
+        self.gaze = _Gaze(cfg.nav, self.env, self.pm, robot)
+        self.state = NavState.standing(*self.start, self.env.feet_spread_m, self.env.standard_waist_height_m)
+        self.executed: list[Step] = []
+        self.poses: list[tuple[float, float, float]] = [self.state.body_pose]
+        self.cycles: list[dict] = []
+        self.timing = {"render_s": 0.0, "stereo_s": 0.0, "map_s": 0.0, "plan_s": 0.0}
+        self.last_plan: Plan | None = None
+
+    # --- one view ------------------------------------------------------------------------
+    def head_q(self, walker) -> tuple[np.ndarray, np.ndarray]:
+        """(q, world_from_base-aligned transform for q): the measured robot, or the planned posture."""
+        from ..robot.envelope import Posture
+
+        q_sim = walker.q_meas() if walker is not None else None
+        if q_sim is not None:
+            return q_sim, np.eye(4)
+        last = self.executed[-1] if self.executed else None
+        post = Posture(self.state.waist_height_m, last.torso_yaw_rad if last else 0.0, None,
+                       last.arms if last else "standard")
+        q, _ = self.pm.pose(post)
+        x, y, yaw = self.state.body_pose
+        return q, make_transform(rot_z(yaw), (x, y, 0.0))
+
+    def perceive(self, view: int, walker, world, writer) -> tuple[float, str, float]:
+        from ..sim.camera import RenderSettings, render_view
+        import cv2
+
+        q, T_body = self.head_q(walker)
+        g = self.gaze
+        heading = self.state.body_pose[2] + (float(q[g.pm.robot.idx_q(self.robot.joints.waist_yaw)]))
+        q[g.neck_q], q[g.yaw_q] = 0.0, 0.0
+        head0 = T_body @ g.pm.robot.world_from_rig(q)
+        pitch, yaw, why = g.angles(view, q, head0, heading, self.state.waist_height_m or
+                                   self.env.standard_waist_height_m, self.last_plan)
+        q[g.neck_q], q[g.yaw_q] = pitch, yaw
+        world_from_rig = T_body @ g.pm.robot.world_from_rig(q)
+        t0 = time.perf_counter()
+        images, poses, depth_gt = {}, {}, None
+        for cam in CAMERAS:
+            T = world_from_rig @ self.robot.rig.rig_from_cam(cam)
+            rgb, z = render_view(world.client_id, self.robot.rig.camera, T, RenderSettings())
+            images[cam], poses[cam] = cv2.cvtColor(rgb, cv2.COLOR_RGB2GRAY), T
+            if cam == "left":
+                depth_gt = z
+        writer.add_frame(images, depth_gt, world_from_rig, poses, stamp_s=float(view))
+        t1 = time.perf_counter()
+        if self.matcher is not None:
+            res = self.matcher.match(images["left"], images["right"], images["top"])
+            depth, density = res.depth_m(self.f_px, self.B), res.density_pct
+        else:
+            depth, density = depth_gt, 100.0 * float(np.isfinite(depth_gt).mean())
+        t2 = time.perf_counter()
+        self.acc.integrate(depth, self.K, poses["left"])
+        t3 = time.perf_counter()
+        self.timing["render_s"] += t1 - t0
+        self.timing["stereo_s"] += t2 - t1
+        self.timing["map_s"] += t3 - t2
+        return density, why, pitch
+
+    def replan(self) -> Plan:
+        t0 = time.perf_counter()
+        gm = self.acc.to_gridmap()
+        trav = _traversed_mask(self.spec, self.poses, self.cfg.nav.traversed_radius_m)
+        fs = self.nav.free_space(gm, self.start[:2], trav)
+        plan = self.nav.plan(gm, self.state, self.goal, fs)
+        self.timing["plan_s"] += time.perf_counter() - t0
+        return plan
+
+    # --- the loop ------------------------------------------------------------------------
+    def decide(self, plan: Plan, view: int) -> tuple[list[Step], bool]:
+        """(steps to execute now, final): the goal's last steps, or the first steps_per_cycle ones
+        that stay in observed free space; nothing while scanning."""
+        if view < len(self.cfg.nav.initial_gaze_deg):
+            return [], False
+        kind = plan.stop.kind if plan.stop is not None else StopKind.GOAL_REACHED
+        steps = list(plan.steps)
+        n = self.cfg.steps_per_cycle
+        if kind == StopKind.GOAL_REACHED:
+            return (steps, True) if len(steps) <= n + 1 else (steps[:n], False)
+        if kind in FINAL_KINDS:
+            return [], True
+        real = steps[:-1] if steps and plan.extra.get("closing_step") else steps  # the closing step waits
+        return real[:n], False
+
+    def execute(self, plan: Plan, take: list[Step], walker, final: bool) -> None:
+        n0 = len(self.executed)
+        for s in take:
+            self.executed.append(dataclasses.replace(s, index=len(self.executed)))
+        if take:
+            self.state = nav_state_after(plan, len(take))
+            self.poses.append(self.state.body_pose)
+        if walker is not None:
+            walker.commit(self.executed[n0:], Pose2D(*self.start), round(self.env.standard_waist_height_m, 4), final)
+
+    def run(self, world, walker, writer) -> Stop:
+        from tqdm import tqdm
+
+        d0 = math.hypot(self.goal.x_m - self.start[0], self.goal.y_m - self.start[1])
+        bar = tqdm(total=round(d0, 2), desc="to goal", unit="m", disable=not self.progress,
+                   bar_format="{l_bar}{bar}| {n:.2f}/{total:.2f} m [{elapsed}] {postfix}")
+        idle, stop = 0, None
+        try:
+            for view in range(self.cfg.nav.max_views):
+                density, why, pitch = self.perceive(view, walker, world, writer)
+                plan = self.replan()
+                self.last_plan = plan
+                take, final = self.decide(plan, view)
+                self.execute(plan, take, walker, final)
+                if walker is not None and walker.fell:
+                    x, y, _ = self.state.body_pose
+                    return Stop(round(x, 4), "the robot fell in the simulation (see walk/result.json)",
+                                StopKind.FELL, round(y, 4))
+                x, y, _ = self.state.body_pose
+                self.cycles.append({"view": view, "x_m": round(x, 4), "y_m": round(y, 4), "gaze": why,
+                                    "neck_pitch_rad": round(pitch, 4), "steps_executed": len(take),
+                                    "steps_planned": len(plan.steps), "stereo_density_pct": round(density, 2),
+                                    "stop_kind": plan.stop.kind.value if plan.stop else None,
+                                    "plan_stop": plan.stop.reason if plan.stop else None})
+                dist = math.hypot(self.goal.x_m - x, self.goal.y_m - y)
+                bar.n = round(max(d0 - dist, 0.0), 2)
+                bar.set_postfix_str(f"view {view + 1}, {len(self.executed)} steps, {why}")
+                if final:
+                    return plan.stop if plan.stop is not None else Stop(round(x, 4), "goal reached",
+                                                                        StopKind.GOAL_REACHED, round(y, 4))
+                idle = 0 if take or view < len(self.cfg.nav.initial_gaze_deg) else idle + 1
+                if idle >= self.cfg.max_idle_views:
+                    kind = plan.stop.kind if plan.stop else StopKind.BLOCKED
+                    if kind == StopKind.UNOBSERVED:
+                        kind = StopKind.UNOBSERVABLE
+                    reason = plan.stop.reason if plan.stop else "no step planned"
+                    return Stop(round(x, 4), f"no progress after {idle} views from the same place: {reason}", kind,
+                                round(y, 4))
+            x, y, _ = self.state.body_pose
+            return Stop(round(x, 4), f"max_views = {self.cfg.nav.max_views} reached", StopKind.MAX_STEPS, round(y, 4))
+        finally:
+            bar.close()
+
+    def close_feet(self, walker) -> None:
+        close, self.state = self.nav.closing_step(self.state, self.executed[-1] if self.executed else None)
+        if close is not None:
+            self.executed.append(dataclasses.replace(close, index=len(self.executed)))
+        if walker is not None and not walker.fell:
+            walker.commit(self.executed[-1:] if close is not None else [], Pose2D(*self.start),
+                          round(self.env.standard_waist_height_m, 4), True)
