@@ -2,10 +2,15 @@
 
 A scene is a textured floor plus ``gates`` (boards with a rectangular opening, across the
 walking axis), ``boxes`` (centre, size, yaw), ``chessboards`` (for calibration) and static
-``robots`` (posed copies of a robot model). The same description builds the PyBullet world
+``robots`` (posed copies of a robot model), and optionally a ``navigation`` task (a goal, what
+must happen, and which behaviour the scene tests). The same description builds the PyBullet world
 (``voxwalk.sim.world``) and gives the exact geometry later stages evaluate against
 (:func:`scene_boxes`). World frame: x forward along the walking axis, y left, z up, the floor at
 z = 0, the walking robot starting at ``start_xy_m`` facing ``start_yaw_rad``.
+
+Bundled scenes are loaded by name relative to ``configs/scenes/`` without the suffix:
+``load_scene("gates")``, and the navigation suite in ``configs/scenes/nav/`` as
+``load_scene("nav/l_corridor")`` (:func:`nav_scene_names` lists them).
 """
 
 from __future__ import annotations
@@ -137,6 +142,32 @@ class Trajectory:
         check(0 < self.step_deg <= 360, "step_deg", "an angle in (0, 360] degrees", self.step_deg)
 
 
+NavExpect = Literal["goal_reached", "no_path", "unreachable_goal", "blocked"]
+
+
+@dataclass(frozen=True)
+class Navigation:
+    """A goal for ``voxwalk run --goal`` and the outcome the scene is built for.
+
+    ``expect``: ``goal_reached`` (feet centre within 0.10 m of the goal, heading within 0.2 rad
+    when ``goal_yaw_rad`` is given), ``no_path`` (the goal is on free floor but no collision-free
+    way leads there for any posture), ``unreachable_goal`` (the goal itself is inside an obstacle:
+    refused with a reason), ``blocked`` (the robot must stop before an impassable opening)."""
+
+    goal_xy_m: tuple[float, float] = field((0.0, 0.0), "goal position of the feet centre [m]")
+    goal_yaw_rad: float | None = field(None, "goal heading [rad] (null = any heading)")
+    expect: NavExpect = field("goal_reached", "what must happen: goal_reached, no_path, unreachable_goal, blocked")
+    tests: str = field("", "one sentence: which behaviour the scene tests")
+
+    def __post_init__(self):
+        check(all(math.isfinite(v) for v in self.goal_xy_m), "goal_xy_m", "two finite numbers in metres",
+              self.goal_xy_m)
+        check(self.goal_yaw_rad is None or math.isfinite(self.goal_yaw_rad), "goal_yaw_rad",
+              "a finite angle in radians or null", self.goal_yaw_rad)
+        check(bool(self.tests.strip()), "tests", "one sentence saying which behaviour the scene tests",
+              self.tests)
+
+
 @dataclass(frozen=True)
 class SceneConfig:
     name: str = field("scene", "scene name")
@@ -150,6 +181,7 @@ class SceneConfig:
     chessboards: tuple[Chessboard, ...] = field((), "calibration targets")
     robots: tuple[StaticRobot, ...] = field((), "static posed robots")
     trajectory: Trajectory = field(Trajectory(), "default capture path")
+    navigation: Navigation | None = field(None, "goal and expected outcome for `voxwalk run --goal` (null = none)")
     source: str = field("", "file this scene came from (filled in by the loader)")
 
 
@@ -161,13 +193,18 @@ def scene_path(name_or_path: str | Path) -> Path:
         return p
     cand = SCENE_DIR / f"{name_or_path}.yaml"
     if not cand.is_file():
-        known = sorted(q.stem for q in SCENE_DIR.glob("*.yaml"))
+        known = sorted(q.relative_to(SCENE_DIR).with_suffix("").as_posix() for q in SCENE_DIR.rglob("*.yaml"))
         raise ConfigError(f"unknown scene {str(name_or_path)!r}; available: {', '.join(known)} (or a YAML path)")
     return cand
 
 
+def nav_scene_names() -> list[str]:
+    """The bundled navigation suite: ``["nav/bar_corridor", ...]`` (``configs/scenes/nav/``), sorted."""
+    return sorted(f"nav/{q.stem}" for q in (SCENE_DIR / "nav").glob("*.yaml"))
+
+
 def load_scene(name_or_path: str | Path) -> SceneConfig:
-    """Load and validate a scene by bundled name (``gates``) or YAML path."""
+    """Load and validate a scene by bundled name (``gates``, ``nav/l_corridor``) or YAML path."""
     path = scene_path(name_or_path)
     data = load_yaml(path)
     data.setdefault("source", str(path))
