@@ -208,6 +208,8 @@ def load_scene(name_or_path: str | Path) -> SceneConfig:
     path = scene_path(name_or_path)
     data = load_yaml(path)
     data.setdefault("source", str(path))
+    if isinstance(data.get("navigation"), dict):  # its own errors, not "expected a mapping or null"
+        data["navigation"] = from_dict(Navigation, data["navigation"], source=str(path), prefix="navigation.")
     return from_dict(SceneConfig, data, source=str(path))
 
 
