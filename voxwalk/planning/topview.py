@@ -108,6 +108,31 @@ def scene_free_height(scene: SceneConfig, extent_m: tuple[float, float, float, f
     return free
 
 
+DPI = 100
+AX_MAX_IN = (8.0, 7.0)  # largest axes box (width, height) [in]
+AX_MIN_H_IN = 2.5
+
+
+def figure_layout(box_extent: tuple[float, float, float, float]) -> dict:
+    """Fixed layout in inches for a plotted area (x0, x1, y0, y1): ``size_in`` (figure),
+    ``ax_in`` (left, bottom, width, height of the map axes), ``cbar_in`` (the two colourbars).
+    The PNG is ``round(size_in * DPI)`` pixels."""
+    span_x = max(box_extent[1] - box_extent[0], 1e-6)
+    span_y = max(box_extent[3] - box_extent[2], 1e-6)
+    aw = AX_MAX_IN[0]
+    ah = aw * span_y / span_x
+    if ah > AX_MAX_IN[1]:
+        ah = AX_MAX_IN[1]
+        aw = ah * span_x / span_y
+    ah = max(ah, AX_MIN_H_IN)  # a long thin area: more y shown (equal aspect, adjustable limits)
+    left, bottom, top = 0.8, 0.5 + 0.9, 0.45  # bottom: the x label, then the legend's band
+    ax = (left, bottom, aw, ah)
+    c0 = left + aw + 0.25
+    cbars = ((c0, bottom, 0.18, ah), (c0 + 1.05, bottom, 0.18, ah))
+    size = (c0 + 1.05 + 0.18 + 0.85, bottom + ah + top)
+    return {"size_in": size, "ax_in": ax, "cbar_in": cbars}
+
+
 def _feet_centres(steps: Sequence[Step]) -> np.ndarray:
     """Feet centre after each step (x, y); the first step's foot stands for both feet."""
     out, prev = [], None
@@ -148,13 +173,15 @@ def topview_png(free_height_m: np.ndarray, extent_m: tuple[float, float, float, 
     cmap_free = matplotlib.colormaps["Greys_r"].with_extremes(over="white", bad="mistyrose")
     shown = np.where(np.isposinf(fh), h_top * 2, fh)  # inf -> "over" (white); NaN stays "bad"
 
-    span_x, span_y = box_extent[1] - box_extent[0], box_extent[3] - box_extent[2]
-    w = 9.0
-    h = min(max(w * span_y / max(span_x, 1e-6), 3.5), 9.0) + 1.2
-    fig, ax = plt.subplots(figsize=(w + 2.2, h), dpi=100)
+    L = figure_layout(box_extent)
+    fig = plt.figure(figsize=L["size_in"], dpi=DPI)
+    W, H = L["size_in"]
+    ax = fig.add_axes([L["ax_in"][0] / W, L["ax_in"][1] / H, L["ax_in"][2] / W, L["ax_in"][3] / H])
+    cax_free = fig.add_axes([L["cbar_in"][1][0] / W, L["cbar_in"][1][1] / H, L["cbar_in"][1][2] / W,
+                             L["cbar_in"][1][3] / H])
     im = ax.imshow(shown.T, origin="lower", extent=box_extent, cmap=cmap_free,
                    norm=Normalize(0.0, h_top), interpolation="nearest", zorder=0)
-    cb1 = fig.colorbar(im, ax=ax, fraction=0.04, pad=0.01, extend="max")
+    cb1 = fig.colorbar(im, cax=cax_free, extend="max")
     cb1.set_label("free height above the floor (map) [m]; white = unbounded", fontsize=8)
 
     handles = []
@@ -203,7 +230,9 @@ def topview_png(free_height_m: np.ndarray, extent_m: tuple[float, float, float, 
                     color="tab:purple", lw=1.4, zorder=5)
     if steps:
         sm = plt.cm.ScalarMappable(norm=norm_w, cmap=cmap_w)
-        cb2 = fig.colorbar(sm, ax=ax, fraction=0.04, pad=0.07)
+        cax_w = fig.add_axes([L["cbar_in"][0][0] / W, L["cbar_in"][0][1] / H, L["cbar_in"][0][2] / W,
+                              L["cbar_in"][0][3] / H])
+        cb2 = fig.colorbar(sm, cax=cax_w)
         cb2.set_label("waist height of the step [m]", fontsize=8)
         handles.append(Patch(facecolor=cmap_w(0.7), edgecolor="black", lw=0.5, label="footstep (arms standard)"))
     if any_folded:
@@ -233,15 +262,14 @@ def topview_png(free_height_m: np.ndarray, extent_m: tuple[float, float, float, 
 
     ax.set_xlim(box_extent[0], box_extent[1])
     ax.set_ylim(box_extent[2], box_extent[3])
-    ax.set_aspect("equal")
+    ax.set_aspect("equal", adjustable="datalim")
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
     ax.grid(alpha=0.25, lw=0.5)
     if handles:
-        ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(0.0, -0.09), ncol=3, fontsize=7,
-                  frameon=False)
+        fig.legend(handles=handles, loc="lower left", bbox_to_anchor=(L["ax_in"][0] / W, 0.02), ncol=3,
+                   fontsize=7, frameon=False)
     ax.set_title(title or "top view: movable space, footsteps and true obstacles", fontsize=10)
-    fig.tight_layout()
     buf = io.BytesIO()
     fig.savefig(buf, format="png")
     plt.close(fig)
