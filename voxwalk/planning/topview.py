@@ -159,6 +159,7 @@ def topview_png(free_height_m: np.ndarray, extent_m: tuple[float, float, float, 
     from matplotlib.lines import Line2D
     from matplotlib.patches import Patch, Polygon
 
+    steps = list(steps)
     fh = np.asarray(free_height_m, dtype=np.float64)
     if fh.ndim != 2:
         raise ValueError(f"free_height_m: expected an (nx, ny) array, got shape {fh.shape}")
@@ -177,8 +178,8 @@ def topview_png(free_height_m: np.ndarray, extent_m: tuple[float, float, float, 
     fig = plt.figure(figsize=L["size_in"], dpi=DPI)
     W, H = L["size_in"]
     ax = fig.add_axes([L["ax_in"][0] / W, L["ax_in"][1] / H, L["ax_in"][2] / W, L["ax_in"][3] / H])
-    cax_free = fig.add_axes([L["cbar_in"][1][0] / W, L["cbar_in"][1][1] / H, L["cbar_in"][1][2] / W,
-                             L["cbar_in"][1][3] / H])
+    cb_free, cb_waist = L["cbar_in"] if len(steps) else L["cbar_in"][::-1]  # no steps: no gap
+    cax_free = fig.add_axes([cb_free[0] / W, cb_free[1] / H, cb_free[2] / W, cb_free[3] / H])
     im = ax.imshow(shown.T, origin="lower", extent=box_extent, cmap=cmap_free,
                    norm=Normalize(0.0, h_top), interpolation="nearest", zorder=0)
     cb1 = fig.colorbar(im, cax=cax_free, extend="max")
@@ -199,7 +200,6 @@ def topview_png(free_height_m: np.ndarray, extent_m: tuple[float, float, float, 
         handles += [Line2D([], [], color=c, ls=ls, lw=1.3, label=lab) for band, (c, ls, lab) in BANDS.items()
                     if band in seen]
 
-    steps = list(steps)
     waist = np.array([s.waist_height_m for s in steps], dtype=np.float64)
     if len(waist):
         lo, hi = float(waist.min()), float(waist.max())
@@ -230,8 +230,7 @@ def topview_png(free_height_m: np.ndarray, extent_m: tuple[float, float, float, 
                     color="tab:purple", lw=1.4, zorder=5)
     if steps:
         sm = plt.cm.ScalarMappable(norm=norm_w, cmap=cmap_w)
-        cax_w = fig.add_axes([L["cbar_in"][0][0] / W, L["cbar_in"][0][1] / H, L["cbar_in"][0][2] / W,
-                              L["cbar_in"][0][3] / H])
+        cax_w = fig.add_axes([cb_waist[0] / W, cb_waist[1] / H, cb_waist[2] / W, cb_waist[3] / H])
         cb2 = fig.colorbar(sm, cax=cax_w)
         cb2.set_label("waist height of the step [m]", fontsize=8)
         handles.append(Patch(facecolor=cmap_w(0.7), edgecolor="black", lw=0.5, label="footstep (arms standard)"))

@@ -1,6 +1,7 @@
 # Navigation suite: the paper's gates (configs/scenes/gates.yaml, Talos scale) in a corridor. Side
 # walls along the boards' edges (inner faces y = +-1.0, 2 m tall like the boards) and a back wall
-# make the openings the only way; the goal is between gate 2 and gate 3.
+# make the openings the only way (an end wall at x = 11 closes the corridor); the goal is between
+# gate 2 and gate 3.
 # gate 1: 1.00 x 1.50 m (duck to a body of <= 1.45 m, twist a little: 1.0 m < 1.078 m);
 # gate 2: 0.80 x 1.90 m (fold the arms: 0.567 m + margins <= 0.80 m < 1.078 m);
 # gate 3: 0.40 x 1.00 m (impassable), 1.5 m beyond the goal: not on the way.
@@ -19,6 +20,7 @@ gates:
      opening: {width_m: 0.40, height_m: 1.00, bottom_m: 0.0}, note: "as gates.yaml: impassable; beyond the goal"}
 boxes:
   - {name: back_wall, center_m: [-1.05, 0.0, 1.0], size_m: [0.1, 2.2, 2.0]}
+  - {name: end_wall, center_m: [11.05, 0.0, 1.0], size_m: [0.1, 2.2, 2.0]}
   - {name: left_wall, center_m: [5.0, 1.05, 1.0], size_m: [12.2, 0.1, 2.0]}
   - {name: right_wall, center_m: [5.0, -1.05, 1.0], size_m: [12.2, 0.1, 2.0]}
 navigation:

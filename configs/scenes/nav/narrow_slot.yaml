@@ -1,5 +1,5 @@
 # Navigation suite: an opening too small for any posture. A 1.8 m corridor (inner faces y = +-0.9,
-# closed behind the start) ends at a wall at x = 4.0 with a 0.50 m wide, 1.90 m tall slot -- wider
+# closed behind the start and at x = 6.6) is crossed by a wall at x = 4.0 with a 0.50 m wide, 1.90 m tall slot -- wider
 # than it looks from afar but narrower than Talos's narrowest posture (0.567 m, arms folded, before
 # margins). The goal is behind the slot. Unlike dead_end, the way is not closed by a solid wall:
 # the planner must decide from the robot's posture limits that the opening cannot be passed.
@@ -19,6 +19,7 @@ gates:
     note: "0.50 m < 0.567 m (narrowest posture) < 0.727 m (with margins and sway): impassable"
 boxes:
   - {name: back_wall, center_m: [-1.05, 0.0, 1.0], size_m: [0.1, 2.0, 2.0]}
+  - {name: end_wall, center_m: [6.65, 0.0, 1.0], size_m: [0.1, 2.0, 2.0]}
   - {name: left_wall, center_m: [2.75, 0.95, 1.0], size_m: [7.7, 0.1, 2.0]}
   - {name: right_wall, center_m: [2.75, -0.95, 1.0], size_m: [7.7, 0.1, 2.0]}
 navigation:

@@ -1,5 +1,5 @@
 # Navigation suite: an opening offset sideways from the start line. A 6 m wide wall at x = 3.0 (the
-# whole room's width; side walls at y = +-3.0 and a back wall close the room) with a 1.5 m wide,
+# whole room's width; side walls at y = +-3.0, a back wall and a front wall at x = 7.0 close the room) with a 1.5 m wide,
 # 2.0 m tall opening centred at y = +1.25 (y = 0.5..2.0). Walking straight ahead, Talos's 1.078 m
 # wide body (y = -0.54..0.54) hits the wall; it must side-step or walk diagonally 1.25 m to the
 # left, pass upright (1.5 m > 1.078 m + ~0.16 m margins and sway), and come back to the goal on the
@@ -21,6 +21,7 @@ gates:
     note: "opening y = 0.5..2.0: the start line y = 0 is 0.5 m right of its edge; 1.5 m leaves the standard body 0.42 m"
 boxes:
   - {name: back_wall, center_m: [-1.05, 0.0, 1.0], size_m: [0.1, 6.2, 2.0]}
+  - {name: front_wall, center_m: [7.05, 0.0, 1.0], size_m: [0.1, 6.2, 2.0]}
   - {name: left_wall, center_m: [3.0, 3.05, 1.0], size_m: [8.2, 0.1, 2.0]}
   - {name: right_wall, center_m: [3.0, -3.05, 1.0], size_m: [8.2, 0.1, 2.0]}
 navigation:
