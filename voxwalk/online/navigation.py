@@ -20,6 +20,7 @@ is not moved (its mass is small against the 90 kg robot).
 from __future__ import annotations
 
 import dataclasses
+import json
 import math
 import time
 from dataclasses import dataclass
@@ -50,13 +51,17 @@ class NavRunConfig:
                                    "defaults use 2 m; navigation needs the near floor)")
     band_max_m: float = field(5.0, "... up to this far [m]")
     initial_gaze_deg: tuple[tuple[float, float], ...] = field(
-        ((20.0, 0.0), (35.0, 0.0), (30.0, 40.0), (30.0, -40.0)),
+        ((25.0, 0.0), (42.0, 0.0), (42.0, 45.0), (42.0, -45.0)),
         "(neck pitch down, neck yaw left) [deg] of the views before the first step")
     gaze_distance_m: float | None = field(None, "with nothing to look at, aim at the path this far ahead [m]; "
                                                 "null = D of eq. (8)-(10)")
     traversed_radius_m: float = field(0.20, "columns within this of a body pose the robot has stood on are free "
                                             "(its own body swept them) [m]")
     max_views: int = field(300, "give up after this many views")
+    research_every_views: int = field(4, "a full path search every this many views; in between the previous "
+                                         "path is kept while all of it still fits the map (footsteps and posture "
+                                         "are replanned at every view)")
+    log_views: bool = field(False, "print one JSON line per view (position, gaze, plan stop, timing)")
 
     def __post_init__(self):
         for k in ("map_margin_m", "map_top_m", "band_max_m", "traversed_radius_m"):
@@ -67,6 +72,8 @@ class NavRunConfig:
         check(self.gaze_distance_m is None or (math.isfinite(self.gaze_distance_m) and self.gaze_distance_m > 0),
               "gaze_distance_m", "null or a positive distance in metres", self.gaze_distance_m)
         check(1 <= self.max_views <= 100_000, "max_views", "an integer in 1..100000", self.max_views)
+        check(1 <= self.research_every_views <= 1000, "research_every_views", "an integer in 1..1000",
+              self.research_every_views)
         for g in self.initial_gaze_deg:
             check(len(g) == 2 and all(math.isfinite(v) for v in g), "initial_gaze_deg",
                   "a list of (pitch, yaw) pairs of finite degrees", self.initial_gaze_deg)
@@ -108,6 +115,10 @@ def gaze(head_xyz: np.ndarray, heading_rad: float, target_xyz: np.ndarray, pitch
     return float(np.clip(pitch, *pitch_lim)), float(np.clip(yaw, *yaw_lim))
 
 
+GAZE_PITCH_STEPS = 6   # candidate neck pitches between the limits
+GAZE_YAW_STEPS = 9     # candidate neck yaws between the limits
+
+
 class _Gaze:
     """Where the next view looks (see the module docstring)."""
 
@@ -119,6 +130,26 @@ class _Gaze:
         self.pitch_lim = (pm.lo[self.neck_q] + m, pm.hi[self.neck_q] - m)
         self.yaw_lim = (pm.lo[self.yaw_q] + m, pm.hi[self.yaw_q] - m)
 
+    def best_view(self, head: np.ndarray, heading: float, pts: np.ndarray):
+        """(pitch, yaw, count): the candidate neck direction that sees the most of ``pts`` inside the
+        image and the depth band (None if none sees any)."""
+        cam = self.pm.cfg.rig.camera
+        half_v = cam.vfov_rad / 2
+        half_h = math.atan(math.tan(half_v) * cam.width_px / cam.height_px)
+        d = pts - head[None, :]
+        rng = np.linalg.norm(d, axis=1)
+        az = wrap(np.arctan2(d[:, 1], d[:, 0]) - heading)
+        el = np.arctan2(-d[:, 2], np.hypot(d[:, 0], d[:, 1]))  # positive = below the horizon
+        band = (rng >= self.cfg.band_min_m) & (rng <= self.cfg.band_max_m)
+        best = None
+        for p in np.linspace(*self.pitch_lim, GAZE_PITCH_STEPS):
+            for y in np.linspace(*self.yaw_lim, GAZE_YAW_STEPS):
+                n = int(np.count_nonzero(band & (np.abs(el - p) < half_v * 0.9) &
+                                         (np.abs(wrap(az - y)) < half_h * 0.9)))
+                if n > 0 and (best is None or n > best[2] or (n == best[2] and abs(y) < abs(best[1]))):
+                    best = (float(p), float(y), n)
+        return best
+
     def angles(self, view: int, q: np.ndarray, world_from_head: np.ndarray, heading: float, waist_m: float,
                last_plan: Plan | None) -> tuple[float, float, str]:
         init = self.cfg.initial_gaze_deg
@@ -128,9 +159,9 @@ class _Gaze:
         head = world_from_head[:3, 3]
         targets = [] if last_plan is None else last_plan.extra.get("view_targets_m") or []
         if targets:
-            c = np.mean(np.asarray(targets, float), axis=0)
-            p, y = gaze(head, heading, c, self.pitch_lim, self.yaw_lim)
-            return p, y, "unobserved space"
+            best = self.best_view(head, heading, np.asarray(targets, float))
+            if best is not None:
+                return best[0], best[1], f"unobserved space ({best[2]} of {len(targets)} points in view)"
         qn, D = neck_pitch_rad(self.env.standard_height_m, self.env.camera_height_at(waist_m), self.env.vfov_rad,
                                self.pitch_lim)
         D = self.cfg.gaze_distance_m or (D if math.isfinite(D) else 3.0)
@@ -142,6 +173,15 @@ class _Gaze:
             k = int(np.argmin(np.abs(d - D)))
             yaw = float(np.clip(wrap(math.atan2(P[k, 1] - head[1], P[k, 0] - head[0]) - heading), *self.yaw_lim))
         return float(qn), yaw, "path ahead (eq. 8-10)"
+
+
+
+
+def _moved(a, b) -> bool:
+    """Whether the body pose or the posture changed between two (pose, waist, width level)."""
+    (pa, ha, ua), (pb, hb, ub) = a, b
+    return (math.hypot(pb[0] - pa[0], pb[1] - pa[1]) > 0.01 or abs(wrap(pb[2] - pa[2])) > 0.01
+            or abs((hb or 0) - (ha or 0)) > 1e-4 or ua != ub)
 
 
 def _traversed_mask(spec, poses: list[tuple[float, float, float]], r: float) -> np.ndarray:
@@ -245,7 +285,9 @@ class NavigationRun:
         gm = self.acc.to_gridmap()
         trav = _traversed_mask(self.spec, self.poses, self.cfg.nav.traversed_radius_m)
         fs = self.nav.free_space(gm, self.start[:2], trav)
-        plan = self.nav.plan(gm, self.state, self.goal, fs)
+        fresh = self.last_plan is None or len(self.cycles) % self.cfg.nav.research_every_views == 0
+        prev = None if fresh else self.last_plan.extra.get("path")
+        plan = self.nav.plan(gm, self.state, self.goal, fs, previous_path=prev)
         self.timing["plan_s"] += time.perf_counter() - t0
         return plan
 
@@ -284,8 +326,11 @@ class NavigationRun:
         idle, stop = 0, None
         try:
             for view in range(self.cfg.nav.max_views):
+                before = (self.state.body_pose, self.state.waist_height_m, self.state.u_level)
                 density, why, pitch = self.perceive(view, walker, world, writer)
+                tp = time.perf_counter()
                 plan = self.replan()
+                tp = time.perf_counter() - tp
                 self.last_plan = plan
                 take, final = self.decide(plan, view)
                 self.execute(plan, take, walker, final)
@@ -296,16 +341,21 @@ class NavigationRun:
                 x, y, _ = self.state.body_pose
                 self.cycles.append({"view": view, "x_m": round(x, 4), "y_m": round(y, 4), "gaze": why,
                                     "neck_pitch_rad": round(pitch, 4), "steps_executed": len(take),
+                                    "plan_s": round(tp, 3),
+                                    "search_expansions": (plan.extra.get("search") or {}).get("expansions"),
                                     "steps_planned": len(plan.steps), "stereo_density_pct": round(density, 2),
                                     "stop_kind": plan.stop.kind.value if plan.stop else None,
                                     "plan_stop": plan.stop.reason if plan.stop else None})
                 dist = math.hypot(self.goal.x_m - x, self.goal.y_m - y)
                 bar.n = round(max(d0 - dist, 0.0), 2)
                 bar.set_postfix_str(f"view {view + 1}, {len(self.executed)} steps, {why}")
+                if self.cfg.nav.log_views:
+                    bar.write(json.dumps(self.cycles[-1]))
                 if final:
                     return plan.stop if plan.stop is not None else Stop(round(x, 4), "goal reached",
                                                                         StopKind.GOAL_REACHED, round(y, 4))
-                idle = 0 if take or view < len(self.cfg.nav.initial_gaze_deg) else idle + 1
+                moved = _moved(before, (self.state.body_pose, self.state.waist_height_m, self.state.u_level))
+                idle = 0 if moved or view < len(self.cfg.nav.initial_gaze_deg) else idle + 1
                 if idle >= self.cfg.max_idle_views:
                     kind = plan.stop.kind if plan.stop else StopKind.BLOCKED
                     if kind == StopKind.UNOBSERVED:
@@ -325,3 +375,94 @@ class NavigationRun:
         if walker is not None and not walker.fell:
             walker.commit(self.executed[-1:] if close is not None else [], Pose2D(*self.start),
                           round(self.env.standard_waist_height_m, 4), True)
+
+
+def run_navigation(scene, robot, cfg, out_dir: str | Path, overwrite: bool = False, progress: bool = True) -> dict:
+    """``voxwalk run --goal``: navigate ``robot`` to ``cfg.goal_xy_m`` in ``scene``; returns the summary
+    (also written to ``OUT/summary.json`` beside plan.json, map.npz, topview.png, plan.png, the
+    views in ``OUT/capture/`` and, with a walk, ``OUT/walk/``)."""
+    from ..sim.world import build_world
+    from .pipeline import _ClosedLoopWalker
+
+    out_dir = Path(out_dir)
+    if out_dir.exists() and any(out_dir.iterdir()) and not overwrite:
+        raise VoxwalkError(f"{out_dir}: not empty; pass --overwrite to replace its run")
+    run = NavigationRun(scene, robot, cfg, out_dir, progress)
+    world = build_world(scene)
+    walker = _ClosedLoopWalker(robot, scene, world, out_dir / "walk", progress) if cfg.closed_loop else None
+    t0 = time.perf_counter()
+    try:
+        with DatasetWriter(out_dir / "capture", robot.rig.to_json(),
+                           {"scene": scene.name, "robot": robot.name, "trajectory": "online navigation"},
+                           overwrite=True) as writer:
+            stop = run.run(world, walker, writer)
+            writer.commit()
+        elapsed = time.perf_counter() - t0
+        if walker is None or not walker.fell:
+            run.close_feet(walker)
+        walk_result = walker.finish() if walker is not None else None
+    finally:
+        world.close()
+    return _write_outputs(run, stop, walk_result, elapsed, out_dir, progress)
+
+
+def _reached(run: NavigationRun) -> tuple[bool, float, float]:
+    x, y, yaw = run.state.body_pose
+    d = math.hypot(run.goal.x_m - x, run.goal.y_m - y)
+    dyaw = 0.0 if run.goal.yaw_rad is None else abs(wrap(run.goal.yaw_rad - yaw))
+    tol = run.cfg.nav.planner
+    return bool(d <= tol.goal_tol_m + 1e-6 and dyaw <= tol.goal_yaw_tol_rad + 1e-6), d, dyaw
+
+
+def _write_outputs(run: NavigationRun, stop: Stop, walk_result, elapsed: float, out_dir: Path, progress: bool) -> dict:
+    from ..planning.topview import topview_png
+
+    cfg = run.cfg
+    gm = run.acc.to_gridmap()
+    last = run.last_plan
+    extra = {"envelope": run.env.summary(), "scene": run.scene.name, "planner": "navigate",
+             "goal": {"x_m": run.goal.x_m, "y_m": run.goal.y_m, "yaw_rad": run.goal.yaw_rad},
+             "path": [[round(p[0], 4), round(p[1], 4), round(p[2], 4)] for p in run.poses],
+             "last_plan_path": (last.extra.get("path") if last is not None else None),
+             "online": {"views": len(run.cycles)}, "nav_state": run.state.to_json()}
+    result = Plan(robot=run.env.robot, start=Pose2D(*run.start), initial_waist_height_m=round(
+        run.env.standard_waist_height_m, 4), steps=tuple(run.executed), stop=stop, extra=extra)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    result.save(out_dir / "plan.json")
+    gm.save(out_dir / "map.npz")
+    trav = _traversed_mask(run.spec, run.poses, cfg.nav.traversed_radius_m)
+    fs = run.nav.free_space(gm, run.start[:2], trav)
+    xs, ys = run.spec.axis_centers(0), run.spec.axis_centers(1)
+    png = topview_png(fs.unpadded("known"), (float(xs[0]), float(xs[-1]), float(ys[0]), float(ys[-1])),
+                      run.executed, scene=run.scene, path_xy_m=np.asarray(run.poses)[:, :2],
+                      goal_xy_m=(run.goal.x_m, run.goal.y_m), blocked_kind=StopKind(stop.kind).value,
+                      title=f"voxwalk run --goal: {run.env.robot} on {run.scene.name} ({cfg.depth})")
+    atomic_write_bytes(out_dir / "topview.png", png)
+    write_config(cfg, out_dir / "config.yaml")
+    reached, d, dyaw = _reached(run)
+    ex = run.executed
+    length = float(np.sum(np.hypot(np.diff(np.asarray(run.poses)[:, 0]), np.diff(np.asarray(run.poses)[:, 1]))))
+    summary = {
+        "scene": run.scene.name, "robot": run.env.robot, "depth": cfg.depth, "mode": "navigate",
+        "goal": extra["goal"], "reached": reached, "goal_distance_m": round(d, 4), "goal_yaw_error_rad": round(dyaw, 4),
+        "stop": {"kind": StopKind(stop.kind).value, "x_m": stop.x_m, "y_m": stop.y_m, "reason": stop.reason},
+        "views": len(run.cycles), "steps": len(ex), "path_length_m": round(length, 4),
+        "min_waist_height_m": min((s.waist_height_m for s in ex), default=None),
+        "max_torso_yaw_rad": max((abs(s.torso_yaw_rad) for s in ex), default=None),
+        "folded_arms_steps": sum(s.arms == "folded" for s in ex),
+        "min_body_clearance_m": min((s.body_clearance_m for s in ex if s.body_clearance_m is not None), default=None),
+        "map": {"bounds_min_m": list(run.map_cfg.bounds_min_m), "bounds_max_m": list(run.map_cfg.bounds_max_m),
+                "counts": gm.counts()},
+        "elapsed_s": round(elapsed, 2),
+        "time_per_view_s": {k: round(v / max(len(run.cycles), 1), 4) for k, v in run.timing.items()},
+        "cycles": run.cycles,
+    }
+    if walk_result is not None:
+        keys = ("fell", "fall_time_s", "fall_cause", "distance_m", "collisions", "min_clearance_m",
+                "zmp_inside_share", "real_time_factor")
+        summary["walk"] = {k: walk_result.get(k) for k in keys}
+        summary["walk"]["closed_loop"] = True
+        sim_s = sum(s.single_support_s + s.double_support_s for s in ex)
+        summary["real_time_factor"] = round(sim_s / max(elapsed, 1e-9), 3)
+    atomic_write_json(out_dir / "summary.json", summary)
+    return summary

@@ -35,6 +35,7 @@ from ..planning.planner import PlanConfig, PlannerState
 from ..robot.config import RobotConfig
 from ..scene import SceneConfig
 from ..stereo.config import StereoConfig
+from .navigation import NavRunConfig
 
 UNOBSERVED_MARK = "not observed enough"  # the planner's wording for "the map ends here"
 WALK_WIDTH_MARGIN_M = 0.16  # clearance beside the body incl. the walking sway, both sides together [m]
@@ -83,10 +84,22 @@ class RunConfig:
     closed_loop: bool = field(False, "walk in PyBullet while perceiving: every view is rendered from the simulated "
                                      "robot's measured head pose, and the planned steps are fed to the running "
                                      "pattern generator (implies walking; `walk` is then ignored)")
+    goal_xy_m: tuple[float, float] | None = field(None, "navigate to this feet-centre position [m] (whole-body "
+                                                        "navigation planner); null = the paper's run: walk ahead along "
+                                                        "+x until a stop")
+    goal_yaw_rad: float | None = field(None, "with goal_xy_m: the heading to arrive with [rad]; null = any")
+    nav: NavRunConfig = field(NavRunConfig(), "navigation to a goal: map around start and goal, planner, gaze")
 
     def __post_init__(self):
         check(self.steps_per_cycle >= 1, "steps_per_cycle", "at least 1 step", self.steps_per_cycle)
         check(self.max_cycles >= 1, "max_cycles", "at least 1 cycle", self.max_cycles)
+        if self.goal_xy_m is not None:
+            check(len(self.goal_xy_m) == 2 and all(math.isfinite(v) for v in self.goal_xy_m), "goal_xy_m",
+                  "two finite numbers (x, y) in metres", self.goal_xy_m)
+        check(self.goal_yaw_rad is None or math.isfinite(self.goal_yaw_rad), "goal_yaw_rad",
+              "null or a finite angle in radians", self.goal_yaw_rad)
+        check(self.goal_yaw_rad is None or self.goal_xy_m is not None, "goal_yaw_rad", "a goal_xy_m with it",
+              self.goal_yaw_rad)
 
 
 @dataclass(frozen=True)
@@ -165,6 +178,10 @@ def run_online(scene: SceneConfig, robot: RobotConfig, cfg: RunConfig, out_dir: 
     from ..sim.world import build_world
     from ..stereo.pipeline import StereoMatcher
 
+    if cfg.goal_xy_m is not None:
+        from .navigation import run_navigation
+
+        return run_navigation(scene, robot, cfg, out_dir, overwrite=overwrite, progress=progress)
     out_dir = Path(out_dir)
     if out_dir.exists() and any(out_dir.iterdir()) and not overwrite:
         raise VoxwalkError(f"{out_dir}: not empty; pass --overwrite to replace its run")

@@ -36,8 +36,9 @@ from ..errors import VoxwalkError
 from ..robot.config import RobotConfig
 from ..robot.envelope import Envelope, EnvelopeConfig, Posture, PostureModel
 
-BODY_VERSION = 1
-LAZY_CLASSES = 6  # classes checked one by one (cheapest first) before checking the rest at once
+BODY_VERSION = 2
+NO_BODY_M = 1e3    # bottom of a cell without body
+LEVEL_NONE = 127   # layer of a cell without body (before it is set to 0)
 HEADING_SAMPLES_PER_BIN = 3  # headings within a bin that its rotated table covers (ends and middle)
 
 
@@ -56,11 +57,17 @@ class BodyConfig:
     sway_right_m: float = field(0.05, "the walker's largest body excursion to the right of the planned pose [m]")
     sway_forward_m: float = field(0.03, "the walker's largest body excursion along the heading, either way [m]")
     heading_bins: int = field(24, "heading bins of the tabulated rotated body images (360 deg / bins each)")
+    levels_m: tuple[float, ...] = field((0.0, 0.3, 0.6, 0.9, 1.2), "free-height layers: a body cell whose lowest "
+                                        "point is above a layer needs free space only from that layer up (an arm "
+                                        "needs no observed floor under it) [m]")
 
     def __post_init__(self):
         check(self.waist_levels >= 1, "waist_levels", "an integer >= 1", self.waist_levels)
         check(self.width_levels >= 1, "width_levels", "an integer >= 1", self.width_levels)
         check(self.heading_bins >= 4, "heading_bins", "an integer >= 4", self.heading_bins)
+        check(len(self.levels_m) >= 1 and self.levels_m[0] == 0.0 and all(
+            math.isfinite(b) and b > a for a, b in zip(self.levels_m, self.levels_m[1:])), "levels_m",
+            "ascending finite heights starting at 0", self.levels_m)
         for k in ("step_length_m", "height_margin_m", "side_margin_m", "front_margin_m", "sway_left_m",
                   "sway_right_m", "sway_forward_m"):
             v = getattr(self, k)
@@ -82,33 +89,36 @@ class PostureClass:
     depth_m: float       # extent along the heading [m]
 
 
-def _rasterise(points_by_geom: list[np.ndarray], res_m: float, half_x: int, half_y: int) -> np.ndarray:
-    """Body image (2*half_x+1, 2*half_y+1) float32: per cell the highest top of the geometries whose
-    floor projection (convex hull) covers it; cell (half_x, half_y) is the origin."""
+def _rasterise(points_by_geom: list[np.ndarray], res_m: float, half_x: int, half_y: int) -> tuple[np.ndarray, np.ndarray]:
+    """(top, bottom) body images (2*half_x+1, 2*half_y+1) float32: per cell the highest top and the
+    lowest bottom of the geometries whose floor projection (convex hull) covers it (top 0 and
+    bottom ``NO_BODY_M`` where none does); cell (half_x, half_y) is the origin."""
     import cv2
 
-    img = np.zeros((2 * half_x + 1, 2 * half_y + 1), np.float32)
+    top = np.zeros((2 * half_x + 1, 2 * half_y + 1), np.float32)
+    bottom = np.full_like(top, NO_BODY_M)
     for pts in points_by_geom:
         if len(pts) == 0:
             continue
-        top = float(pts[:, 2].max())
-        if top <= 0:
+        zt, zb = float(pts[:, 2].max()), float(max(pts[:, 2].min(), 0.0))
+        if zt <= 0:
             continue
         # pixel coordinates: column = y index, row = x index (cv2 takes (col, row) points)
         ij = np.stack([pts[:, 1] / res_m + half_y, pts[:, 0] / res_m + half_x], 1)
         hull = cv2.convexHull(np.round(ij).astype(np.int32))
-        tmp = np.zeros_like(img)
-        cv2.fillConvexPoly(tmp, hull, top)
-        np.maximum(img, tmp, out=img)
-    return img
+        mask = np.zeros(top.shape, np.uint8)
+        cv2.fillConvexPoly(mask, hull, 1)
+        m = mask.astype(bool)
+        top[m] = np.maximum(top[m], zt)
+        bottom[m] = np.minimum(bottom[m], zb)
+    return top, bottom
 
 
-def _dilate(img: np.ndarray, res_m: float, left_m: float, right_m: float, fwd_m: float) -> np.ndarray:
-    """Grey dilation (max filter) of a body image: ``left_m`` towards +y, ``right_m`` towards -y,
-    ``fwd_m`` both ways along x (rounded up to whole cells)."""
+def _max_filter(img: np.ndarray, res_m: float, left_m: float, right_m: float, fwd_m: float) -> np.ndarray:
+    """Grey dilation (max filter) of an image in the heading frame: ``left_m`` towards +y,
+    ``right_m`` towards -y, ``fwd_m`` both ways along x (rounded up to whole cells)."""
     out = img.copy()
     nl, nr, nf = (int(math.ceil(v / res_m - 1e-9)) for v in (left_m, right_m, fwd_m))
-    # along y: a body cell at j covers j - nr .. j + nl
     acc = out.copy()
     for d in range(1, nl + 1):
         acc[:, d:] = np.maximum(acc[:, d:], out[:, :-d])
@@ -122,142 +132,144 @@ def _dilate(img: np.ndarray, res_m: float, left_m: float, right_m: float, fwd_m:
     return acc
 
 
+def level_of_bottom(bottom_m: np.ndarray, levels_m: tuple[float, ...]) -> np.ndarray:
+    """int8 index of the highest free-height layer at or below each bottom (0 = from the floor)."""
+    lv = np.asarray(levels_m, np.float64)
+    return np.clip(np.searchsorted(lv, np.asarray(bottom_m, np.float64) + 1e-9, side="right") - 1, 0,
+                   len(lv) - 1).astype(np.int8)
+
+
 class BodyModel:
     """Body images of a robot's posture ladder at one resolution, tabulated per heading bin.
 
-    ``classes`` (K,) the ladder, cheapest (standard) first in waist height then width order;
-    ``images`` (K, nx, ny) float32 tops with margins and sway, in the heading frame;
-    ``res_m`` the cell size (the map's resolution)."""
+    ``classes`` (K,) the ladder; ``images`` (K, nx, ny) float32 tops (margins and sway included; 0 =
+    no body) and ``levels`` (K, nx, ny) int8 the free-height layer each cell is checked from (the
+    highest layer of ``cfg.levels_m`` below the cell's lowest body point), in the heading frame
+    (feet centre at cell (nx // 2, ny // 2), x forward); ``res_m`` the cell size (the map's).
+    A free-height map for the checks is (layers, rows, columns): per layer, the free run from
+    that layer's height up (:class:`~voxwalk.planning.freespace.FreeSpace`)."""
 
-    def __init__(self, classes: list[PostureClass], images: np.ndarray, res_m: float, cfg: BodyConfig,
-                 robot: str = ""):
+    def __init__(self, classes: list[PostureClass], images: np.ndarray, levels: np.ndarray, res_m: float,
+                 cfg: BodyConfig, robot: str = ""):
         images = np.asarray(images, np.float32)
-        if images.ndim != 3 or images.shape[0] != len(classes):
-            raise VoxwalkError(f"BodyModel: expected ({len(classes)}, nx, ny) images, got {images.shape}")
-        self.classes, self.images, self.res_m, self.cfg, self.robot = classes, images, float(res_m), cfg, robot
+        levels = np.asarray(levels, np.int8)
+        if images.ndim != 3 or images.shape[0] != len(classes) or levels.shape != images.shape:
+            raise VoxwalkError(f"BodyModel: expected ({len(classes)}, nx, ny) images and levels, got "
+                               f"{images.shape} and {levels.shape}")
+        self.classes, self.images, self.levels = classes, images, levels
+        self.res_m, self.cfg, self.robot = float(res_m), cfg, robot
         self.half_x, self.half_y = images.shape[1] // 2, images.shape[2] // 2
         self.waist_levels_m = np.array(sorted({c.waist_height_m for c in classes}))
         self.u_levels = np.array(sorted({c.u for c in classes}))
         self._class_at = {(c.waist_height_m, c.u): c.index for c in classes}
-        self._tables: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
+        self._tables: dict = {}
         self.radius_cells = int(math.ceil(math.hypot(self.half_x, self.half_y))) + 1
 
     # --- posture lookup ------------------------------------------------------------------
     def class_index(self, waist_level: int, u_level: int) -> int:
         return self._class_at[(float(self.waist_levels_m[waist_level]), float(self.u_levels[u_level]))]
 
-    def level_of(self, waist_height_m: float) -> int:
-        """Index of the lowest ladder waist height >= ``waist_height_m`` (its body is at least as
-        tall: the conservative class for an intermediate height)."""
-        k = int(np.searchsorted(self.waist_levels_m, waist_height_m - 1e-6))
-        return min(k, len(self.waist_levels_m) - 1)
-
-    # --- rotated tables ------------------------------------------------------------------
     def heading_bin(self, yaw_rad: float) -> int:
         n = self.cfg.heading_bins
         return int(round(yaw_rad / (2 * math.pi / n))) % n
 
-    def table(self, hbin: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(di, dj, tops): integer cell offsets (M,) of the body rotated to heading ``hbin`` and
-        the tops (K, M) per class (0 = no body in that cell for that class). Conservative over the
-        whole bin: the body is rotated to several headings within +-half a bin, and each rotated
-        cell takes the highest top of the heading-frame cells whose square touches it; so a check
-        at the bin's heading covers every heading the bin stands for (a turn is covered by its two
-        end bins)."""
-        if hbin in self._tables:
-            return self._tables[hbin]
+    # --- rotated tables ------------------------------------------------------------------
+    def table(self, hbin: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """(di, dj, tops, levels): integer cell offsets (M,) of the body rotated to heading
+        ``hbin``, the tops (K, M) per class (0 = no body there) and their layers (K, M).
+        Conservative over the whole bin: the body is rotated to several headings within +-half a
+        bin, and each rotated cell takes the highest top and the lowest layer of the heading-frame
+        cells whose square touches it; so a check at the bin's heading covers every heading the
+        bin stands for (a turn is covered by its two end bins)."""
+        key = ("table", hbin)
+        if key in self._tables:
+            return self._tables[key]
         half = math.pi / self.cfg.heading_bins
-        any_body = (self.images > 0).any(axis=0)
-        ii, jj = np.nonzero(any_body)
+        ii, jj = np.nonzero((self.images > 0).any(axis=0))
         xs = (ii - self.half_x) * self.res_m
         ys = (jj - self.half_y) * self.res_m
-        keys, vals = [], []
-        vals_one = self.images[:, ii, jj]
+        keys, tops_in, levs_in = [], self.images[:, ii, jj], self.levels[:, ii, jj].astype(np.int16)
+        levs_in = np.where(tops_in > 0, levs_in, LEVEL_NONE)
         for yaw in hbin * 2 * half + np.linspace(-half, half, HEADING_SAMPLES_PER_BIN):
             c, s = math.cos(yaw), math.sin(yaw)
-            # each heading-frame cell is a square: its four corners' rotated cells all get its top
             for ox in (-0.49, 0.49):
                 for oy in (-0.49, 0.49):
                     px, py = xs + ox * self.res_m, ys + oy * self.res_m
-                    wx, wy = c * px - s * py, s * px + c * py
-                    di = np.round(wx / self.res_m).astype(np.int64)
-                    dj = np.round(wy / self.res_m).astype(np.int64)
-                    keys.append(np.stack([di, dj], 1))
-                    vals.append(vals_one)
+                    keys.append(np.stack([np.round((c * px - s * py) / self.res_m),
+                                          np.round((s * px + c * py) / self.res_m)], 1).astype(np.int64))
+        n_rep = len(keys)
         keys = np.concatenate(keys)
-        vals = np.concatenate(vals, axis=1)
         uniq, inv = np.unique(keys, axis=0, return_inverse=True)
-        tops = np.zeros((len(self.classes), len(uniq)), np.float32)
-        np.maximum.at(tops.T, inv.reshape(-1), vals.T)
-        out = (uniq[:, 0].copy(), uniq[:, 1].copy(), tops)
-        self._tables[hbin] = out
+        inv = inv.reshape(-1)
+        K = len(self.classes)
+        tops = np.zeros((K, len(uniq)), np.float32)
+        levs = np.full((K, len(uniq)), LEVEL_NONE, np.int16)
+        np.maximum.at(tops.T, inv, np.tile(tops_in, n_rep).T)
+        np.minimum.at(levs.T, inv, np.tile(levs_in, n_rep).T)
+        levs = np.where(tops > 0, levs, 0).astype(np.int8)
+        out = (uniq[:, 0].copy(), uniq[:, 1].copy(), tops, levs)
+        self._tables[key] = out
         return out
 
-    def bounds_table(self, hbin: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """(di, dj, tops, tallest, common): :meth:`table` plus, per cell, the highest top of any
-        class (if that fits, every class fits) and the lowest top of the classes that all cover
-        the cell (if that does not fit, none does)."""
-        key = -1 - hbin
+    def csr_table(self, hbin: int, rows: int, cols: int):
+        """The compiled check's tables for maps of ``rows`` x ``cols`` per layer: (offsets and tops
+        of the quick accept (per cell the highest top of any class from its lowest layer), offsets
+        and tops of the quick reject (the cells every class covers: the lowest top from the highest
+        layer), per-class pointers (K + 1,), per-class cell offsets and tops)."""
+        key = ("csr", hbin, rows, cols)
         if key not in self._tables:
-            di, dj, tops = self.table(hbin)
-            tallest = tops.max(axis=0)
-            common = np.where((tops > 0).all(axis=0), tops.min(axis=0), 0.0).astype(np.float32)
-            self._tables[key] = (di, dj, tops, tallest, common)
+            di, dj, tops, levs = self.table(hbin)
+            plane = rows * cols
+            flat = (di * cols + dj).astype(np.int64)
+            has = tops > 0
+            lev_lo = np.where(has, levs, 127).min(axis=0)
+            lev_lo = np.where(has.any(axis=0), lev_lo, 0).astype(np.int64)
+            acc_off, acc_top = flat + lev_lo * plane, tops.max(axis=0)
+            allc = has.all(axis=0)
+            rej_off = (flat + levs.max(axis=0).astype(np.int64) * plane)[allc]
+            rej_top = np.where(has, tops, np.inf).min(axis=0)[allc]
+            ptr = np.zeros(len(tops) + 1, np.int64)
+            offs, ctops = [], []
+            for k in range(len(tops)):
+                m = np.nonzero(has[k])[0]
+                offs.append(flat[m] + levs[k, m].astype(np.int64) * plane)
+                ctops.append(tops[k, m])
+                ptr[k + 1] = ptr[k] + len(m)
+            self._tables[key] = (acc_off, acc_top.astype(np.float32), rej_off, rej_top.astype(np.float32), ptr,
+                                 np.concatenate(offs), np.concatenate(ctops).astype(np.float32))
         return self._tables[key]
 
-    def flat_offsets(self, hbin: int, width: int) -> np.ndarray:
-        """:meth:`table`'s offsets as offsets into a C-ordered map ``width`` columns wide."""
-        key = (hbin, width)
-        if key not in self._tables:
-            di, dj, _ = self.table(hbin)
-            self._tables[key] = (di * width + dj).astype(np.int64)
-        return self._tables[key]
+    def first_fit(self, free: np.ndarray, i: int, j: int, hbin: int, order: np.ndarray) -> int:
+        """The first class of ``order`` that fits at padded column (i, j) with heading bin ``hbin``
+        on a (layers, rows, cols) free-height map (-1 if none), compiled
+        (:func:`voxwalk.planning.fitcheck.first_fit`); :meth:`first_fit_numpy` is its reference."""
+        from .fitcheck import first_fit
 
-    def first_fit(self, free_h: np.ndarray, i: int, j: int, hbin: int, order: np.ndarray) -> int:
-        """The first class of ``order`` that fits at padded column (i, j), heading bin ``hbin``
-        (-1 if none): one gather, a quick accept (the tallest body of all classes fits) and a
-        quick reject (the body every class shares does not), else all classes at once."""
-        _, _, tops, tallest, common = self.bounds_table(hbin)
-        w = free_h.shape[1]
-        h = free_h.ravel().take(self.flat_offsets(hbin, w) + (i * w + j))
-        if (h >= tallest).all():
-            return int(order[0])
-        if (h < common).any():
-            return -1
-        per = self.sparse(hbin)
-        for n, k in enumerate(order):
-            if n == LAZY_CLASSES:  # many fail: all the rest at once
-                rest = order[n:]
-                ok = (h[None, :] >= tops[rest]).all(axis=1)
-                return int(rest[int(np.argmax(ok))]) if ok.any() else -1
-            m, t = per[k]
-            if (h.take(m) >= t).all():
-                return int(k)
-        return -1
+        _, rows, cols = free.shape
+        t = self.csr_table(hbin, rows, cols)
+        return first_fit(free.reshape(-1), i * cols + j, *t, np.asarray(order, np.int64))
 
-    def sparse(self, hbin: int) -> list[tuple[np.ndarray, np.ndarray]]:
-        """Per class: (indices of its cells in :meth:`table`'s offsets, their tops)."""
-        key = ("sparse", hbin)
-        if key not in self._tables:
-            _, _, tops = self.table(hbin)
-            self._tables[key] = [(np.nonzero(tops[k] > 0)[0], tops[k][tops[k] > 0]) for k in range(len(tops))]
-        return self._tables[key]
+    def fits(self, free: np.ndarray, i: int, j: int, hbin: int) -> np.ndarray:
+        """(K,) bool: which classes fit at padded column (i, j), heading bin ``hbin`` (NumPy)."""
+        di, dj, tops, levs = self.table(hbin)
+        h = free[levs, i + di[None, :], j + dj[None, :]]
+        return ((h >= tops) | (tops <= 0)).all(axis=1)
 
-    def fits(self, free_h: np.ndarray, i: int, j: int, hbin: int) -> np.ndarray:
-        """(K,) bool: which posture classes fit at map column (i, j) with heading bin ``hbin`` on a
-        *padded* free-height map (see :func:`pad_free_height`; ``i, j`` are padded indices)."""
-        di, dj, tops = self.table(hbin)
-        h = free_h[i + di, j + dj]
-        return (h[None, :] >= tops).all(axis=1)
+    def first_fit_numpy(self, free: np.ndarray, i: int, j: int, hbin: int, order: np.ndarray) -> int:
+        """NumPy reference of :meth:`first_fit`."""
+        ok = self.fits(free, i, j, hbin)[np.asarray(order)]
+        return int(np.asarray(order)[int(np.argmax(ok))]) if ok.any() else -1
+
+    def cells(self, free: np.ndarray, cls: int, i: int, j: int, hbin: int):
+        """(di, dj, free height, top, layer) of class ``cls``'s cells at padded column (i, j)."""
+        di, dj, tops, levs = self.table(hbin)
+        m = tops[cls] > 0
+        h = free[levs[cls, m], i + di[m], j + dj[m]]
+        return di[m], dj[m], h, tops[cls, m], levs[cls, m]
 
     def summary(self) -> dict:
         return {"classes": len(self.classes), "res_m": self.res_m, "image_cells": list(self.images.shape[1:]),
                 "config": to_dict(self.cfg)}
-
-
-def pad_free_height(free_h: np.ndarray, pad: int, fill: float = 0.0) -> np.ndarray:
-    """A free-height map padded by ``pad`` cells of ``fill`` (0 = blocked: outside the map)."""
-    return np.pad(np.asarray(free_h, np.float32), pad, constant_values=fill)
 
 
 def _ladder(env: Envelope, cfg: BodyConfig) -> list[tuple[float, float]]:
@@ -269,6 +281,14 @@ def _ladder(env: Envelope, cfg: BodyConfig) -> list[tuple[float, float]]:
     return [(round(float(h), 6), round(float(u), 6)) for h in hs for u in us]
 
 
+def _geometry_points(pm: PostureModel, q: np.ndarray) -> list[np.ndarray]:
+    """Per collision geometry of the posed robot, the (N, 3) world positions of its points."""
+    pm.pin.forwardKinematics(pm.model, pm.data, q)
+    pm.pin.updateGeometryPlacements(pm.model, pm.data, pm.geom_model, pm.geom_data)
+    return [loc @ np.asarray(pm.geom_data.oMg[g].rotation).T + np.asarray(pm.geom_data.oMg[g].translation)
+            for g, loc in enumerate(pm._pts)]
+
+
 def compute_body_model(robot: RobotConfig, env: Envelope, res_m: float, cfg: BodyConfig = BodyConfig(),
                        env_cfg: EnvelopeConfig = EnvelopeConfig()) -> BodyModel:
     """Pose every class of the ladder and voxelise its collision geometry (a few seconds)."""
@@ -276,32 +296,31 @@ def compute_body_model(robot: RobotConfig, env: Envelope, res_m: float, cfg: Bod
     reach = 1.2  # half extent of the image [m]: Talos's arms reach < 0.6 m from the feet centre
     half_x = int(math.ceil(reach / res_m))
     half_y = half_x
-    classes, images = [], []
+    classes, images, levels = [], [], []
     for k, (h, u) in enumerate(_ladder(env, cfg)):
         wp = env.posture_at(u)
-        tops = []
+        top, bottom = None, None
         for sl in (cfg.step_length_m, -cfg.step_length_m):
             q, _ = pm.pose(Posture(h, wp.torso_yaw_rad, None, wp.arms, step_length_m=sl))
-            pm.pin.forwardKinematics(pm.model, pm.data, q)
-            pm.pin.updateGeometryPlacements(pm.model, pm.data, pm.geom_model, pm.geom_data)
-            pts = []
-            for g, loc in enumerate(pm._pts):
-                M = pm.geom_data.oMg[g]
-                pts.append(loc @ np.asarray(M.rotation).T + np.asarray(M.translation))
-            tops.append(_rasterise(pts, res_m, half_x, half_y))
-        raw = np.maximum(tops[0], tops[1])
-        body = raw > 0
+            pts = _geometry_points(pm, q)
+            t, b_ = _rasterise(pts, res_m, half_x, half_y)
+            top = t if top is None else np.maximum(top, t)
+            bottom = b_ if bottom is None else np.minimum(bottom, b_)
+        body = top > 0
         xs = (np.nonzero(body.any(axis=1))[0] - half_x) * res_m
         ys = (np.nonzero(body.any(axis=0))[0] - half_y) * res_m
-        img = _dilate(raw, res_m, cfg.sway_left_m + cfg.side_margin_m, cfg.sway_right_m + cfg.side_margin_m,
-                      cfg.sway_forward_m + cfg.front_margin_m)
+        grow = (cfg.sway_left_m + cfg.side_margin_m, cfg.sway_right_m + cfg.side_margin_m,
+                cfg.sway_forward_m + cfg.front_margin_m)
+        img = _max_filter(top, res_m, *grow)
+        low = -_max_filter(-bottom, res_m, *grow)
         img = np.where(img > 0, img + cfg.height_margin_m, 0.0).astype(np.float32)
+        levels.append(np.where(img > 0, level_of_bottom(low - cfg.height_margin_m, cfg.levels_m), 0))
         classes.append(PostureClass(k, h, u, round(float(wp.torso_yaw_rad), 6), wp.arms,
-                                    round(float(raw.max()), 4),
+                                    round(float(top.max()), 4),
                                     round(float(2 * max(-ys.min(), ys.max()) + res_m), 4),
                                     round(float(xs.max() - xs.min() + res_m), 4)))
         images.append(img)
-    return BodyModel(classes, np.stack(images), res_m, cfg, robot.name)
+    return BodyModel(classes, np.stack(images), np.stack(levels), res_m, cfg, robot.name)
 
 
 def _cache_path(robot: RobotConfig, env: Envelope, res_m: float, cfg: BodyConfig, env_cfg: EnvelopeConfig) -> Path:
@@ -329,7 +348,7 @@ def body_model(robot: RobotConfig, env: Envelope, res_m: float, cfg: BodyConfig 
         try:
             with np.load(path, allow_pickle=False) as z:
                 classes = [PostureClass(**c) for c in json.loads(str(z["classes"]))]
-                bm = BodyModel(classes, z["images"], float(z["res_m"]), cfg, robot.name)
+                bm = BodyModel(classes, z["images"], z["levels"], float(z["res_m"]), cfg, robot.name)
         except (OSError, ValueError, KeyError, TypeError):  # a stale or broken cache file: recompute
             bm = None
     if bm is None:
@@ -337,7 +356,7 @@ def body_model(robot: RobotConfig, env: Envelope, res_m: float, cfg: BodyConfig 
         import io
 
         buf = io.BytesIO()
-        np.savez_compressed(buf, images=bm.images, res_m=np.float64(res_m),
+        np.savez_compressed(buf, images=bm.images, levels=bm.levels, res_m=np.float64(res_m),
                             classes=np.array(json.dumps([asdict(c) for c in bm.classes])))
         atomic_write_bytes(path, buf.getvalue())
     _BODY_MEMO[path] = bm

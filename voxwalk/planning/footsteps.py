@@ -330,7 +330,7 @@ def place_steps(dense: np.ndarray, fits_known: np.ndarray, fits_opt: np.ndarray,
     idx = {"left": 0, "right": 0}
     b, h, ul = 0, float(waist_m), int(u_level)
     out: list[PlacedStep] = []
-    in_place = 0
+    in_place = 0  # steps in place in a row at the end of ``out``
     for _ in range(max_steps):
         if idx["left"] == N - 1 and idx["right"] == N - 1:
             return Placement(out, None, "", b, dense, fits_known, fits_opt, dict(feet))
@@ -341,6 +341,7 @@ def place_steps(dense: np.ndarray, fits_known: np.ndarray, fits_opt: np.ndarray,
             if placed is not None:
                 post = (hc, uc)
                 break
+        progress = placed is not None
         if placed is None and in_place < MAX_IN_PLACE_STEPS:
             # a step in place towards the posture the search found for the next pose that the
             # current posture does not fit
@@ -353,12 +354,12 @@ def place_steps(dense: np.ndarray, fits_known: np.ndarray, fits_opt: np.ndarray,
                     placed = (idx[swing], feet[swing], mid_pose(feet[stance], feet[swing]), b, c1)
                     post = (hc, uc)
                     break
-            in_place += 1
-        else:
-            in_place = 0
         if placed is None:
             kind, reason = P.stop_at(b, h, ul)
+            # posture changes in place that did not lead to progress are dropped (the feet did not move)
+            del out[len(out) - in_place:]
             return Placement(out, kind, reason, b, dense, fits_known, fits_opt, dict(feet))
+        in_place = 0 if progress else in_place + 1
         j, land, bp, b_new, cls = placed
         h, ul = round(post[0], 6), post[1]
         out.append(PlacedStep(swing, land, h, ul, cls, bp, (b, b_new)))

@@ -23,31 +23,35 @@ import numpy as np
 
 from ..errors import VoxwalkError
 from ..mapping.grid import GridMap
-from .movable import BLOCK_OCCUPIED, MovableConfig, movable_space
+from .movable import BLOCK_MAP_TOP, MovableConfig, column_scan_window
 
 
 @dataclass
 class FreeSpace:
-    """``known``/``optimistic`` (nx + 2 pad, ny + 2 pad) float32 free heights; ``occupied_known``
-    the same shape, True where ``known`` ends at an occupied voxel; ``x0_m``/``y0_m`` the centre
-    of map column (0, 0); ``res_m`` the column size."""
+    """``known``/``optimistic`` (layers, nx + 2 pad, ny + 2 pad) float32: per layer of
+    ``levels_m``, the height [m] where the free run starting at that layer's height ends (the
+    layer's own height or less when the voxel there is not free); ``x0_m``/``y0_m`` the centre of
+    map column (0, 0); ``res_m`` the column size; ``pad`` the blocked border."""
 
     known: np.ndarray
     optimistic: np.ndarray
-    occupied_known: np.ndarray
     x0_m: float
     y0_m: float
     res_m: float
     pad: int
+    levels_m: tuple[float, ...]
 
     @property
     def shape(self) -> tuple[int, int]:
-        return self.known.shape[0] - 2 * self.pad, self.known.shape[1] - 2 * self.pad
+        return self.known.shape[1] - 2 * self.pad, self.known.shape[2] - 2 * self.pad
 
     def index(self, x_m: float, y_m: float) -> tuple[int, int]:
         """Padded (i, j) of the column containing (x, y)."""
         return (int(math.floor((x_m - self.x0_m) / self.res_m + 0.5)) + self.pad,
                 int(math.floor((y_m - self.y0_m) / self.res_m + 0.5)) + self.pad)
+
+    def in_padded(self, i: int, j: int) -> bool:
+        return 0 <= i < self.known.shape[1] and 0 <= j < self.known.shape[2]
 
     def inside(self, x_m: float, y_m: float) -> bool:
         i, j = self.index(x_m, y_m)
@@ -58,38 +62,53 @@ class FreeSpace:
         nx, ny = self.shape
         return (self.x0_m, self.x0_m + (nx - 1) * self.res_m, self.y0_m, self.y0_m + (ny - 1) * self.res_m)
 
-    def unpadded(self, which: str = "known") -> np.ndarray:
-        a = getattr(self, which)
+    def unpadded(self, which: str = "known", layer: int = 0) -> np.ndarray:
+        """(nx, ny) free height from the floor (layer 0) or from another layer."""
+        a = getattr(self, which)[layer]
         p = self.pad
         return a[p:a.shape[0] - p, p:a.shape[1] - p]
 
 
-def _heights(gm: GridMap, cfg: MovableConfig) -> tuple[np.ndarray, np.ndarray]:
-    ms = movable_space(gm, dataclasses.replace(cfg, prior_free_until_m=None))
-    return ms.col_height_m.astype(np.float32), ms.col_block
+def _heights(gm: GridMap, cfg: MovableConfig, levels_m) -> np.ndarray:
+    """(layers, nx, ny) float32: per layer the end of the free run starting at its height."""
+    spec = gm.spec
+    zs = spec.axis_centers(2)
+    res = spec.resolution_m
+    k_floor = int(np.searchsorted(zs, cfg.ground_clearance_m - 1e-9))
+    top = np.inf if cfg.free_above_map else float(zs[-1] + res / 2)
+    out = np.zeros((len(levels_m), spec.shape[0], spec.shape[1]), np.float32)
+    for n, z in enumerate(levels_m):
+        k0 = max(k_floor, int(np.searchsorted(zs, z - 1e-9)))
+        if k0 >= len(zs):
+            out[n] = top
+            continue
+        kb, kind = column_scan_window(gm, cfg, 0, spec.shape[0], k0)
+        zc = zs[k0:]
+        h = zc[np.minimum(kb, len(zc) - 1)] - res / 2
+        out[n] = np.where(kind == BLOCK_MAP_TOP, top, h)
+    return out
 
 
-def free_space(gm: GridMap, cfg: MovableConfig, pad: int, prior_disks_m: list[tuple[float, float, float]] = (),
-               prior_mask: np.ndarray | None = None) -> FreeSpace:
-    """The three readings of ``gm`` (see the module docstring). ``prior_disks_m``: (x, y, radius)
-    regions free a priori wherever the map has not seen an obstacle; ``prior_mask`` (nx, ny) bool,
-    more such columns (e.g. the swept volume of executed steps)."""
+def free_space(gm: GridMap, cfg: MovableConfig, pad: int, levels_m: tuple[float, ...] = (0.0,),
+               prior_disks_m=(), prior_mask: np.ndarray | None = None) -> FreeSpace:
+    """The readings of ``gm`` (see the module docstring) on the layers ``levels_m``.
+    ``prior_disks_m``: (x, y, radius) regions free a priori wherever the map has not seen an
+    obstacle; ``prior_mask`` (nx, ny) bool, more such columns (e.g. the swept volume of executed
+    steps)."""
     if pad < 0:
         raise VoxwalkError(f"free_space: pad: expected >= 0, got {pad}")
-    known, blk = _heights(gm, dataclasses.replace(cfg, unobserved_is_free=False, hidden_blocks=False))
-    opt, _ = _heights(gm, dataclasses.replace(cfg, unobserved_is_free=True, hidden_blocks=True))
+    known = _heights(gm, dataclasses.replace(cfg, unobserved_is_free=False, hidden_blocks=False), levels_m)
+    opt = _heights(gm, dataclasses.replace(cfg, unobserved_is_free=True, hidden_blocks=True), levels_m)
     spec = gm.spec
     xs, ys = spec.axis_centers(0), spec.axis_centers(1)
-    prior = np.zeros(known.shape, bool) if prior_mask is None else np.asarray(prior_mask, bool).copy()
-    if prior.shape != known.shape:
-        raise VoxwalkError(f"free_space: prior_mask: expected shape {known.shape}, got {prior.shape}")
+    prior = np.zeros(known.shape[1:], bool) if prior_mask is None else np.asarray(prior_mask, bool).copy()
+    if prior.shape != known.shape[1:]:
+        raise VoxwalkError(f"free_space: prior_mask: expected shape {known.shape[1:]}, got {prior.shape}")
     for (cx, cy, r) in prior_disks_m:
         prior |= (xs[:, None] - cx) ** 2 + (ys[None, :] - cy) ** 2 <= r * r
     if prior.any():
-        allfree, _ = _heights(gm, dataclasses.replace(cfg, unobserved_is_free=True, hidden_blocks=False))
-        known = np.where(prior, np.maximum(known, allfree), known)
-        opt = np.where(prior, np.maximum(opt, allfree), opt)
-    occ = (blk == BLOCK_OCCUPIED)
-    x0, y0 = float(xs[0]), float(ys[0])
-    padf = lambda a, v: np.pad(a, pad, constant_values=v)  # noqa: E731
-    return FreeSpace(padf(known, 0.0), padf(opt, 0.0), padf(occ, False), x0, y0, spec.resolution_m, pad)
+        allfree = _heights(gm, dataclasses.replace(cfg, unobserved_is_free=True, hidden_blocks=False), levels_m)
+        known = np.where(prior[None], np.maximum(known, allfree), known)
+        opt = np.where(prior[None], np.maximum(opt, allfree), opt)
+    padf = lambda a: np.pad(a, ((0, 0), (pad, pad), (pad, pad)), constant_values=0.0)  # noqa: E731
+    return FreeSpace(padf(known), padf(opt), float(xs[0]), float(ys[0]), spec.resolution_m, pad, tuple(levels_m))

@@ -39,6 +39,10 @@ from .search import PoseChecker, SearchParams, search, wrap
 from .view import neck_pitch_rad
 
 
+REUSE_TOL_M = 0.10     # the robot is on a previous path when this close to one of its poses
+REUSE_TOL_RAD = 0.30   # ... with a heading this close
+
+
 @dataclass(frozen=True)
 class NavConfig:
     movable: MovableConfig = field(MovableConfig(p_thd=0.8, min_observations=2, free_above_map=True),
@@ -71,7 +75,7 @@ class NavConfig:
     single_support_s: float = field(0.8, "single-support duration [s]")
     double_support_s: float = field(0.2, "double-support duration [s]")
     max_steps: int = field(400, "steps planned in one call at most")
-    start_free_radius_m: float = field(0.45, "a disk this large around the start is free a priori where the map "
+    start_free_radius_m: float = field(1.5, "a disk this large around the start is free a priori where the map "
                                              "has seen no obstacle (the robot stands in it) [m]")
     view_control: bool = field(True, "neck pitch from eq. (8)-(10) when nothing needs looking at; false = level")
 
@@ -180,10 +184,13 @@ class Navigator:
             raise VoxwalkError(f"map resolution {gm.spec.resolution_m} m: expected the body model's "
                                f"{self.body.res_m} m")
         disks = [] if start_xy is None else [(start_xy[0], start_xy[1], self.cfg.start_free_radius_m)]
-        return free_space(gm, self.cfg.movable, self.body.radius_cells + 2, disks, prior_mask)
+        return free_space(gm, self.cfg.movable, self.body.radius_cells + 2, self.body.cfg.levels_m, disks, prior_mask)
 
-    def plan(self, gm: GridMap, state: NavState, goal: Goal, fs: FreeSpace | None = None) -> Plan:
-        """Plan from ``state`` to ``goal`` on ``gm`` (see the module docstring)."""
+    def plan(self, gm: GridMap, state: NavState, goal: Goal, fs: FreeSpace | None = None,
+             previous_path: np.ndarray | None = None) -> Plan:
+        """Plan from ``state`` to ``goal`` on ``gm`` (see the module docstring). With
+        ``previous_path`` (the ``extra["path"]`` of an earlier plan), its rest from the pose nearest
+        the robot is reused when every pose of its sweep still fits (else a new search runs)."""
         env, cfg = self.env, self.cfg
         h = env.standard_waist_height_m if state.waist_height_m is None else float(state.waist_height_m)
         if not env.lowest_waist_height_m - 1e-3 <= h <= env.standard_waist_height_m + 1e-3:
@@ -191,7 +198,7 @@ class Navigator:
                                f"{env.standard_waist_height_m:.3f} m, got {h}")
         start = state.body_pose
         fs = fs if fs is not None else self.free_space(gm, start[:2])
-        checker = PoseChecker(fs, self.body, self.class_cost, self.time_per_m)
+        checker = PoseChecker(fs, self.body, self.class_cost, self.time_per_m, cfg.unknown_penalty)
         extra = {"goal": {"x_m": goal.x_m, "y_m": goal.y_m, "yaw_rad": goal.yaw_rad},
                  "start_state": state.to_json(), "planner": "navigate"}
         if not fs.inside(goal.x_m, goal.y_m):
@@ -206,11 +213,16 @@ class Navigator:
         gdist = math.hypot(goal.x_m - start[0], goal.y_m - start[1])
         if gdist <= cfg.goal_tol_m and (goal.yaw_rad is None or abs(wrap(goal.yaw_rad - start[2])) <= cfg.goal_yaw_tol_rad):
             return self._done(state, [], Stop(start[0], "goal reached", StopKind.GOAL_REACHED, start[1]), extra, [])
-        res = search(fs, checker, start, (goal.x_m, goal.y_m, goal.yaw_rad), self.params)
-        extra["search"] = {"expansions": res.expansions, "cost_s": None if not res.found else round(res.cost_s, 3)}
-        if not res.found:
-            return self._done(state, [], Stop(start[0], res.reason, StopKind.NO_PATH, start[1]), extra, [])
-        poses = res.poses.copy()
+        poses = self._reuse(checker, start, previous_path)
+        if poses is not None:
+            extra["search"] = {"expansions": 0, "reused": True}
+        else:
+            res = search(fs, checker, start, (goal.x_m, goal.y_m, goal.yaw_rad), self.params)
+            extra["search"] = {"expansions": res.expansions, "reused": False,
+                               "cost_s": None if not res.found else round(res.cost_s, 3)}
+            if not res.found:
+                return self._done(state, [], Stop(start[0], res.reason, StopKind.NO_PATH, start[1]), extra, [])
+            poses = res.poses.copy()
         if goal.yaw_rad is not None:
             poses[-1, 2] = goal.yaw_rad
         extra["path"] = [[round(float(v), 4) for v in p] for p in poses]
@@ -253,6 +265,24 @@ class Navigator:
         return self._done(st, steps, stop, extra, targets)
 
     # ------------------------------------------------------------------------------------
+    def _reuse(self, checker: PoseChecker, start, previous) -> np.ndarray | None:
+        """The rest of ``previous`` from the robot's pose, if the robot is on it and all of it still fits."""
+        if previous is None or len(previous) < 2:
+            return None
+        P = np.asarray(previous, float)
+        d = np.hypot(P[:, 0] - start[0], P[:, 1] - start[1])
+        k = int(np.argmin(d))
+        if d[k] > REUSE_TOL_M or abs(wrap(P[k, 2] - start[2])) > REUSE_TOL_RAD:
+            return None
+        rest = np.vstack([np.asarray(start, float)[None, :], P[k + 1:]]) if k + 1 < len(P) else None
+        if rest is None or len(rest) < 2:
+            return None
+        dense, checked = densify(rest)
+        for p in dense[checked][1:]:
+            if checker.best(*p)[0] < 0:
+                return None
+        return rest
+
     def _goal_possible(self, checker: PoseChecker, goal: Goal) -> bool:
         yaws = [goal.yaw_rad] if goal.yaw_rad is not None else \
             [k * 2 * math.pi / self.body.cfg.heading_bins for k in range(self.body.cfg.heading_bins)]
@@ -262,11 +292,9 @@ class Navigator:
         """(least free height above the posed body incl. margins, least free height over its
         footprint) on the known map [m]."""
         i, j = fs.index(pose[0], pose[1])
-        di, dj, tops = self.body.table(self.body.heading_bin(pose[2]))
-        t = tops[cls]
-        m = t > 0
-        hv = fs.known[i + di[m], j + dj[m]]
-        return float(np.min(hv - t[m])), float(np.min(hv))
+        di, dj, h, t, lev = self.body.cells(fs.known, cls, i, j, self.body.heading_bin(pose[2]))
+        floor_h = fs.known[0, i + di, j + dj]
+        return float(np.min(h - t)), float(np.min(floor_h))
 
     def _step(self, k: int, ps, fs: FreeSpace, checker: PoseChecker) -> Step:
         env, cfg = self.env, self.cfg
@@ -297,15 +325,14 @@ class Navigator:
             if cls < 0 or not unk:
                 continue
             ii, jj = fs.index(x, y)
-            di, dj, tops = self.body.table(self.body.heading_bin(yaw))
-            t = tops[cls]
-            hk = fs.known[ii + di, jj + dj]
-            bad = (t > 0) & (hk < t)
+            di, dj, hk, t, lev = self.body.cells(fs.known, cls, ii, jj, self.body.heading_bin(yaw))
+            bad = hk < t
             if not bad.any():
                 continue
             cx = fs.x0_m + (ii + di[bad] - fs.pad) * fs.res_m
             cy = fs.y0_m + (jj + dj[bad] - fs.pad) * fs.res_m
-            cz = np.minimum(hk[bad], t[bad]) + 0.5 * fs.res_m
+            base = np.asarray(fs.levels_m)[lev[bad]]
+            cz = np.clip(hk[bad], base, t[bad]) + 0.5 * fs.res_m
             pts.append(np.stack([cx, cy, cz], 1))
             if sum(len(p) for p in pts) >= 4 * max_points:
                 break

@@ -71,8 +71,10 @@ def wrap(a: float) -> float:
 class PoseChecker:
     """Cheapest fitting posture class of a body pose, memoised on the search lattice."""
 
-    def __init__(self, fs: FreeSpace, body: BodyModel, class_cost: np.ndarray, time_per_m: np.ndarray):
+    def __init__(self, fs: FreeSpace, body: BodyModel, class_cost: np.ndarray, time_per_m: np.ndarray,
+                 unknown_penalty: float = 0.0):
         self.fs, self.body = fs, body
+        self.unknown_penalty = unknown_penalty
         self.class_cost, self.time_per_m = class_cost, time_per_m
         self.order = np.argsort(class_cost * time_per_m, kind="stable")  # cheapest first
         self.memo: dict[tuple, tuple[int, bool]] = {}
@@ -81,7 +83,7 @@ class PoseChecker:
         """(known, optimistic) (K,) bool fits at a pose."""
         i, j = self.fs.index(x, y)
         hb = self.body.heading_bin(yaw)
-        if not (0 <= i < self.fs.known.shape[0] and 0 <= j < self.fs.known.shape[1]):
+        if not self.fs.in_padded(i, j):
             k = len(self.body.classes)
             return np.zeros(k, bool), np.zeros(k, bool)
         ok_k = self.body.fits(self.fs.known, i, j, hb)
@@ -96,7 +98,7 @@ class PoseChecker:
         if key in self.memo:
             return self.memo[key]
         hb = key[2]
-        if not (0 <= i < self.fs.known.shape[0] and 0 <= j < self.fs.known.shape[1]):
+        if not self.fs.in_padded(i, j):
             out = (-1, False)
         else:
             k = self.body.first_fit(self.fs.known, i, j, hb, self.order)
@@ -117,17 +119,23 @@ def heuristic_field(fs: FreeSpace, checker: PoseChecker, goal_xy: tuple[float, f
     from skimage.graph import MCP_Geometric
 
     body = checker.body
-    opt = np.ascontiguousarray(fs.unpadded("optimistic"), np.float32)
     r = max(int(round(HEURISTIC_DISK_M / fs.res_m)), 1)
     ker = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * r + 1, 2 * r + 1))
-    hmin = cv2.erode(np.minimum(opt, 1e3), ker, borderType=cv2.BORDER_CONSTANT, borderValue=0.0)
     centre = np.array([img[body.half_x, body.half_y] for img in body.images], np.float64)
     per_m = checker.class_cost * checker.time_per_m
     order = np.argsort(centre, kind="stable")
     tops_sorted = centre[order]
     cummin = np.minimum.accumulate(per_m[order])
-    k = np.searchsorted(tops_sorted, hmin.astype(np.float64), side="right") - 1
-    costs = np.where(k >= 0, cummin[np.maximum(k, 0)], np.inf)
+
+    def lower_bound(which: str) -> np.ndarray:
+        a = np.ascontiguousarray(np.minimum(fs.unpadded(which), 1e3), np.float32)
+        hmin = cv2.erode(a, ker, borderType=cv2.BORDER_CONSTANT, borderValue=0.0)
+        k = np.searchsorted(tops_sorted, hmin.astype(np.float64), side="right") - 1
+        return np.where(k >= 0, cummin[np.maximum(k, 0)], np.inf)
+
+    c_known, c_opt = lower_bound("known"), lower_bound("optimistic")
+    # a class that cannot stand on the known map there pays the unknown penalty (checker.penalty)
+    costs = np.minimum(c_known, c_opt * (1.0 + checker.unknown_penalty))
     gi, gj = fs.index(*goal_xy)
     gi, gj = gi - fs.pad, gj - fs.pad
     costs[gi, gj] = max(float(np.min(per_m)), 1e-6)

@@ -1,0 +1,43 @@
+"""The body-image check inside the path search, compiled with Numba.
+
+The search asks, for one pose at a time and tens of thousands of times per plan, which posture
+class is the cheapest that fits (:meth:`voxwalk.planning.body.BodyModel.first_fit`). One call
+touches a few thousand map cells: far too little work for a Taichi kernel launch (tens of
+microseconds each) and too much per-call overhead for NumPy (temporaries); a Numba function over
+the flat arrays does it in microseconds. Its NumPy reference is
+:meth:`BodyModel.first_fit_numpy`; ``tests/planning/test_body.py`` compares them on seeded maps.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+
+@njit(cache=True, nogil=True)
+def first_fit(free: np.ndarray, base: int, acc_off: np.ndarray, acc_top: np.ndarray, rej_off: np.ndarray,
+              rej_top: np.ndarray, ptr: np.ndarray, offs: np.ndarray, tops: np.ndarray, order: np.ndarray) -> int:
+    """First class ``k`` of ``order`` whose cells (``offs[ptr[k]:ptr[k+1]]`` into the flat
+    (layers, rows, cols) map ``free`` from ``base``, with ``tops``) all have free height >= top;
+    -1 if none. ``acc_*``: the quick accept (every class fits if these do); ``rej_*``: the quick
+    reject (no class fits if one of these does not)."""
+    ok = True
+    for m in range(acc_off.shape[0]):
+        if free[base + acc_off[m]] < acc_top[m]:
+            ok = False
+            break
+    if ok:
+        return order[0]
+    for m in range(rej_off.shape[0]):
+        if free[base + rej_off[m]] < rej_top[m]:
+            return -1
+    for q in range(order.shape[0]):
+        k = order[q]
+        good = True
+        for c in range(ptr[k], ptr[k + 1]):
+            if free[base + offs[c]] < tops[c]:
+                good = False
+                break
+        if good:
+            return k
+    return -1
