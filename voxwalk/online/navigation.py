@@ -47,14 +47,17 @@ class NavRunConfig:
     planner: NavConfig = field(NavConfig(), "the navigation planner")
     map_margin_m: float = field(2.0, "the walking map covers the start and the goal and this much around them [m]")
     map_top_m: float = field(2.0, "height of the walking map's top [m] (above it counts as free)")
-    band_min_m: float = field(1.0, "accumulate voxels from this far in front of the camera [m] (the gates "
-                                   "defaults use 2 m; navigation needs the near floor)")
+    band_min_m: float = field(0.5, "accumulate voxels from this far in front of the camera [m] (the gates "
+                                   "defaults use 2 m; navigation needs the near field: what is nearer than the "
+                                   "stereo range is still crossed by rays to farther surfaces)")
     band_max_m: float = field(5.0, "... up to this far [m]")
     initial_gaze_deg: tuple[tuple[float, float], ...] = field(
-        ((25.0, 0.0), (42.0, 0.0), (42.0, 45.0), (42.0, -45.0)),
+        ((20.0, 0.0), (20.0, 28.0), (20.0, -28.0), (40.0, 0.0), (40.0, 45.0), (40.0, -45.0)),
         "(neck pitch down, neck yaw left) [deg] of the views before the first step")
     gaze_distance_m: float | None = field(None, "with nothing to look at, aim at the path this far ahead [m]; "
                                                 "null = D of eq. (8)-(10)")
+    observe_distance_m: float = field(0.8, "while the plan waits for unobserved space, steps end at least this far "
+                                           "from it (from nearer it is below the view) [m]")
     traversed_radius_m: float = field(0.20, "columns within this of a body pose the robot has stood on are free "
                                             "(its own body swept them) [m]")
     max_views: int = field(300, "give up after this many views")
@@ -117,6 +120,7 @@ def gaze(head_xyz: np.ndarray, heading_rad: float, target_xyz: np.ndarray, pitch
 
 GAZE_PITCH_STEPS = 6   # candidate neck pitches between the limits
 GAZE_YAW_STEPS = 9     # candidate neck yaws between the limits
+GAZE_BAND_FACTOR = 1.1  # a target counts as seeable from this factor of band_min_m on
 
 
 class _Gaze:
@@ -130,28 +134,32 @@ class _Gaze:
         self.pitch_lim = (pm.lo[self.neck_q] + m, pm.hi[self.neck_q] - m)
         self.yaw_lim = (pm.lo[self.yaw_q] + m, pm.hi[self.yaw_q] - m)
 
-    def best_view(self, head: np.ndarray, heading: float, pts: np.ndarray):
-        """(pitch, yaw, count): the candidate neck direction that sees the most of ``pts`` inside the
-        image and the depth band (None if none sees any)."""
+    def best_view(self, cam_pose, pts: np.ndarray):
+        """(pitch, yaw, weight, count): of candidate neck angles, the one whose left camera
+        (``cam_pose(pitch, yaw)`` -> world_from_cam, from the robot's kinematics) sees the largest
+        weight of ``pts`` ([x, y, z, weight] rows) inside the image and the depth band; None if
+        none sees any."""
         cam = self.pm.cfg.rig.camera
-        half_v = cam.vfov_rad / 2
-        half_h = math.atan(math.tan(half_v) * cam.width_px / cam.height_px)
-        d = pts - head[None, :]
-        rng = np.linalg.norm(d, axis=1)
-        az = wrap(np.arctan2(d[:, 1], d[:, 0]) - heading)
-        el = np.arctan2(-d[:, 2], np.hypot(d[:, 0], d[:, 1]))  # positive = below the horizon
-        band = (rng >= self.cfg.band_min_m) & (rng <= self.cfg.band_max_m)
+        K = cam.K
+        w = pts[:, 3] if pts.shape[1] > 3 else np.ones(len(pts))
+        P = np.c_[pts[:, :3], np.ones(len(pts))]
         best = None
         for p in np.linspace(*self.pitch_lim, GAZE_PITCH_STEPS):
             for y in np.linspace(*self.yaw_lim, GAZE_YAW_STEPS):
-                n = int(np.count_nonzero(band & (np.abs(el - p) < half_v * 0.9) &
-                                         (np.abs(wrap(az - y)) < half_h * 0.9)))
-                if n > 0 and (best is None or n > best[2] or (n == best[2] and abs(y) < abs(best[1]))):
-                    best = (float(p), float(y), n)
+                pc = (np.linalg.inv(cam_pose(float(p), float(y))) @ P.T)[:3]
+                z = pc[2]
+                with np.errstate(divide="ignore", invalid="ignore"):
+                    u = K[0, 0] * pc[0] / z + K[0, 2]
+                    v = K[1, 1] * pc[1] / z + K[1, 2]
+                seen = ((z >= GAZE_BAND_FACTOR * self.cfg.band_min_m) & (z <= self.cfg.band_max_m) & (u >= 0)
+                        & (u < cam.width_px) & (v >= 0) & (v < cam.height_px))
+                n = float(w[seen].sum())
+                if n > 0 and (best is None or n > best[2] + 1e-9 or (abs(n - best[2]) <= 1e-9 and abs(y) < abs(best[1]))):
+                    best = (float(p), float(y), n, int(seen.sum()))
         return best
 
     def angles(self, view: int, q: np.ndarray, world_from_head: np.ndarray, heading: float, waist_m: float,
-               last_plan: Plan | None) -> tuple[float, float, str]:
+               last_plan: Plan | None, cam_pose) -> tuple[float, float, str]:
         init = self.cfg.initial_gaze_deg
         if view < len(init):
             p, y = (math.radians(v) for v in init[view])
@@ -159,9 +167,9 @@ class _Gaze:
         head = world_from_head[:3, 3]
         targets = [] if last_plan is None else last_plan.extra.get("view_targets_m") or []
         if targets:
-            best = self.best_view(head, heading, np.asarray(targets, float))
+            best = self.best_view(cam_pose, np.asarray(targets, float))
             if best is not None:
-                return best[0], best[1], f"unobserved space ({best[2]} of {len(targets)} points in view)"
+                return best[0], best[1], f"unobserved space ({best[3]} of {len(targets)} points in view)"
         qn, D = neck_pitch_rad(self.env.standard_height_m, self.env.camera_height_at(waist_m), self.env.vfov_rad,
                                self.pitch_lim)
         D = self.cfg.gaze_distance_m or (D if math.isfinite(D) else 3.0)
@@ -253,8 +261,15 @@ class NavigationRun:
         heading = self.state.body_pose[2] + (float(q[g.pm.robot.idx_q(self.robot.joints.waist_yaw)]))
         q[g.neck_q], q[g.yaw_q] = 0.0, 0.0
         head0 = T_body @ g.pm.robot.world_from_rig(q)
+        left = self.robot.rig.rig_from_cam("left")
+
+        def cam_pose(p: float, y: float) -> np.ndarray:
+            qq = q.copy()
+            qq[g.neck_q], qq[g.yaw_q] = p, y
+            return T_body @ g.pm.robot.world_from_rig(qq) @ left
+
         pitch, yaw, why = g.angles(view, q, head0, heading, self.state.waist_height_m or
-                                   self.env.standard_waist_height_m, self.last_plan)
+                                   self.env.standard_waist_height_m, self.last_plan, cam_pose)
         q[g.neck_q], q[g.yaw_q] = pitch, yaw
         world_from_rig = T_body @ g.pm.robot.world_from_rig(q)
         t0 = time.perf_counter()
@@ -305,7 +320,16 @@ class NavigationRun:
         if kind in FINAL_KINDS:
             return [], True
         real = steps[:-1] if steps and plan.extra.get("closing_step") else steps  # the closing step waits
-        return real[:n], False
+        take = real[:n]
+        if kind == StopKind.UNOBSERVED and plan.stop.y_m is not None:
+            # stop short of the unobserved space while it can still be seen (not from beneath it)
+            keep = 0
+            for k in range(1, len(take) + 1):
+                x, y, _ = nav_state_after(plan, k).body_pose
+                if math.hypot(plan.stop.x_m - x, plan.stop.y_m - y) >= self.cfg.nav.observe_distance_m:
+                    keep = k
+            take = take[:keep]
+        return take, False
 
     def execute(self, plan: Plan, take: list[Step], walker, final: bool) -> None:
         n0 = len(self.executed)

@@ -39,13 +39,17 @@ from .search import PoseChecker, SearchParams, search, wrap
 from .view import neck_pitch_rad
 
 
+VIEW_HORIZON_M = 1.5       # view targets come from this much path beyond where the steps stop
+VIEW_POSE_STEP_M = 0.05    # ... one body every this much path
+VIEW_HALF_WEIGHT_M = 0.5   # ... their weight halves every this much path
+VIEW_MAX_POINTS = 400
 REUSE_TOL_M = 0.10     # the robot is on a previous path when this close to one of its poses
 REUSE_TOL_RAD = 0.30   # ... with a heading this close
 
 
 @dataclass(frozen=True)
 class NavConfig:
-    movable: MovableConfig = field(MovableConfig(p_thd=0.8, min_observations=2, free_above_map=True),
+    movable: MovableConfig = field(MovableConfig(p_thd=0.8, min_observations=1, free_above_map=True),
                                    "what is free in the map (unobserved_is_free is ignored: both readings are used)")
     body: BodyConfig = field(BodyConfig(), "the body images of the posture ladder (margins, sway)")
     stride_m: float = field(0.20, "search: length of a stride [m]")
@@ -313,14 +317,23 @@ class Navigator:
                     robot_height_m=round(c.height_m, 4), robot_width_m=round(c.width_m, 4),
                     posture_class=int(ps.body_class), body_clearance_m=fin(clear))
 
-    def view_targets(self, fs: FreeSpace, checker: PoseChecker, dense: np.ndarray, i0: int,
-                     max_points: int = 200) -> list[list[float]]:
-        """3-D points [m] the cameras must observe for the body to go on from dense pose ``i0``:
-        the columns under the next poses' bodies whose known free height is below the body top
-        while the optimistic one is not, at the height where the unobserved part starts."""
-        pts = []
-        for i in range(i0, min(i0 + 40, len(dense))):
+    def view_targets(self, fs: FreeSpace, checker: PoseChecker, dense: np.ndarray, i0: int) -> list[list[float]]:
+        """Points the cameras must observe for the body to go on from dense pose ``i0``, as
+        [x, y, z, weight]: the cells of the next poses' bodies (``VIEW_HORIZON_M`` of path, every
+        ``VIEW_POSE_STEP_M``) whose free height on the known map is below the body's top while it
+        fits the optimistic map, at the height where the unobserved part starts; the weight
+        halves every ``VIEW_HALF_WEIGHT_M`` of path (what is needed first counts most)."""
+        pts, s, last = [], 0.0, None
+        for i in range(i0, len(dense)):
             x, y, yaw = dense[i]
+            if last is not None:
+                s += math.hypot(x - dense[last][0], y - dense[last][1])
+                if s > VIEW_HORIZON_M:
+                    break
+                if math.hypot(x - dense[last][0], y - dense[last][1]) < VIEW_POSE_STEP_M and i != i0:
+                    s -= math.hypot(x - dense[last][0], y - dense[last][1])
+                    continue
+            last = i
             cls, unk = checker.best(x, y, yaw)
             if cls < 0 or not unk:
                 continue
@@ -333,15 +346,14 @@ class Navigator:
             cy = fs.y0_m + (jj + dj[bad] - fs.pad) * fs.res_m
             base = np.asarray(fs.levels_m)[lev[bad]]
             cz = np.clip(hk[bad], base, t[bad]) + 0.5 * fs.res_m
-            pts.append(np.stack([cx, cy, cz], 1))
-            if sum(len(p) for p in pts) >= 4 * max_points:
-                break
+            w = np.full(len(cx), 0.5 ** (s / VIEW_HALF_WEIGHT_M))
+            pts.append(np.stack([cx, cy, cz, w], 1))
         if not pts:
             return []
-        p = np.concatenate(pts)
-        if len(p) > max_points:
-            p = p[np.linspace(0, len(p) - 1, max_points).astype(int)]
-        return [[round(float(v), 3) for v in q] for q in p]
+        p = np.unique(np.round(np.concatenate(pts), 3), axis=0)
+        if len(p) > VIEW_MAX_POINTS:
+            p = p[np.argsort(-p[:, 3], kind="stable")[:VIEW_MAX_POINTS]]
+        return [[float(v) for v in q] for q in p]
 
     def closing_step(self, st: NavState, last: Step | None) -> tuple[Step | None, NavState]:
         """The step that brings the rear foot beside the front one, in the posture of ``last``
