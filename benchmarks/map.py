@@ -97,9 +97,10 @@ def main():
 
     vox = timed(update, args.repeats)
     kargs = acc._prepare(depth, K, T, "depth")
+    kwin = acc._window_args()
 
     def kernel_only():
-        _accumulate_kernel(acc.state, acc.depth, *kargs)
+        _accumulate_kernel(acc.state, acc.depth, *kargs, *kwin)
         ti.sync()
 
     kern = timed(kernel_only, args.repeats)

@@ -98,6 +98,27 @@ class GridSpec:
         idx = np.asarray(idx)
         return np.all((idx >= 0) & (idx < np.asarray(self.shape)), axis=-1)
 
+    def window(self, window: tuple[int, int, int, int]) -> "GridSpec":
+        """The spec of the columns ``[i0, i1) x [j0, j1)`` (all k): same voxels, origin at (i0, j0, 0)."""
+        i0, i1, j0, j1 = (int(v) for v in window)
+        if not (0 <= i0 < i1 <= self.shape[0] and 0 <= j0 < j1 <= self.shape[1]):
+            raise VoxwalkError(f"grid window: expected 0 <= i0 < i1 <= {self.shape[0]} and 0 <= j0 < j1 <= "
+                               f"{self.shape[1]}, got {tuple(window)}")
+        o = self.origin_m
+        return GridSpec((o[0] + self.resolution_m * i0, o[1] + self.resolution_m * j0, o[2]), self.resolution_m,
+                        (i1 - i0, j1 - j0, self.shape[2]))
+
+    def window_of(self, xy_min_m, xy_max_m) -> tuple[int, int, int, int] | None:
+        """The column window ``(i0, i1, j0, j1)`` of the voxels whose centres lie in the world
+        rectangle [xy_min_m, xy_max_m] (x, y [m]), clipped to the grid; None if none does."""
+        lo = np.ceil((np.asarray(xy_min_m, np.float64) - self.origin_m[:2]) / self.resolution_m - 1e-9)
+        hi = np.floor((np.asarray(xy_max_m, np.float64) - self.origin_m[:2]) / self.resolution_m + 1e-9)
+        lo = np.maximum(lo, 0).astype(int)
+        hi = np.minimum(hi, np.asarray(self.shape[:2]) - 1).astype(int)
+        if np.any(lo > hi):
+            return None
+        return int(lo[0]), int(hi[0]) + 1, int(lo[1]), int(hi[1]) + 1
+
 
 @dataclass
 class GridMap:

@@ -124,12 +124,15 @@ def _column_range(p0, s, nz, fw, fh, fx, fy, cx, cy, zmin, zmax):
 @ti.kernel
 def _label_view_kernel(out: ti.template(), depth: ti.template(), A: ti.types.matrix(3, 3, ti.f32),
                        b: ti.types.vector(3, ti.f32), fx: ti.f32, fy: ti.f32, cx: ti.f32, cy: ti.f32,
-                       res: ti.f32, zmin: ti.f32, zmax: ti.f32, inf_free: ti.i32):
+                       res: ti.f32, zmin: ti.f32, zmax: ti.f32, inf_free: ti.i32,
+                       i0: ti.i32, ni: ti.i32, j0: ti.i32, nj: ti.i32):
     h, w = depth.shape
     fw = ti.cast(w, ti.f32)
     fh = ti.cast(h, ti.f32)
     step = ti.Vector([A[0, 2], A[1, 2], A[2, 2]])
-    for i, j in ti.ndrange(out.shape[0], out.shape[1]):
+    for ii, jj in ti.ndrange(ni, nj):
+        i = i0 + ii
+        j = j0 + jj
         p0 = A @ ti.Vector([ti.cast(i, ti.f32), ti.cast(j, ti.f32), 0.0]) + b
         for k in range(out.shape[2]):
             p = p0 + ti.cast(k, ti.f32) * step
@@ -139,12 +142,15 @@ def _label_view_kernel(out: ti.template(), depth: ti.template(), A: ti.types.mat
 @ti.kernel
 def _accumulate_kernel(state: ti.template(), depth: ti.template(), A: ti.types.matrix(3, 3, ti.f32),
                        b: ti.types.vector(3, ti.f32), fx: ti.f32, fy: ti.f32, cx: ti.f32, cy: ti.f32,
-                       res: ti.f32, zmin: ti.f32, zmax: ti.f32, inf_free: ti.i32):
+                       res: ti.f32, zmin: ti.f32, zmax: ti.f32, inf_free: ti.i32,
+                       i0: ti.i32, ni: ti.i32, j0: ti.i32, nj: ti.i32):
     h, w = depth.shape
     fw = ti.cast(w, ti.f32)
     fh = ti.cast(h, ti.f32)
     step = ti.Vector([A[0, 2], A[1, 2], A[2, 2]])
-    for i, j in ti.ndrange(state.shape[0], state.shape[1]):
+    for ii, jj in ti.ndrange(ni, nj):
+        i = i0 + ii
+        j = j0 + jj
         p0 = A @ ti.Vector([ti.cast(i, ti.f32), ti.cast(j, ti.f32), 0.0]) + b
         k0, k1 = _column_range(p0, step, state.shape[2], fw, fh, fx, fy, cx, cy, zmin, zmax)
         for k in range(k0, k1 + 1):
@@ -158,6 +164,85 @@ def _accumulate_kernel(state: ti.template(), depth: ti.template(), A: ti.types.m
 def _set_state_kernel(state: ti.template(), packed: ti.types.ndarray(dtype=ti.u32, ndim=3)):
     for i, j, k in state:
         state[i, j, k] = packed[i, j, k]
+
+
+@ti.kernel
+def _unpack_window_kernel(state: ti.template(), labels: ti.types.ndarray(dtype=ti.u8, ndim=3),
+                          cnt_o: ti.types.ndarray(dtype=ti.u16, ndim=3),
+                          cnt_v: ti.types.ndarray(dtype=ti.u16, ndim=3), i0: ti.i32, j0: ti.i32):
+    """:func:`unpack_state` of the columns [i0, i0 + ni) x [j0, j0 + nj) straight into NumPy arrays
+    (one thread per column: 4-5x faster on a CPU than a 3D loop or ``field.to_numpy()``)."""
+    for ii, jj in ti.ndrange(labels.shape[0], labels.shape[1]):
+        for k in range(labels.shape[2]):
+            s = state[i0 + ii, j0 + jj, k]
+            labels[ii, jj, k] = ti.cast(s & ti.u32(15), ti.u8)
+            cnt_o[ii, jj, k] = ti.cast((s >> ti.u32(4)) & ti.u32(_CMASK), ti.u16)
+            cnt_v[ii, jj, k] = ti.cast(s >> ti.u32(_VSHIFT), ti.u16)
+
+
+@ti.kernel
+def _get_state_kernel(state: ti.template(), packed: ti.types.ndarray(dtype=ti.u32, ndim=3)):
+    for i, j in ti.ndrange(packed.shape[0], packed.shape[1]):
+        for k in range(packed.shape[2]):
+            packed[i, j, k] = state[i, j, k]
+
+
+def view_window(spec: GridSpec, K: np.ndarray, world_from_cam: np.ndarray, image_hw: tuple[int, int],
+                band_m: tuple[float, float] = (0.0, np.inf), margin_vox: float = 1.0):
+    """Column window ``(i0, i1, j0, j1)`` (half-open) holding every voxel one view can reach, or
+    None when none can.
+
+    The voxels in view lie in a convex set: the camera's pyramid through the image's outer pixel
+    edges (``0 <= u + 0.5 < W``, ``0 <= v + 0.5 < H``, exactly the conditions of the rules), cut by
+    the depth band ``band_m[0] <= z <= band_m[1]`` (z > 0) and by the grid. Each bounding plane is
+    pushed out by ``margin_vox`` voxels (far more than the float32 rounding of the kernels), the
+    vertices of that polytope are enumerated (every three planes; at most 12 planes) and the
+    window is their grid-index bounding box, clipped to the grid. A band without a far limit is
+    bounded by the grid itself. Host code, float64, tens of microseconds.
+    """
+    K = np.asarray(K, dtype=np.float64)
+    h, w = image_hw
+    fx, fy, cx, cy = K[0, 0], K[1, 1], K[0, 2], K[1, 2]
+    T = invert(np.asarray(world_from_cam, dtype=np.float64))
+    R, t = T[:3, :3], T[:3, 3]
+    res = float(spec.resolution_m)
+    A = R * res                                  # camera coordinates p = A q + b of grid index q
+    b = R @ np.asarray(spec.origin_m, dtype=np.float64) + t
+    zmin, zmax = float(band_m[0]), float(band_m[1])
+    # half-spaces n . p + c >= 0 in camera coordinates [m]
+    cam = [([0.0, 0.0, 1.0], -max(zmin, 0.0)),
+           ([fx, 0.0, cx + 0.5], 0.0), ([-fx, 0.0, w - 0.5 - cx], 0.0),
+           ([0.0, fy, cy + 0.5], 0.0), ([0.0, -fy, h - 0.5 - cy], 0.0)]
+    if np.isfinite(zmax):
+        cam.append(([0.0, 0.0, -1.0], zmax))
+    G, c = [], []
+    for n, c0 in cam:                             # -> (A^T n) . q + (n . b + c0) >= 0, in voxels
+        g = A.T @ np.asarray(n)
+        G.append(g)
+        c.append(float(np.asarray(n) @ b + c0) + margin_vox * float(np.linalg.norm(g)))
+    shape = np.asarray(spec.shape)
+    for a in range(3):                           # -margin <= q_a <= n_a - 1 + margin
+        e = np.zeros(3)
+        e[a] = 1.0
+        G += [e, -e]
+        c += [margin_vox, shape[a] - 1 + margin_vox]
+    G, c = np.asarray(G), np.asarray(c)
+    tri = np.array([(p, q, r) for p in range(len(G)) for q in range(p + 1, len(G)) for r in range(q + 1, len(G))])
+    M = G[tri]                                   # (n, 3, 3)
+    ok = np.abs(np.linalg.det(M)) > 1e-9 * np.prod(np.linalg.norm(M, axis=2), axis=1)
+    if not np.any(ok):
+        return None
+    V = np.linalg.solve(M[ok], -c[tri[ok]][..., None])[..., 0]
+    scale = np.linalg.norm(G, axis=1) * (1.0 + np.abs(V).max(axis=1, keepdims=True))
+    inside = np.all(V @ G.T + c >= -1e-7 * scale, axis=1)
+    if not np.any(inside):
+        return None
+    V = V[inside]
+    lo = np.maximum(np.floor(V.min(axis=0)), 0).astype(int)
+    hi = np.minimum(np.ceil(V.max(axis=0)), shape - 1).astype(int)
+    if np.any(lo > hi):
+        return None
+    return int(lo[0]), int(hi[0]) + 1, int(lo[1]), int(hi[1]) + 1
 
 
 def pack_state(labels: np.ndarray, cnt_o: np.ndarray, cnt_v: np.ndarray) -> np.ndarray:
@@ -180,13 +265,19 @@ class MapAccumulator:
 
     ``integrate(depth_m, K, world_from_cam)`` adds one view: ``depth_m`` (H, W) z-depth [m] of the
     camera (inf = no range), ``K`` its 3x3 intrinsics [px], ``world_from_cam`` its 4x4 pose
-    (OpenCV camera axes). ``to_gridmap()`` returns the NumPy :class:`GridMap`. The image size is
-    fixed by ``image_size=(W, H)`` or by the first frame.
+    (OpenCV camera axes). ``to_gridmap()`` returns the NumPy :class:`GridMap`, of the whole grid
+    or of a column window (``to_gridmap(window=(i0, i1, j0, j1))``, e.g. :attr:`seen_window`).
+    The image size is fixed by ``image_size=(W, H)`` or by the first frame.
+
+    Each view visits only the voxel columns of :func:`view_window` (frustum x depth band x grid),
+    so its cost follows what the camera sees, not the map's area; ``frustum_window=False`` visits
+    every column (the same result, bit for bit; kept for tests and benchmarks).
     """
 
     bytes_per_voxel = STATE_BYTES_PER_VOXEL
 
-    def __init__(self, spec: GridSpec, cfg: MapConfig | None = None, image_size: tuple[int, int] | None = None):
+    def __init__(self, spec: GridSpec, cfg: MapConfig | None = None, image_size: tuple[int, int] | None = None,
+                 frustum_window: bool = True):
         self.cfg = cfg or MapConfig()
         # The spec is authoritative for the grid; cfg gives the rules (band, p_thd, inf_as_free).
         check_memory(spec, self.cfg.max_memory_mb)  # before allocating anything
@@ -196,6 +287,12 @@ class MapAccumulator:
         self._labels_out = None
         self.depth = None
         self.num_frames = 0
+        self.frustum_window = bool(frustum_window)
+        #: column window (i0, i1, j0, j1) the last view could reach (None: none; after label_view too)
+        self.last_window: tuple[int, int, int, int] | None = None
+        #: union of the windows of all views integrated since the start, reset() or set_map()
+        #: (set_map: the whole grid); outside it every voxel is OUT_OF_VIEW with zero counters
+        self.seen_window: tuple[int, int, int, int] | None = None
         if image_size is not None:
             self._alloc_depth(image_size[1], image_size[0])
 
@@ -215,14 +312,39 @@ class MapAccumulator:
         A = (R * self.spec.resolution_m).astype(np.float32)
         b = (R @ np.asarray(self.spec.origin_m) + t).astype(np.float32)
         zmin, zmax = self.cfg.band_m
+        nx, ny, _ = self.spec.shape
+        if self.frustum_window:
+            self.last_window = view_window(self.spec, K, T, d.shape, (zmin, zmax))
+        else:
+            self.last_window = (0, nx, 0, ny)
         zmax = min(zmax, 3.0e38)
         return (ti.Matrix(A.tolist()), ti.Vector(b.tolist()), float(K[0, 0]), float(K[1, 1]), float(K[0, 2]),
                 float(K[1, 2]), float(self.spec.resolution_m), float(zmin), float(zmax), int(self.cfg.inf_as_free))
 
+    def _window_args(self) -> tuple[int, int, int, int] | None:
+        w = self.last_window
+        return None if w is None else (w[0], w[1] - w[0], w[2], w[3] - w[2])
+
+    def _check_window(self, window) -> tuple[int, int, int, int]:
+        nx, ny, _ = self.spec.shape
+        try:
+            i0, i1, j0, j1 = (int(v) for v in window)
+            ok = 0 <= i0 < i1 <= nx and 0 <= j0 < j1 <= ny and all(int(v) == v for v in window)
+        except (TypeError, ValueError):
+            ok = False
+        if not ok:
+            raise VoxwalkError(f"to_gridmap window: expected (i0, i1, j0, j1) with 0 <= i0 < i1 <= {nx} and "
+                               f"0 <= j0 < j1 <= {ny} (column indices, end excluded), got {window!r}")
+        return i0, i1, j0, j1
+
     # -- API ------------------------------------------------------------------------------------
     def integrate(self, depth_m: np.ndarray, K: np.ndarray, world_from_cam: np.ndarray, name: str = "depth") -> None:
         args = self._prepare(depth_m, K, world_from_cam, name)
-        _accumulate_kernel(self.state, self.depth, *args)
+        win = self._window_args()
+        if win is not None:
+            _accumulate_kernel(self.state, self.depth, *args, *win)
+            w, u = self.last_window, self.seen_window
+            self.seen_window = w if u is None else (min(w[0], u[0]), max(w[1], u[1]), min(w[2], u[2]), max(w[3], u[3]))
         self.num_frames += 1
 
     def label_view(self, depth_m: np.ndarray, K: np.ndarray, world_from_cam: np.ndarray,
@@ -231,7 +353,11 @@ class MapAccumulator:
         args = self._prepare(depth_m, K, world_from_cam, name)
         if self._labels_out is None:
             self._labels_out = ensure_taichi().field(ti.u8, shape=self.spec.shape)
-        _label_view_kernel(self._labels_out, self.depth, *args)
+        win = self._window_args()
+        if win != (0, self.spec.shape[0], 0, self.spec.shape[1]):
+            self._labels_out.fill(_OOV)
+        if win is not None:
+            _label_view_kernel(self._labels_out, self.depth, *args, *win)
         return self._labels_out.to_numpy()
 
     def sync(self) -> None:
@@ -240,19 +366,36 @@ class MapAccumulator:
     def reset(self) -> None:
         self.state.fill(0)
         self.num_frames = 0
+        self.seen_window = None
 
     def set_map(self, gm: GridMap) -> None:
         """Load an existing map's labels and counters (e.g. to continue accumulating)."""
         if tuple(gm.spec.shape) != tuple(self.spec.shape):
             raise VoxwalkError(f"set_map: expected a map of shape {self.spec.shape}, got {gm.spec.shape}")
         _set_state_kernel(self.state, np.ascontiguousarray(pack_state(gm.labels, gm.cnt_occupied, gm.cnt_vacant)))
+        self.seen_window = (0, self.spec.shape[0], 0, self.spec.shape[1])
 
     def packed(self) -> np.ndarray:
-        return self.state.to_numpy()
+        """The uint32 packed state (a new array; a column kernel, faster than ``field.to_numpy()``)."""
+        out = np.empty(self.spec.shape, np.uint32)
+        _get_state_kernel(self.state, out)
+        return out
 
-    def to_gridmap(self, p_thd: float | None = None) -> GridMap:
-        labels, o, v = unpack_state(self.packed())
-        return GridMap(self.spec, labels, o, v, self.cfg.p_thd if p_thd is None else p_thd)
+    def to_gridmap(self, p_thd: float | None = None, window: tuple[int, int, int, int] | None = None) -> GridMap:
+        """The map as NumPy arrays (new arrays, 5 B per voxel: labels, CNT_o, CNT_v).
+
+        ``window=(i0, i1, j0, j1)``: only the columns ``[i0, i1) x [j0, j1)`` (all k), as a
+        :class:`GridMap` on :meth:`GridSpec.window` (its origin moved to voxel (i0, j0, 0)), so a
+        caller that needs the part of a large map around the robot, or :attr:`seen_window`, does
+        not copy the whole grid each view. Unpacked by a Taichi kernel straight into the arrays.
+        """
+        nx, ny, nz = self.spec.shape
+        i0, i1, j0, j1 = (0, nx, 0, ny) if window is None else self._check_window(window)
+        sub = (i1 - i0, j1 - j0, nz)
+        labels, o, v = np.empty(sub, np.uint8), np.empty(sub, np.uint16), np.empty(sub, np.uint16)
+        _unpack_window_kernel(self.state, labels, o, v, i0, j0)
+        spec = self.spec if window is None else self.spec.window((i0, i1, j0, j1))
+        return GridMap(spec, labels, o, v, self.cfg.p_thd if p_thd is None else p_thd)
 
     @property
     def memory_bytes(self) -> int:
