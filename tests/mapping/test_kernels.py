@@ -187,3 +187,164 @@ def test_pack_roundtrip_and_gridmap_io(tmp_path):
     np.testing.assert_array_equal(back.cnt_occupied, o)
     with pytest.raises(VoxwalkError, match="<= 16383"):
         pack_state(lab, np.full(shape, R.CNT_MAX + 1, np.uint16), v)
+
+
+# -- the frustum window: a grid much larger than the view ------------------------------------------
+
+_BIG = GridSpec.from_bounds((-3.0, -3.0, 0.0), (3.0, 3.0, 1.5), 0.05)  # 121 x 121 x 31, 6 m x 6 m
+
+
+def _big_scene():
+    rng = np.random.default_rng(21)
+    boxes = []
+    for _ in range(14):
+        c = (rng.uniform(-3.2, 3.2), rng.uniform(-3.2, 3.2), rng.uniform(0.1, 1.2))
+        boxes.append(SimpleBox(c, tuple(rng.uniform(0.1, 0.7, 3)), rot_z(rng.uniform(-np.pi, np.pi))))
+    return boxes
+
+
+def _big_poses(rng, n):
+    """Seeded views of _BIG: random yaw / pitch / roll from inside and outside the grid, plus
+    cameras at the grid's edges looking along them, outwards (nothing in view) and inwards."""
+    poses = []
+    for _ in range(n):
+        eye = np.array([rng.uniform(-4.0, 4.0), rng.uniform(-4.0, 4.0), rng.uniform(0.2, 2.2)])
+        poses.append(camera_pose(eye, rng.uniform(-np.pi, np.pi), rng.uniform(-0.7, 0.9), rng.uniform(-0.3, 0.3)))
+    poses += [camera_pose(np.array([3.0, 0.5, 1.0]), 0.0, 0.1),                # at the +x edge, looking out
+              camera_pose(np.array([-3.5, 2.9, 1.2]), 0.0, 0.2),               # outside, along the +y edge
+              camera_pose(np.array([2.9, -3.4, 0.8]), np.pi / 2, -0.3),        # outside, along the +x edge, up
+              camera_pose(np.array([0.0, 0.0, 1.2]), np.radians(45.0), 1.2),   # centre, steep down, diagonal
+              camera_pose(np.array([-2.9, -2.9, 1.0]), np.pi, 0.0),            # corner, looking out
+              camera_pose(np.array([0.0, -5.0, 3.0]), np.pi / 2, 0.5)]         # above and outside, looking in
+    return poses
+
+
+@pytest.mark.parametrize("band,inf_free", [((0.5, 2.0), False), ((0.0, np.inf), False), ((1.0, 3.0), True)])
+def test_frustum_window_bit_identical_to_full_grid_seeded(band, inf_free):
+    """The windowed update equals the every-column update bit for bit, view after view, and the
+    window holds only a small part of a grid much larger than the view."""
+    rng = np.random.default_rng(5)
+    W, H = 80, 60
+    K = intrinsics(W, H, np.radians(45.0))
+    cfg = _cfg(_BIG, band_min_m=band[0], band_max_m=None if np.isinf(band[1]) else band[1], inf_as_free=inf_free)
+    win = MapAccumulator(_BIG, cfg)
+    full = MapAccumulator(_BIG, cfg, frustum_window=False)
+    boxes = _big_scene()
+    cols, touched, empty = [], 0, 0
+    for n, T in enumerate(_big_poses(rng, 24)):
+        d = render_depth(K, W, H, T, boxes)
+        d[rng.random(d.shape) < 0.03] = np.inf
+        before = win.packed()
+        win.integrate(d, K, T)
+        full.integrate(d, K, T)
+        got = win.packed()
+        np.testing.assert_array_equal(got, full.packed(), err_msg=f"view {n}")
+        np.testing.assert_array_equal(win.label_view(d, K, T), full.label_view(d, K, T), err_msg=f"view {n}")
+        changed = got != before
+        if win.last_window is None:
+            empty += 1
+            assert not np.any(changed)
+            continue
+        i0, i1, j0, j1 = win.last_window
+        assert not np.any(np.delete(changed, np.s_[i0:i1], axis=0))  # nothing changes outside it
+        assert not np.any(np.delete(changed[i0:i1], np.s_[j0:j1], axis=1))
+        touched += bool(np.any(changed))
+        cols.append((i1 - i0) * (j1 - j0) / (_BIG.shape[0] * _BIG.shape[1]))
+    assert win.num_frames == full.num_frames == 30
+    assert empty >= 2 and touched >= 15  # the outward views see nothing, most others do
+    if np.isfinite(band[1]):
+        assert np.median(cols) < 0.2
+    i0, i1, j0, j1 = win.seen_window
+    seen = win.packed()
+    assert not np.any(np.delete(seen, np.s_[i0:i1], axis=0)) and not np.any(np.delete(seen[i0:i1], np.s_[j0:j1], axis=1))
+
+
+def test_frustum_window_matches_reference_large_grid():
+    """Seeded accumulation on the large grid, yawed / pitched / edge views, against the NumPy
+    reference (float32 ties excepted, as in test_accumulation_matches_reference_seeded)."""
+    rng = np.random.default_rng(13)
+    W, H = 80, 60
+    K = intrinsics(W, H, np.radians(45.0))
+    band = (0.3, 2.5)
+    acc = MapAccumulator(_BIG, _cfg(_BIG, band_min_m=band[0], band_max_m=band[1]))
+    ref = R.ReferenceAccumulator(_BIG, band_m=band)
+    boxes = _big_scene()
+    amb_any = np.zeros(_BIG.shape, bool)
+    for T in _big_poses(rng, 6):
+        d = render_depth(K, W, H, T, boxes)
+        d = np.where(np.isfinite(d), d + rng.normal(0, 0.02, d.shape).astype(np.float32), d)
+        d[rng.random(d.shape) < 0.05] = np.inf
+        amb_any |= _ambiguous(_BIG, d, K, T, band)[1]
+        acc.integrate(d, K, T)
+        ref.integrate(d, K, T)
+    gm = acc.to_gridmap()
+    for name, got, want in (("labels", gm.labels, ref.labels), ("cnt_o", gm.cnt_occupied, ref.cnt_o),
+                            ("cnt_v", gm.cnt_vacant, ref.cnt_v)):
+        mism = got != want
+        assert not np.any(mism & ~amb_any), f"{name}: {np.count_nonzero(mism & ~amb_any)} unexplained"
+    counts = np.bincount(ref.labels.ravel(), minlength=6)
+    assert counts[Label.OBSERVED] > 1000 and counts[Label.HIDDEN] > 0 and counts[Label.UNKNOWN] > 0
+    assert counts[Label.OUT_OF_VIEW] > 0.5 * _BIG.num_voxels  # the views see a small part of the grid
+
+
+def test_view_window_holds_every_in_view_voxel_and_is_tight():
+    """view_window against the reference's in-view voxels (float64): a superset, at most a few
+    voxels wider than their bounding box; None for the cameras looking out of the grid (a band from 0
+    leaves the camera's own corner of columns). (A view
+    that grazes the grid within the one-voxel margin may get a window with nothing in it.)"""
+    from voxwalk.mapping.kernels import view_window
+
+    rng = np.random.default_rng(17)
+    W, H = 64, 48
+    nothing = 0
+    for vfov, band in ((40.0, (0.5, 2.0)), (70.0, (0.0, np.inf)), (25.0, (2.0, 2.3))):
+        K = intrinsics(W, H, np.radians(vfov))
+        poses = _big_poses(rng, 12)
+        for n, T in enumerate(poses):
+            inview = R.view_labels(_BIG, np.full((H, W), np.inf, np.float32), K, T, band) != Label.OUT_OF_VIEW
+            win = view_window(_BIG, K, T, (H, W), band)
+            cols = np.argwhere(inview.any(axis=2))
+            if n in (12, 16) and len(cols) == 0:  # at the +x edge / a corner, looking out (wide lenses see the corner)
+                assert win is None or (band[0] == 0 and (win[1] - win[0]) * (win[3] - win[2]) <= 36), (vfov, n, win)
+                nothing += 1
+            if len(cols) == 0:
+                continue
+            assert win is not None, (vfov, n)
+            lo, hi = cols.min(axis=0), cols.max(axis=0) + 1
+            assert win[0] <= lo[0] and win[1] >= hi[0] and win[2] <= lo[1] and win[3] >= hi[1], (vfov, n, win)
+            slack = max(lo[0] - win[0], win[1] - hi[0], lo[1] - win[2], win[3] - hi[1])
+            assert slack <= 8, (vfov, n, win, lo, hi)
+    assert nothing >= 4
+
+
+def test_to_gridmap_window_and_grid_window():
+    rng = np.random.default_rng(2)
+    spec = GridSpec((1.0, -2.0, 0.5), 0.05, (9, 7, 4))
+    lab = rng.integers(0, 6, spec.shape).astype(np.uint8)
+    o = rng.integers(0, R.CNT_MAX + 1, spec.shape).astype(np.uint16)
+    v = rng.integers(0, R.CNT_MAX + 1, spec.shape).astype(np.uint16)
+    acc = MapAccumulator(spec, _cfg(spec, p_thd=0.3))
+    acc.set_map(GridMap(spec, lab, o, v))
+    assert acc.seen_window == (0, 9, 0, 7)
+    full = acc.to_gridmap()
+    assert full.spec == spec and full.p_thd == 0.3
+    np.testing.assert_array_equal(full.labels, lab)
+    np.testing.assert_array_equal(full.cnt_occupied, o)
+    np.testing.assert_array_equal(full.cnt_vacant, v)
+    np.testing.assert_array_equal(acc.packed(), pack_state(lab, o, v))
+    sub = acc.to_gridmap(window=(2, 5, 1, 7))
+    assert sub.spec.shape == (3, 6, 4)
+    np.testing.assert_allclose(sub.spec.origin_m, (1.1, -1.95, 0.5))
+    np.testing.assert_allclose(sub.spec.axis_centers(0), spec.axis_centers(0)[2:5])
+    np.testing.assert_array_equal(sub.labels, lab[2:5, 1:7])
+    np.testing.assert_array_equal(sub.cnt_occupied, o[2:5, 1:7])
+    np.testing.assert_array_equal(sub.cnt_vacant, v[2:5, 1:7])
+    for bad in ((0, 10, 0, 7), (3, 3, 0, 7), (-1, 2, 0, 1), (0, 2, 0), (0.5, 2, 0, 1)):
+        with pytest.raises(VoxwalkError, match="window"):
+            acc.to_gridmap(window=bad)
+    # world rectangle -> column window: centres x 1.10..1.20, y -1.95..-1.70
+    assert spec.window_of((1.08, -1.96), (1.2, -1.7)) == (2, 5, 1, 7)
+    assert spec.window_of((-5, -5), (5, 5)) == (0, 9, 0, 7)
+    assert spec.window_of((3.0, 0.0), (4.0, 1.0)) is None
+    acc.reset()
+    assert acc.seen_window is None

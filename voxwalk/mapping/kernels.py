@@ -194,8 +194,9 @@ def view_window(spec: GridSpec, K: np.ndarray, world_from_cam: np.ndarray, image
 
     The voxels in view lie in a convex set: the camera's pyramid through the image's outer pixel
     edges (``0 <= u + 0.5 < W``, ``0 <= v + 0.5 < H``, exactly the conditions of the rules), cut by
-    the depth band ``band_m[0] <= z <= band_m[1]`` (z > 0) and by the grid. Each bounding plane is
-    pushed out by ``margin_vox`` voxels (far more than the float32 rounding of the kernels), the
+    the depth band ``band_m[0] <= z <= band_m[1]`` (z > 0) and by the grid's box of voxel centres.
+    The camera's planes are pushed out by ``margin_vox`` voxels (far more than the float32 rounding
+    of the kernels, so no voxel the kernels see in view is left out), the
     vertices of that polytope are enumerated (every three planes; at most 12 planes) and the
     window is their grid-index bounding box, clipped to the grid. A band without a far limit is
     bounded by the grid itself. Host code, float64, tens of microseconds.
@@ -221,11 +222,11 @@ def view_window(spec: GridSpec, K: np.ndarray, world_from_cam: np.ndarray, image
         G.append(g)
         c.append(float(np.asarray(n) @ b + c0) + margin_vox * float(np.linalg.norm(g)))
     shape = np.asarray(spec.shape)
-    for a in range(3):                           # -margin <= q_a <= n_a - 1 + margin
+    for a in range(3):                           # 0 <= q_a <= n_a - 1 (exact: voxel centres)
         e = np.zeros(3)
         e[a] = 1.0
         G += [e, -e]
-        c += [margin_vox, shape[a] - 1 + margin_vox]
+        c += [0.0, shape[a] - 1.0]
     G, c = np.asarray(G), np.asarray(c)
     tri = np.array([(p, q, r) for p in range(len(G)) for q in range(p + 1, len(G)) for r in range(q + 1, len(G))])
     M = G[tri]                                   # (n, 3, 3)
