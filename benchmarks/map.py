@@ -8,9 +8,14 @@ when present, otherwise the same view ray-cast in NumPy). Timed after warm-up:
 * the NumPy reference of the same rules (:mod:`voxwalk.mapping.reference`);
 * OctoMap (octomap-python) ``OcTree(0.02).insertPointCloud`` of the same frame's points (every
   finite pixel back-projected to the world), with full rays, and limited to the grid's bounding
-  box (``useBBXLimit``).
+  box (``useBBXLimit``);
+* the walking map of configs/map/gates.yaml (band 2-4 m);
+* a 20 m x 20 m x 2 m map at 2 cm around the camera (x, y -10..10 m, z 0..2 m: 1001 x 1001 x 101 =
+  101,202,101 voxels, 386 MiB), the same frame: ``integrate`` with the frustum window (band 2-4 m
+  and the online loop's 2-5 m), the same with ``frustum_window=False`` (every column: the cost
+  before the window), and ``to_gridmap()`` of the whole grid vs of ``seen_window``.
 
-Usage: ``.venv/bin/python benchmarks/map.py [--repeats 30] [--octomap-repeats 2]``.
+Usage: ``.venv/bin/python benchmarks/map.py [--repeats 30] [--octomap-repeats 2] [--no-big-map]``.
 The last line printed is one JSON object.
 """
 
@@ -67,6 +72,7 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeats", type=int, default=30)
     ap.add_argument("--octomap-repeats", type=int, default=2)
+    ap.add_argument("--no-big-map", action="store_true", help="skip the 20 m x 20 m map rows (386 MiB + 483 MiB)")
     args = ap.parse_args()
 
     from voxwalk.backend import ensure_taichi
@@ -105,6 +111,17 @@ def main():
 
     kern = timed(kernel_only, args.repeats)
 
+    # reading the map back (the online loop does it every view)
+    from voxwalk.mapping.grid import GridMap
+    from voxwalk.mapping.kernels import unpack_state
+
+    def previous_to_gridmap():  # what to_gridmap() did before the column kernel
+        labels, o, v = unpack_state(acc.state.to_numpy())
+        return GridMap(spec, labels, o, v, cfg.p_thd)
+
+    tg_new = timed(acc.to_gridmap, max(3, args.repeats // 3))
+    tg_old = timed(previous_to_gridmap, max(3, args.repeats // 3))
+
     # the walking map of configs/map/gates.yaml (7 m deep, accumulated 2-4 m in front only)
     wcfg = resolve(MapConfig, ROOT / "configs" / "map" / "gates.yaml", {"render": False})
     wspec = wcfg.grid_spec()
@@ -117,6 +134,38 @@ def main():
         wacc.sync()
 
     walk = timed(wupdate, args.repeats)
+    del wacc
+
+    # a 20 m x 20 m x 2 m map at 2 cm around the camera: the cost follows the view, not the area
+    big_rows, big = [], {}
+    if not args.no_big_map:
+        for band in ((2.0, 4.0), (2.0, 5.0)):
+            bcfg = MapConfig(bounds_min_m=(-10.0, -10.0, 0.0), bounds_max_m=(10.0, 10.0, 2.0), resolution_m=0.02,
+                             band_min_m=band[0], band_max_m=band[1], render=False)
+            bspec = bcfg.grid_spec()
+            for window in (True, False):
+                if not window and band[1] != 4.0:
+                    continue
+                bacc = MapAccumulator(bspec, bcfg, image_size=(w, h), frustum_window=window)
+                bacc.integrate(depth, K, T)
+                bacc.sync()
+
+                def bupdate():
+                    bacc.integrate(depth, K, T)
+                    bacc.sync()
+
+                key = f"{band[0]:g}-{band[1]:g}" + ("" if window else " every column")
+                big[key] = timed(bupdate, args.repeats)
+                big_rows.append((f"20 m map {'x'.join(map(str, bspec.shape))}, band {band[0]:g}-{band[1]:g} m, "
+                                 + ("frustum window" if window else "every column"), big[key]))
+                if window and band[1] == 4.0:
+                    big_window = bacc.last_window
+                    big["to_gridmap seen_window"] = timed(lambda: bacc.to_gridmap(window=bacc.seen_window), 5)
+                    big["to_gridmap whole"] = timed(lambda: bacc.to_gridmap(), 3)
+                    big_rows.append((f"  to_gridmap(window=seen_window) {big_window[1] - big_window[0]}x"
+                                     f"{big_window[3] - big_window[2]} columns", big["to_gridmap seen_window"]))
+                    big_rows.append(("  to_gridmap() whole 20 m map (483 MiB of arrays)", big["to_gridmap whole"]))
+                del bacc
 
     ref = ReferenceAccumulator(spec, cfg.band_m)
     ref.integrate(depth, K, T)
@@ -148,11 +197,13 @@ def main():
     rows = [
         ("voxwalk integrate (checks+upload+kernel)", vox),
         ("voxwalk Taichi kernel only", kern),
+        ("to_gridmap() (column-kernel unpack into NumPy)", tg_new),
+        ("  field.to_numpy() + unpack_state (previous to_gridmap)", tg_old),
         ("NumPy reference (same rules)", ref_t),
         ("OctoMap insertPointCloud, full rays", octo),
         ("OctoMap insertPointCloud, grid BBX limit", octo_bbx),
         (f"walking map gates.yaml {'x'.join(map(str, wspec.shape))}, band 2-4 m", walk),
-    ]
+    ] + big_rows
     print(f"frame: {source}, {w}x{h} px, {len(pts):,} points; grid {'x'.join(map(str, spec.shape))} = "
           f"{spec.num_voxels:,} voxels at {spec.resolution_m} m; Taichi {ti.__version__} on "
           f"{ti.lang.impl.current_cfg().arch.name}")
@@ -162,16 +213,24 @@ def main():
     print(f"machine: {os.cpu_count()} cores, 1-min load average {load:.2f} at the end (other processes slow "
           f"every row alike; the min column is the least disturbed run)")
     ncpu = os.cpu_count() or 1
-    print(f"{'what':<50}{'median ms':>10}{'min ms':>9}{'max ms':>9}{'CPU ms':>9}{'x voxwalk':>10}")
+    print(f"{'what':<62}{'median ms':>10}{'min ms':>9}{'max ms':>9}{'CPU ms':>9}{'x voxwalk':>10}")
     for name, t in rows:
         med = 1e3 * float(np.median(t))
-        print(f"{name:<50}{med:>10.1f}{1e3 * t.min():>9.1f}{1e3 * t.max():>9.1f}{cpu_ms(t):>9.1f}{med / v_ms:>10.1f}")
+        print(f"{name:<62}{med:>10.1f}{1e3 * t.min():>9.1f}{1e3 * t.max():>9.1f}{cpu_ms(t):>9.1f}{med / v_ms:>10.1f}")
     print(f"(CPU ms: process CPU time per call, all threads; divided by the {ncpu} cores it is what a "
           f"quiet machine would take: voxwalk update {cpu_ms(vox) / ncpu:.1f} ms, OctoMap is single-threaded)")
     print(f"first update (compile + run): {first_ms:.0f} ms; paper (Pentium4 3.06 GHz x2): 1300 ms")
     print(f"memory: voxwalk {MapAccumulator.bytes_per_voxel} B/voxel = {spec.num_voxels * 4 / 2**20:.1f} MiB "
           f"(paper: 4 B, ~10 MB); OctoMap {octo_bytes / 2**20:.1f} MiB for {octo_leaves:,} leaves "
           f"({octo_bytes / max(octo_leaves, 1):.1f} B/leaf)")
+    if big:
+        b4 = big["2-4"]
+        b_ms = 1e3 * float(np.median(b4))
+        print(f"20 m x 20 m x 2 m map at 2 cm, band 2-4 m: < 20 ms per update: wall {'met' if b_ms < 20 else 'NOT met'}"
+              f" ({b_ms:.1f} ms at load {os.getloadavg()[0]:.1f}), CPU {'met' if cpu_ms(b4) < 20 else 'NOT met'} "
+              f"({cpu_ms(b4):.1f} ms, all threads); window {big_window[1] - big_window[0]}x"
+              f"{big_window[3] - big_window[2]} of 1001x1001 columns; every column: "
+              f"{1e3 * float(np.median(big['2-4 every column'])):.1f} ms wall, {cpu_ms(big['2-4 every column']):.1f} ms CPU)")
     speedup = float(np.median(octo) / np.median(vox))
     speedup_bbx = float(np.median(octo_bbx) / np.median(vox))
     print(f"goals: < 20 ms per update: {'met' if v_ms < 20 else 'NOT met'} ({v_ms:.1f} ms); "
@@ -190,10 +249,16 @@ def main():
         "kernel_ms_median": 1e3 * float(np.median(kern)), "first_update_ms": first_ms,
         "numpy_reference_ms": 1e3 * float(np.median(ref_t)),
         "octomap_ms_median": 1e3 * float(np.median(octo)), "octomap_bbx_ms_median": 1e3 * float(np.median(octo_bbx)),
+        "to_gridmap_ms_median": 1e3 * float(np.median(tg_new)), "to_gridmap_cpu_ms": cpu_ms(tg_new),
+        "previous_to_gridmap_ms_median": 1e3 * float(np.median(tg_old)), "previous_to_gridmap_cpu_ms": cpu_ms(tg_old),
         "bytes_per_voxel": MapAccumulator.bytes_per_voxel, "octomap_bytes": int(octo_bytes),
         "octomap_leaves": int(octo_leaves), "paper_ms": 1300.0,
         "ratio_vs_octomap": speedup, "ratio_vs_octomap_bbx": speedup_bbx,
         "ratio_vs_paper": 1300.0 / v_ms, "repeats": args.repeats,
+        **({} if not big else {
+            "big_map_shape": [1001, 1001, 101], "big_map_window_columns": list(big_window),
+            **{f"big_map_{k.replace(' ', '_').replace('-', '_')}_ms_median": 1e3 * float(np.median(t)) for k, t in big.items()},
+            **{f"big_map_{k.replace(' ', '_').replace('-', '_')}_cpu_ms": cpu_ms(t) for k, t in big.items()}}),
     }))
 
 
