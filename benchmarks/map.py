@@ -159,11 +159,27 @@ def main():
                 big_rows.append((f"20 m map {'x'.join(map(str, bspec.shape))}, band {band[0]:g}-{band[1]:g} m, "
                                  + ("frustum window" if window else "every column"), big[key]))
                 if window and band[1] == 4.0:
-                    big_window = bacc.last_window
-                    big["to_gridmap seen_window"] = timed(lambda: bacc.to_gridmap(window=bacc.seen_window), 5)
+                    # the same frame seen from elsewhere: the camera yawed 45 deg and moved to (5, 5)
+                    from voxwalk.geometry import make_transform, rot_z
+
+                    Ty = make_transform(rot_z(np.radians(45.0)), [5.0, 5.0, 0.0]) @ T
+                    bacc.integrate(depth, K, Ty)
+
+                    def bupdate_yaw():
+                        bacc.integrate(depth, K, Ty)
+                        bacc.sync()
+
+                    big["2-4 yaw 45"] = timed(bupdate_yaw, args.repeats)
+                    yw = bacc.last_window
+                    big_rows.append((f"  same, camera yawed 45 deg at (5, 5) m: {yw[1] - yw[0]}x{yw[3] - yw[2]} columns",
+                                     big["2-4 yaw 45"]))
+                    bacc.reset()  # seen_window: the one view's again
+                    bacc.integrate(depth, K, T)
+                    big_window, seen = bacc.last_window, bacc.seen_window
+                    big["to_gridmap seen_window"] = timed(lambda: bacc.to_gridmap(window=seen), 5)
                     big["to_gridmap whole"] = timed(lambda: bacc.to_gridmap(), 3)
-                    big_rows.append((f"  to_gridmap(window=seen_window) {big_window[1] - big_window[0]}x"
-                                     f"{big_window[3] - big_window[2]} columns", big["to_gridmap seen_window"]))
+                    big_rows.append((f"  to_gridmap(window=seen_window) {seen[1] - seen[0]}x"
+                                     f"{seen[3] - seen[2]} columns", big["to_gridmap seen_window"]))
                     big_rows.append(("  to_gridmap() whole 20 m map (483 MiB of arrays)", big["to_gridmap whole"]))
                 del bacc
 
