@@ -102,6 +102,18 @@ def main():
         acc.sync()
 
     vox = timed(update, args.repeats)
+    paper_window = acc.last_window
+
+    facc = MapAccumulator(spec, cfg, image_size=(w, h), frustum_window=False)  # the cost before the window
+    facc.integrate(depth, K, T)
+    facc.sync()
+
+    def fupdate():
+        facc.integrate(depth, K, T)
+        facc.sync()
+
+    vox_full = timed(fupdate, args.repeats)
+    del facc
     kargs = acc._prepare(depth, K, T, "depth")
     kwin = acc._window_args()
 
@@ -212,6 +224,8 @@ def main():
     v_ms = 1e3 * np.median(vox)
     rows = [
         ("voxwalk integrate (checks+upload+kernel)", vox),
+        (f"  frustum window {paper_window[1] - paper_window[0]}x{paper_window[3] - paper_window[2]} of "
+         f"{spec.shape[0]}x{spec.shape[1]} columns; every column:", vox_full),
         ("voxwalk Taichi kernel only", kern),
         ("to_gridmap() (column-kernel unpack into NumPy)", tg_new),
         ("  field.to_numpy() + unpack_state (previous to_gridmap)", tg_old),
@@ -261,7 +275,9 @@ def main():
         "walking_map_update_ms_median": 1e3 * float(np.median(walk)), "walking_map_cpu_ms": cpu_ms(walk),
         "octomap_cpu_ms": cpu_ms(octo), "octomap_bbx_cpu_ms": cpu_ms(octo_bbx),
         "ratio_vs_octomap_cpu": cpu_ms(octo) / cpu_ms(vox), "ratio_vs_octomap_bbx_cpu": cpu_ms(octo_bbx) / cpu_ms(vox),
-        "update_ms_p90": 1e3 * float(np.percentile(vox, 90)), "load_average_1min": load,
+        "update_ms_p90": 1e3 * float(np.percentile(vox, 90)),
+        "update_every_column_ms_median": 1e3 * float(np.median(vox_full)), "update_every_column_cpu_ms": cpu_ms(vox_full),
+        "paper_grid_window_columns": list(paper_window), "load_average_1min": load,
         "kernel_ms_median": 1e3 * float(np.median(kern)), "first_update_ms": first_ms,
         "numpy_reference_ms": 1e3 * float(np.median(ref_t)),
         "octomap_ms_median": 1e3 * float(np.median(octo)), "octomap_bbx_ms_median": 1e3 * float(np.median(octo_bbx)),
