@@ -181,10 +181,11 @@ def _unpack_window_kernel(state: ti.template(), labels: ti.types.ndarray(dtype=t
 
 
 @ti.kernel
-def _get_state_kernel(state: ti.template(), packed: ti.types.ndarray(dtype=ti.u32, ndim=3)):
-    for i, j in ti.ndrange(packed.shape[0], packed.shape[1]):
-        for k in range(packed.shape[2]):
-            packed[i, j, k] = state[i, j, k]
+def _copy_out_kernel(src: ti.template(), out: ti.types.ndarray(ndim=3)):
+    """``src.to_numpy()`` into ``out`` (same shape and dtype), one thread per column (faster)."""
+    for i, j in ti.ndrange(out.shape[0], out.shape[1]):
+        for k in range(out.shape[2]):
+            out[i, j, k] = src[i, j, k]
 
 
 def view_window(spec: GridSpec, K: np.ndarray, world_from_cam: np.ndarray, image_hw: tuple[int, int],
@@ -199,7 +200,7 @@ def view_window(spec: GridSpec, K: np.ndarray, world_from_cam: np.ndarray, image
     of the kernels, so no voxel the kernels see in view is left out), the
     vertices of that polytope are enumerated (every three planes; at most 12 planes) and the
     window is their grid-index bounding box, clipped to the grid. A band without a far limit is
-    bounded by the grid itself. Host code, float64, tens of microseconds.
+    bounded by the grid itself. Host code, float64, about 0.2 ms.
     """
     K = np.asarray(K, dtype=np.float64)
     h, w = image_hw
@@ -359,7 +360,9 @@ class MapAccumulator:
             self._labels_out.fill(_OOV)
         if win is not None:
             _label_view_kernel(self._labels_out, self.depth, *args, *win)
-        return self._labels_out.to_numpy()
+        out = np.empty(self.spec.shape, np.uint8)
+        _copy_out_kernel(self._labels_out, out)
+        return out
 
     def sync(self) -> None:
         ensure_taichi().sync()
@@ -379,7 +382,7 @@ class MapAccumulator:
     def packed(self) -> np.ndarray:
         """The uint32 packed state (a new array; a column kernel, faster than ``field.to_numpy()``)."""
         out = np.empty(self.spec.shape, np.uint32)
-        _get_state_kernel(self.state, out)
+        _copy_out_kernel(self.state, out)
         return out
 
     def to_gridmap(self, p_thd: float | None = None, window: tuple[int, int, int, int] | None = None) -> GridMap:
