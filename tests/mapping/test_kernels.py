@@ -9,7 +9,8 @@ from voxwalk.geometry import camera_pose, intrinsics, look_at
 from voxwalk.mapping import reference as R
 from voxwalk.mapping.config import MapConfig
 from voxwalk.mapping.grid import GridMap, GridSpec, Label
-from voxwalk.mapping.kernels import MapAccumulator, _accumulate_one, pack_state, unpack_state
+from voxwalk.mapping.kernels import (MapAccumulator, _OOV, _accumulate_one, _column_range, _view_code, pack_state,
+                                     unpack_state)
 from voxwalk.mapping.synthetic import SimpleBox, render_depth
 from voxwalk.geometry import rot_z
 
@@ -257,6 +258,83 @@ def test_frustum_window_bit_identical_to_full_grid_seeded(band, inf_free):
     i0, i1, j0, j1 = win.seen_window
     seen = win.packed()
     assert not np.any(np.delete(seen, np.s_[i0:i1], axis=0)) and not np.any(np.delete(seen[i0:i1], np.s_[j0:j1], axis=1))
+
+
+@ti.kernel
+def _pre_window_kernel(state: ti.template(), depth: ti.template(), A: ti.types.matrix(3, 3, ti.f32),
+                       b: ti.types.vector(3, ti.f32), fx: ti.f32, fy: ti.f32, cx: ti.f32, cy: ti.f32,
+                       res: ti.f32, zmin: ti.f32, zmax: ti.f32, inf_free: ti.i32):
+    """The accumulation kernel as it was before the frustum window (every column), verbatim."""
+    h, w = depth.shape
+    fw = ti.cast(w, ti.f32)
+    fh = ti.cast(h, ti.f32)
+    step = ti.Vector([A[0, 2], A[1, 2], A[2, 2]])
+    for i, j in ti.ndrange(state.shape[0], state.shape[1]):
+        p0 = A @ ti.Vector([ti.cast(i, ti.f32), ti.cast(j, ti.f32), 0.0]) + b
+        k0, k1 = _column_range(p0, step, state.shape[2], fw, fh, fx, fy, cx, cy, zmin, zmax)
+        for k in range(k0, k1 + 1):
+            p = p0 + ti.cast(k, ti.f32) * step
+            code = _view_code(depth, p, fw, fh, fx, fy, cx, cy, res, zmin, zmax, inf_free)
+            if code != _OOV:
+                state[i, j, k] = _accumulate_one(state[i, j, k], code)
+
+
+def test_frustum_window_bit_identical_to_pre_window_kernel():
+    """The windowed kernel against the every-column kernel it replaced (verbatim above): the same
+    bits on the seeded large-grid views; where a voxel's depth is within float32 rounding of a band
+    limit (band limits placed at voxels' float32 depths, 120 views), LLVM's fast math may round
+    the two compiled loops differently, and only such voxels may differ."""
+    from voxwalk.geometry import invert
+    from voxwalk.mapping.kernels import _accumulate_kernel, view_window
+
+    rng = np.random.default_rng(5)
+    W, H = 80, 60
+    K = intrinsics(W, H, np.radians(45.0))
+    boxes = _big_scene()
+    poses = _big_poses(rng, 24)
+    for band, inf_free in (((0.5, 2.0), False), ((0.0, np.inf), True)):
+        cfg = _cfg(_BIG, band_min_m=band[0], band_max_m=None if np.isinf(band[1]) else band[1], inf_as_free=inf_free)
+        acc = MapAccumulator(_BIG, cfg)
+        old = ti.field(ti.u32, shape=_BIG.shape)
+        for T in poses:
+            d = render_depth(K, W, H, T, boxes)
+            d[rng.random(d.shape) < 0.03] = np.inf
+            acc.integrate(d, K, T)
+            _pre_window_kernel(old, acc.depth, *acc._prepare(d, K, T, "depth"))
+        np.testing.assert_array_equal(acc.packed(), old.to_numpy(), err_msg=f"band {band}")
+    # ties: band limits at the float32 depth of random voxels
+    acc = MapAccumulator(_BIG, _cfg(_BIG))
+    old = ti.field(ti.u32, shape=_BIG.shape)
+    d = np.full((H, W), 10.0, np.float32)
+    tie_views = differing = 0
+    for _ in range(120):
+        eye = np.array([rng.uniform(-3, 3), rng.uniform(-3, 3), rng.uniform(0.2, 1.4)])
+        T = camera_pose(eye, rng.uniform(-np.pi, np.pi), rng.uniform(-0.7, 0.9), rng.uniform(-0.3, 0.3))
+        args = list(acc._prepare(d, K, T, "depth"))
+        cw = invert(T)
+        a = (cw[:3, :3] * _BIG.resolution_m).astype(np.float32)
+        b = (cw[:3, :3] @ np.asarray(_BIG.origin_m) + cw[:3, 3]).astype(np.float32)
+        q = np.stack([rng.integers(0, n, 200) for n in _BIG.shape], axis=1).astype(np.float32)
+        z = np.sort((q @ a[2] + b[2]).astype(np.float32))
+        z = z[z > 0.3]
+        if len(z) < 2:
+            continue
+        args[7], args[8] = float(z[0]), float(z[-1])  # zmin, zmax
+        win = view_window(_BIG, K, T, d.shape, (args[7], args[8]))
+        if win is None:
+            continue
+        acc.reset()
+        old.fill(0)
+        _accumulate_kernel(acc.state, acc.depth, *args, win[0], win[1] - win[0], win[2], win[3] - win[2])
+        _pre_window_kernel(old, acc.depth, *args)
+        diff = np.argwhere(acc.packed() != old.to_numpy())
+        tie_views += 1
+        if len(diff):
+            differing += len(diff)
+            zc = R.voxel_camera_coords(_BIG, K, T)[0][tuple(diff.T)]
+            near = np.minimum(np.abs(zc - args[7]), np.abs(zc - args[8]))
+            assert np.all(near < 2e-6), f"voxels off the band-limit ties differ: {near.max():.2e} m"
+    assert tie_views >= 100 and differing <= 10
 
 
 def test_frustum_window_matches_reference_large_grid():

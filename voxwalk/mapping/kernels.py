@@ -116,10 +116,17 @@ def _column_range(p0, s, nz, fw, fh, fx, fy, cx, cy, zmin, zmax):
     return k0, k1
 
 
-# Both kernels run one thread per (i, j) column and walk k serially, stepping the camera
-# coordinates incrementally (about 3x faster on a CPU than a 3D struct-for). The accumulation
-# kernel visits only the part of each column that can be in view (:func:`_column_range`), so a
-# narrow depth band or a grid larger than the view costs little.
+# Both kernels run one thread per (i, j) column of a window (:func:`view_window`) and walk k
+# serially, stepping the camera coordinates incrementally (about 3x faster on a CPU than a 3D
+# struct-for). The accumulation kernel visits only the part of each column that can be in view
+# (:func:`_column_range`), so a narrow depth band or a grid larger than the view costs little.
+# The window is a ``ti.ndrange((i0, i1), (j0, j1))`` with the grid indices as loop variables.
+# Under Taichi's fast math, LLVM may round the camera coordinates of a differently written loop
+# differently in the last bit: written as ``i = i0 + ii``, the kernel moved 4 of 4.5 M voxels of
+# the online gates run by one count against the every-column kernel it replaced; as written here
+# that run's map is identical, and only voxels within float32 rounding of a band limit can differ
+# (test_frustum_window_bit_identical_to_pre_window_kernel). With the window set to the whole grid
+# (``frustum_window=False``) the same kernel gives the same bits by construction.
 
 @ti.kernel
 def _label_view_kernel(out: ti.template(), depth: ti.template(), A: ti.types.matrix(3, 3, ti.f32),
@@ -130,9 +137,7 @@ def _label_view_kernel(out: ti.template(), depth: ti.template(), A: ti.types.mat
     fw = ti.cast(w, ti.f32)
     fh = ti.cast(h, ti.f32)
     step = ti.Vector([A[0, 2], A[1, 2], A[2, 2]])
-    for ii, jj in ti.ndrange(ni, nj):
-        i = i0 + ii
-        j = j0 + jj
+    for i, j in ti.ndrange((i0, i0 + ni), (j0, j0 + nj)):
         p0 = A @ ti.Vector([ti.cast(i, ti.f32), ti.cast(j, ti.f32), 0.0]) + b
         for k in range(out.shape[2]):
             p = p0 + ti.cast(k, ti.f32) * step
@@ -148,9 +153,7 @@ def _accumulate_kernel(state: ti.template(), depth: ti.template(), A: ti.types.m
     fw = ti.cast(w, ti.f32)
     fh = ti.cast(h, ti.f32)
     step = ti.Vector([A[0, 2], A[1, 2], A[2, 2]])
-    for ii, jj in ti.ndrange(ni, nj):
-        i = i0 + ii
-        j = j0 + jj
+    for i, j in ti.ndrange((i0, i0 + ni), (j0, j0 + nj)):
         p0 = A @ ti.Vector([ti.cast(i, ti.f32), ti.cast(j, ti.f32), 0.0]) + b
         k0, k1 = _column_range(p0, step, state.shape[2], fw, fh, fx, fy, cx, cy, zmin, zmax)
         for k in range(k0, k1 + 1):
