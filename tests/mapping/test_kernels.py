@@ -151,6 +151,11 @@ def test_memory_cap_refused_before_allocation():
     spec = GridSpec.from_bounds((0, 0, 0), (100, 100, 10), 0.01)  # 1e11 voxels: would need 400 GB
     with pytest.raises(VoxwalkError, match="over max_memory_mb"):
         MapAccumulator(spec, MapConfig(render=False))
+    # a 20 m x 20 m x 2 m map at 2 cm fits the default cap (checked, not allocated)
+    from voxwalk.mapping.config import state_bytes
+
+    big = MapConfig(bounds_min_m=(-10, -10, 0), bounds_max_m=(10, 10, 2), resolution_m=0.02).grid_spec()
+    assert big.shape == (1001, 1001, 101) and 380 < state_bytes(big) / 2**20 < MapConfig().max_memory_mb
 
 
 def test_wrong_size_and_nan_refused(small_cam):
