@@ -85,3 +85,57 @@ def test_measured_talos_file():
         for env in g.sway[kind].values():
             assert isinstance(env, SwayEnvelope)
             assert env.pelvis_left_m >= g.sway_margin_m - 1e-9
+
+
+def _bench():
+    import importlib.util
+
+    from tests.conftest import ROOT
+
+    spec = importlib.util.spec_from_file_location("bench_gait", ROOT / "benchmarks" / "gait.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+@pytest.mark.parametrize("kind, size", [("forward", 0.3), ("backward", 0.2), ("side", 0.15), ("turn", 0.4)])
+def test_benchmark_plans_are_what_they_claim(kind, size):
+    """The hand-written plans of benchmarks/gait.py: every step has the claimed size (landing foot
+    vs support foot in the support foot's frame), the feet end together, the walker accepts them."""
+    import math
+
+    import numpy as np
+
+    from voxwalk.walking.config import WalkConfig
+    from voxwalk.walking.wholebody import check_steps
+
+    b = _bench()
+    post = {"waist_height_m": 1.0, "torso_yaw_rad": 0.0, "arms": "standard"}
+    plan, n_pre = b.build_plan(kind, size, post, 6, 0.085)
+    assert n_pre == 0 and len(plan.steps) >= 6
+    feet = {"left": (0.0, 0.085, 0.0), "right": (0.0, -0.085, 0.0)}
+    sizes = []
+    for st in plan.steps:
+        sup = feet["right" if st.swing_foot == "left" else "left"]
+        old = feet[st.swing_foot]
+        c, s = math.cos(sup[2]), math.sin(sup[2])
+        dx, dy = st.foot.x_m - sup[0], st.foot.y_m - sup[1]
+        fwd, lat = c * dx + s * dy, -s * dx + c * dy
+        if kind in ("forward", "backward"):
+            sizes.append(abs(fwd))
+        elif kind == "side":
+            sizes.append(abs(st.foot.y_m - old[1]))
+        else:
+            sizes.append(abs(st.foot.yaw_rad - old[2]))
+        if kind == "side":  # the outer foot widens the spread, the other one closes it again
+            assert min(abs(abs(lat) - 0.17), abs(abs(lat) - 0.17 - size)) < 1e-9
+        elif kind == "turn":  # both feet on the circle about the feet centre
+            assert math.hypot(dx, dy) == pytest.approx(0.17)
+        else:
+            assert abs(abs(lat) - 0.17) < 1e-9
+        feet[st.swing_foot] = (st.foot.x_m, st.foot.y_m, st.foot.yaw_rad)
+    assert max(sizes) == pytest.approx(size)
+    l, r = np.array(feet["left"]), np.array(feet["right"])
+    assert l[2] == pytest.approx(r[2])
+    assert np.hypot(*(l[:2] - r[:2])) == pytest.approx(0.17)
+    check_steps(plan.steps, np.r_[0.0, 0.085, 0.0, 0.0], np.r_[0.0, -0.085, 0.0, 0.0], WalkConfig())
