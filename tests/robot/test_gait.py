@@ -130,7 +130,8 @@ def test_benchmark_plans_are_what_they_claim(kind, size):
         if kind == "side":  # the outer foot widens the spread, the other one closes it again
             assert min(abs(abs(lat) - 0.17), abs(abs(lat) - 0.17 - size)) < 1e-9
         elif kind == "turn":  # both feet on the circle about the feet centre
-            assert math.hypot(dx, dy) == pytest.approx(0.17)
+            d = math.hypot(dx, dy)  # 0.17 with the feet parallel, 0.17 cos(size / 2) while turned apart
+            assert min(abs(d - 0.17), abs(d - 0.17 * math.cos(size / 2))) < 1e-9
         else:
             assert abs(abs(lat) - 0.17) < 1e-9
         feet[st.swing_foot] = (st.foot.x_m, st.foot.y_m, st.foot.yaw_rad)
