@@ -46,11 +46,17 @@ N_PREFIX = 2            # in-place steps that bring in a non-standard upper body
 
 LADDERS = {
     "forward": [0.15, 0.20, 0.25, 0.30, 0.35, 0.40, 0.45],
-    "backward": [0.10, 0.15, 0.20, 0.25, 0.30],
+    "backward": [0.10, 0.15, 0.20, 0.25, 0.30, 0.35, 0.40],
     "side": [0.05, 0.10, 0.15, 0.20, 0.25, 0.30],
     "turn": [0.15, 0.25, 0.35, 0.45, 0.55, 0.65, 0.75],
 }
-QUICK = {k: v[::2] for k, v in LADDERS.items()}
+# at the lowest waist the back ankle's pitch limit allows only short forward/backward steps
+LOW_LADDERS = {**LADDERS, "forward": [0.025, 0.05, 0.075, 0.10, 0.125, 0.15, 0.20, 0.25, 0.30],
+               "backward": [0.025, 0.05, 0.075, 0.10, 0.125, 0.15, 0.20, 0.25, 0.30]}
+# forward-step limit against the waist height, from the walker's own kinematic check (the pattern
+# and leg IK run open loop over a 4-step plan, no physics): bisection on a 0.025 m grid
+KIN_WAISTS = [0.70, 0.75, 0.80, 0.85, 0.90, 0.95, None]  # None = the standard waist
+KIN_GRID = [round(0.025 * k, 3) for k in range(1, 19)]  # 0.025 .. 0.45 m
 # sizes walked for the twisted posture (sway only, plus pass/fail)
 NOMINAL = {"forward": 0.20, "backward": 0.10, "side": 0.10, "turn": 0.25}
 
@@ -196,6 +202,35 @@ def run_case(kind, size, posture, n_steps, robot, cfg, pm, ub, half_w, static) -
     return out
 
 
+def kinematic_forward_limit(z: float, robot, cfg, half_w: float) -> float:
+    """Largest forward step on KIN_GRID that the walker's kinematic check accepts at waist ``z``
+    (0 if none); assumes that a longer step fails where a shorter one does."""
+    from voxwalk.errors import VoxwalkError
+    from voxwalk.robot.model import load_model
+    from voxwalk.walking.wholebody import initial_stance, kinematic_check
+
+    model = load_model(robot)
+    post = {"waist_height_m": z, "torso_yaw_rad": 0.0, "arms": "standard"}
+
+    def ok(size: float) -> bool:
+        plan, _ = build_plan("forward", size, post, 4, half_w)
+        left, right, z0 = initial_stance(model, plan)
+        try:
+            kinematic_check(model, cfg, plan.steps, left, right, z0, None)
+            return True
+        except VoxwalkError:
+            return False
+
+    lo, hi = -1, len(KIN_GRID)  # KIN_GRID[lo] passes (or lo = -1), KIN_GRID[hi] fails (or hi = len)
+    while hi - lo > 1:
+        mid = (lo + hi) // 2
+        if ok(KIN_GRID[mid]):
+            lo = mid
+        else:
+            hi = mid
+    return KIN_GRID[lo] if lo >= 0 else 0.0
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--write", action="store_true", help="write configs/robots/talos_gait.yaml")
@@ -203,6 +238,7 @@ def main() -> int:
     ap.add_argument("--steps", type=int, default=6, help="steps per walk (plus a closing step)")
     ap.add_argument("--only", action="append", help="step types to run (forward backward side turn)")
     ap.add_argument("--postures", default="standard,ducked,twisted_folded")
+    ap.add_argument("--no-kinematic", action="store_true", help="skip the forward-limit-vs-waist table")
     ap.add_argument("--json-out", type=Path, help="also write the full results here")
     args = ap.parse_args()
 
@@ -225,13 +261,14 @@ def main() -> int:
                 "twisted_folded": {"waist_height_m": z_std, "torso_yaw_rad": TWIST_RAD, "arms": "folded"}}
     postures = {k: postures[k] for k in args.postures.split(",")}
     kinds = args.only or ["forward", "backward", "side", "turn"]
-    ladders = QUICK if args.quick else LADDERS
+    quick = lambda lad: {k: v[::2] for k, v in lad.items()} if args.quick else lad
     t_all = time.perf_counter()
     results: dict = {}
     for pname, post in postures.items():
         static = static_extents(pm, ub, post)
         for kind in kinds:
-            sizes = ladders[kind] if pname != "twisted_folded" else [NOMINAL[kind]]
+            sizes = ([NOMINAL[kind]] if pname == "twisted_folded" else
+                     quick(LOW_LADDERS if pname == "ducked" else LADDERS)[kind])
             rows = []
             for size in sizes:
                 r = run_case(kind, size, post, args.steps, robot, cfg, pm, ub, half_w, static)
@@ -255,6 +292,12 @@ def main() -> int:
                         for part in ("pelvis", "body")}
             results[(pname, kind)] = {"runs": rows, "reliable": reliable, "sway": sway,
                                       "failed_at": rows[-1]["size"] if not rows[-1]["ok"] else None}
+    kin = []
+    if not args.no_kinematic:
+        for z in KIN_WAISTS:
+            z = z_std if z is None else z
+            kin.append((round(z, 3), kinematic_forward_limit(z, robot, cfg, half_w)))
+            print(f"  kinematic forward limit at waist {z:.3f} m: {kin[-1][1]:.3f} m", file=sys.stderr, flush=True)
     wall = time.perf_counter() - t_all
 
     # table
@@ -274,12 +317,19 @@ def main() -> int:
                 rec = min(rec, cfg0.max_step_length_m - 2 * half_w)
         sw = v["sway"]
         f = lambda d: "/".join(f"{d[k]:.3f}" for k in ("left_m", "right_m", "forward_m", "back_m"))
-        print(f"{pname:15s} {kind:8s} {v['reliable'] if v['reliable'] is not None else '-':>8} "
+        top = v["failed_at"] is None and pname != "twisted_folded"  # passed the whole ladder: a lower bound
+        rel = "-" if v["reliable"] is None else (">=" if top else "") + f"{v['reliable']:.2f}"
+        print(f"{pname:15s} {kind:8s} {rel:>8s} "
               f"{v['failed_at'] if v['failed_at'] is not None else '-':>7} "
               f"{(f'{rec:.3f}' if rec is not None else '-'):>6s} | {f(sw['pelvis']) if sw else '-':>27s} | "
               f"{f(sw['body']) if sw else '-':>36s}")
-        summary[f"{pname}.{kind}"] = {"reliable": v["reliable"], "failed_at": v["failed_at"], "recommended": rec,
+        summary[f"{pname}.{kind}"] = {"reliable": v["reliable"], "whole_ladder_passed": top,
+                                      "failed_at": v["failed_at"], "recommended": rec,
                                       "sway": sw, "tested": [r["size"] for r in v["runs"]]}
+    if kin:
+        print("forward step limit of the kinematic check (open-loop pattern + leg IK, 4 steps; no physics):")
+        print("  waist [m]      " + " ".join(f"{z:6.3f}" for z, _ in kin))
+        print("  max step [m]   " + " ".join(f"{v:6.3f}" for _, v in kin))
     units = "sizes: forward/backward/side in m (landing foot vs support foot), turn in rad per step pair"
     print(units)
     print(f"total wall time {wall:.0f} s; safety factor {SAFETY}; forward cap from max_step_length_m "
@@ -288,14 +338,15 @@ def main() -> int:
         args.json_out.write_text(json.dumps({f"{a}.{b}": v for (a, b), v in results.items()}, indent=1,
                                             default=float))
     if args.write:
-        path = write_yaml(summary, postures, half_w, cfg0, " ".join(sys.argv[1:]))
+        path = write_yaml(summary, postures, half_w, cfg0, " ".join(sys.argv[1:]), kin)
         print(f"wrote {path}", file=sys.stderr)
     print(json.dumps({"benchmark": "gait", "wall_s": round(wall, 1), "safety_factor": SAFETY,
-                      "steps_per_walk": args.steps, "results": summary}, default=float))
+                      "steps_per_walk": args.steps,
+                      "kinematic_forward_limit_by_waist": kin, "results": summary}, default=float))
     return 0
 
 
-def write_yaml(summary: dict, postures: dict, half_w: float, cfg0, argv: str) -> Path:
+def write_yaml(summary: dict, postures: dict, half_w: float, cfg0, argv: str, kin: list) -> Path:
     import yaml
 
     def lim(kind: str, posture: str) -> float:
@@ -319,7 +370,8 @@ def write_yaml(summary: dict, postures: dict, half_w: float, cfg0, argv: str) ->
     top = {k: min(v[k] for v in by_posture.values()) for k in
            ("max_forward_step_m", "max_backward_step_m", "max_side_step_m", "max_turn_step_rad")}
     doc = {"robot": "talos", **top, "nominal_feet_spread_m": round(2 * half_w, 3), "min_feet_spread_m": 0.10,
-           "safety_factor": SAFETY, "sway_margin_m": SWAY_MARGIN_M, "limits_by_posture": by_posture, "sway": sway}
+           "safety_factor": SAFETY, "sway_margin_m": SWAY_MARGIN_M, "limits_by_posture": by_posture,
+           "max_forward_step_by_waist": [[z, round(SAFETY * v, 3)] for z, v in kin], "sway": sway}
     head = (f"# Talos gait limits and sway, measured in PyBullet by\n"
             f"#   .venv/bin/python benchmarks/gait.py {argv}\n"
             f"# (written by --write; do not edit by hand). Step limits = {SAFETY} x the largest size walked\n"
@@ -328,6 +380,8 @@ def write_yaml(summary: dict, postures: dict, half_w: float, cfg0, argv: str) ->
             f"# turn: foot yaw change per step [rad] (turn in place, left foot first). Sway [m]: max deviation\n"
             f"# in the heading frame of the pelvis from the mid-feet point, and of the upper body beyond its\n"
             f"# static extent, plus {SWAY_MARGIN_M} m; min_feet_spread_m is the walker's 0.10 m collision check.\n"
+            f"# max_forward_step_by_waist: [waist m, {SAFETY} x the longest forward step its kinematic check\n"
+            f"# accepts] (open-loop pattern + leg IK, no physics; the dynamic limits above also apply).\n"
             f"# Loaded by voxwalk.robot.gait.load_gait('talos').\n")
     path = ROOT / "configs" / "robots" / "talos_gait.yaml"
     from voxwalk.formats.atomic import atomic_write_text
