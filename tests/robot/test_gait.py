@@ -16,6 +16,7 @@ GOOD = {
         "ducked": {"waist_height_m": 0.70, "max_forward_step_m": 0.2, "max_backward_step_m": 0.1,
                    "max_side_step_m": 0.1, "max_turn_step_rad": 0.2},
     },
+    "max_forward_step_by_waist": [[0.70, 0.02], [0.80, 0.10], [1.02, 0.32]],
     "sway": {
         "side": {"standard": {"pelvis_left_m": 0.05, "pelvis_right_m": 0.09, "body_left_m": 0.06},
                  "ducked": {"pelvis_left_m": 0.07, "pelvis_right_m": 0.04, "body_right_m": 0.02}},
@@ -41,12 +42,17 @@ def test_loads_and_queries(tmp_path):
     assert (s.pelvis_left_m, s.pelvis_right_m, s.body_left_m, s.body_right_m) == (0.07, 0.09, 0.06, 0.02)
     assert g.lateral_margin_m("standard") == (0.06, 0.0)
     assert g.lateral_margin_m("standard", "pelvis") == (0.05, 0.09)
+    assert g.max_forward_step_at(0.75) == pytest.approx(0.06)
+    assert g.max_forward_step_at(0.5) == pytest.approx(0.02)
+    assert g.max_forward_step_at(1.02) == pytest.approx(0.3)  # capped by the standard posture's limit
     with pytest.raises(ConfigError, match="no measurement for step type 'turn'"):
         g.sway_for("turn", "standard")
 
 
 @pytest.mark.parametrize("change, message", [
     ({"max_forward_step_m": -0.1}, r"max_forward_step_m: expected"),
+    ({"max_forward_step_by_waist": [[0.8, 0.1], [0.7, 0.2]]}, r"max_forward_step_by_waist\[1\]: expected"),
+    ({"max_forward_step_by_waist": [[0.8]]}, r"max_forward_step_by_waist\[0\]: expected a list of 2"),
     ({"max_forward_step_m": "far"}, r"max_forward_step_m: expected a number"),
     ({"min_feet_spread_m": 0.3}, r"min_feet_spread_m: expected 0 < min_feet_spread_m <= nominal"),
     ({"safety_factor": 1.5}, r"safety_factor: expected a fraction"),
@@ -77,7 +83,8 @@ def test_measured_talos_file():
         pytest.skip("configs/robots/talos_gait.yaml not measured yet")
     g = load_gait("talos")
     assert g.robot == "talos"
-    assert 0.1 <= g.max_forward_step_m <= 0.45
+    assert 0.1 <= g.limits_for("standard").max_forward_step_m <= 0.45
+    assert g.max_forward_step_m <= g.limits_for("ducked").max_forward_step_m
     assert g.min_feet_spread_m < g.nominal_feet_spread_m
     assert set(g.limits_by_posture) == {"standard", "ducked"}
     assert g.limits_by_posture["ducked"].waist_height_m < g.limits_by_posture["standard"].waist_height_m

@@ -38,14 +38,14 @@ class StepLimits:
     """Largest steps of one posture (after the safety factor)."""
 
     waist_height_m: float = field(1.019, "waist (pelvis) height of this posture [m]")
-    max_forward_step_m: float = field(0.2, "largest landing-foot advance over the support foot [m]")
+    max_forward_step_m: float = field(0.2, "largest landing-foot advance over the support foot [m] (0 = none)")
     max_backward_step_m: float = field(0.0, "largest backward step [m] (0 = not supported)")
     max_side_step_m: float = field(0.1, "largest sideways move of the outer foot per step [m]")
     max_turn_step_rad: float = field(0.2, "largest foot yaw change per step (turn in place) [rad]")
 
     def __post_init__(self):
         check(self.waist_height_m > 0, "waist_height_m", "a positive height [m]", self.waist_height_m)
-        check(0 < self.max_forward_step_m <= 1.0, "max_forward_step_m", "a length in (0, 1] m", self.max_forward_step_m)
+        check(0 <= self.max_forward_step_m <= 1.0, "max_forward_step_m", "a length in [0, 1] m", self.max_forward_step_m)
         check(0 <= self.max_backward_step_m <= 1.0, "max_backward_step_m", "a length in [0, 1] m",
               self.max_backward_step_m)
         check(0 <= self.max_side_step_m <= 1.0, "max_side_step_m", "a length in [0, 1] m", self.max_side_step_m)
@@ -85,13 +85,20 @@ class GaitLimits:
     safety_factor: float = field(0.8, "limits = this x the largest size walked reliably")
     sway_margin_m: float = field(0.01, "margin already added to every sway value [m]")
     limits_by_posture: dict[str, StepLimits] = field(dict, "step limits per posture (standard, ducked)")
+    max_forward_step_by_waist: tuple[tuple[float, float], ...] = field(
+        (), "[waist height m, largest forward step m] pairs from the walker's kinematic check (after the safety "
+            "factor); between them linear, outside clamped")
     sway: dict[str, dict[str, SwayEnvelope]] = field(dict, "sway per step type, then per posture")
 
     def __post_init__(self):
         for name in ("max_forward_step_m", "max_backward_step_m", "max_side_step_m", "max_turn_step_rad"):
             v = getattr(self, name)
             check(0 <= v <= 3.15, name, "a non-negative size (m or rad)", v)
-        check(self.max_forward_step_m > 0, "max_forward_step_m", "a positive length [m]", self.max_forward_step_m)
+        prev = -1.0
+        for k, pair in enumerate(self.max_forward_step_by_waist):
+            check(pair[0] > prev and 0 <= pair[1] <= 1.0, f"max_forward_step_by_waist[{k}]",
+                  "[waist height m, step m] pairs, waist heights increasing, steps in [0, 1] m", list(pair))
+            prev = pair[0]
         check(0 < self.min_feet_spread_m <= self.nominal_feet_spread_m, "min_feet_spread_m",
               "0 < min_feet_spread_m <= nominal_feet_spread_m", self.min_feet_spread_m)
         check(0 < self.safety_factor <= 1, "safety_factor", "a fraction in (0, 1]", self.safety_factor)
@@ -114,6 +121,18 @@ class GaitLimits:
         return StepLimits(self.limits_by_posture.get("standard", StepLimits()).waist_height_m,
                           self.max_forward_step_m, self.max_backward_step_m, self.max_side_step_m,
                           self.max_turn_step_rad)
+
+    def max_forward_step_at(self, waist_height_m: float) -> float:
+        """Largest forward step [m] at a waist height: the kinematic table (interpolated), capped by
+        the standard posture's measured limit (or the top-level one without a table)."""
+        import numpy as np
+
+        cap = self.limits_by_posture["standard"].max_forward_step_m if "standard" in self.limits_by_posture \
+            else self.max_forward_step_m
+        if not self.max_forward_step_by_waist:
+            return self.max_forward_step_m
+        z, v = np.asarray(self.max_forward_step_by_waist, float).T
+        return float(min(cap, np.interp(waist_height_m, z, v)))
 
     def sway_for(self, step_type: str, posture: str) -> SwayEnvelope:
         """Sway of ``step_type`` in ``posture``; the largest over the measured postures if that one
