@@ -7,8 +7,10 @@ lowest safe waist ``min_waist_height_m``, and twisted 1.1 rad + folded arms) it 
 hand-written plans with :class:`voxwalk.walking.pipeline.WalkSession` over a ladder of step sizes,
 from small to large, and stops a ladder at the first failure. A run passes when the plan is
 accepted (no kinematic refusal), the robot does not fall, completes the pattern, the measured
-ZMP is inside the support polygon >= 99 % of the ticks with a ZMP, and both soles end within
-3 cm / 0.05 rad of their planned last poses (no slipping). The walker's own foot-distance check
+ZMP is inside the support polygon >= 99 % of the ticks with a ZMP (from the first step of the
+ladder's kind on: the twisted posture's two in-place transition steps before it are reported apart,
+``zmp_inside_share_all``), and both soles end within 3 cm / 0.05 rad of their planned last poses
+(no slipping). Side steps and turns go to the left (mirror left/right for the other side). The walker's own foot-distance check
 (``max_step_length_m``) is lifted to 0.8 m here so that the dynamic limit is what is measured.
 
 Reliable limit of a ladder = the largest size that passed together with every smaller size;
@@ -21,7 +23,10 @@ point of the two sole references (the swing foot on its planned trajectory) and 
 upper body (pelvis, torso, arms, head: the URDF's collision geometry posed by Pinocchio at the
 measured configuration, legs excluded since the planner knows the feet) compared with the same
 posture standing still (:class:`voxwalk.robot.envelope.PostureModel`, feet centred). Reported as
-max deviations to the left, right, forward and back (m, >= 0 means beyond the static extent).
+max deviations to the left, right, forward and back (m, >= 0 means beyond the static extent),
+over the walked sizes up to the recommended limit. Also: the forward-step limit against the waist
+height from the walker's kinematic check alone (open-loop pattern + leg IK, no physics).
+About 10-15 minutes on 2 busy cores (``--quick``: every other ladder size).
 
 Prints a table, then one JSON line (last line). ``--write`` writes configs/robots/talos_gait.yaml
 (limits after the safety factor, sway + ``SWAY_MARGIN_M``).
@@ -45,10 +50,17 @@ TWIST_RAD = 1.1         # the twisted posture (as configs/walk/twist_fold.yaml)
 N_PREFIX = 2            # in-place steps that bring in a non-standard upper body before the ladder
 
 LADDERS = {
-    "forward": [0.15, 0.20, 0.25, 0.30, 0.35, 0.40, 0.45],
-    "backward": [0.10, 0.15, 0.20, 0.25, 0.30, 0.35, 0.40],
+    "forward": [0.20, 0.25, 0.30, 0.35, 0.40],
+    "backward": [0.10, 0.20, 0.30, 0.40],
     "side": [0.05, 0.10, 0.15, 0.20, 0.25, 0.30],
-    "turn": [0.15, 0.25, 0.35, 0.45, 0.55, 0.65, 0.75],
+    "turn": [0.15, 0.30, 0.45, 0.60, 0.75],
+}
+# twisted + folded: short ladders (each walk has two in-place steps more)
+TWIST_LADDERS = {
+    "forward": [0.10, 0.20, 0.25],
+    "backward": [0.05, 0.10, 0.15],
+    "side": [0.05, 0.10],
+    "turn": [0.10, 0.25, 0.35],
 }
 # at the lowest waist the back ankle's pitch limit allows only short forward/backward steps
 LOW_LADDERS = {**LADDERS, "forward": [0.025, 0.05, 0.075, 0.10, 0.125, 0.15, 0.20, 0.25, 0.30],
@@ -57,8 +69,6 @@ LOW_LADDERS = {**LADDERS, "forward": [0.025, 0.05, 0.075, 0.10, 0.125, 0.15, 0.2
 # and leg IK run open loop over a 4-step plan, no physics): bisection on a 0.025 m grid
 KIN_WAISTS = [0.70, 0.75, 0.80, 0.85, 0.90, 0.95, None]  # None = the standard waist
 KIN_GRID = [round(0.025 * k, 3) for k in range(1, 19)]  # 0.025 .. 0.45 m
-# sizes walked for the twisted posture (sway only, plus pass/fail)
-NOMINAL = {"forward": 0.20, "backward": 0.10, "side": 0.10, "turn": 0.25}
 
 
 def _rot(yaw: float) -> np.ndarray:
@@ -188,10 +198,18 @@ def run_case(kind, size, posture, n_steps, robot, cfg, pm, ub, half_w, static) -
             slip = max(slip, math.hypot(soles[j][0] - last[side][0], soles[j][1] - last[side][1]))
             yaw_err = max(yaw_err, abs(math.remainder(soles[j][2] - last[side][2], 2 * math.pi)))
     pel, ext = np.asarray(pel), np.asarray(ext)
-    ok = (not res["fell"]) and res["completed"] and res["zmp_inside_share"] >= 0.99 and slip <= 0.03 \
-        and yaw_err <= 0.05
+    # ZMP inside over the ladder's steps (from the first ladder step to the end): a twisted posture's
+    # in-place transition steps are judged separately (zmp_inside_share_all)
+    a = s.arrays
+    has = np.all(np.isfinite(a["zmp_meas_m"]), axis=1)
+    win = has.copy()
+    if n_pre:
+        win &= np.arange(len(has)) >= np.argmax(a["step_index"] >= n_pre)
+    zmp_in = float(np.mean(a["zmp_inside"][win])) if win.any() else 0.0
+    ok = (not res["fell"]) and res["completed"] and zmp_in >= 0.99 and slip <= 0.03 and yaw_err <= 0.05
     out = {"ok": bool(ok), "fell": res["fell"], "fall_cause": res["fall_cause"], "completed": res["completed"],
-           "zmp_inside_share": round(res["zmp_inside_share"], 4), "zmp_min_margin_m": res["zmp_min_margin_m"],
+           "zmp_inside_share": round(zmp_in, 4), "zmp_inside_share_all": round(res["zmp_inside_share"], 4),
+           "zmp_min_margin_m": res["zmp_min_margin_m"],
            "slip_m": round(slip, 4), "yaw_err_rad": round(yaw_err, 4), "wall_s": round(time.perf_counter() - t0, 1),
            "simulated_s": res["simulated_s"]}
     if len(pel):
@@ -200,6 +218,18 @@ def run_case(kind, size, posture, n_steps, robot, cfg, pm, ub, half_w, static) -
         out["body"] = {"left_m": float(ext[:, 3].max() - static[3]), "right_m": float(static[2] - ext[:, 2].min()),
                        "forward_m": float(ext[:, 1].max() - static[1]), "back_m": float(static[0] - ext[:, 0].min())}
     return out
+
+
+def recommended(pname: str, kind: str, reliable, cfg0, half_w: float):
+    """SAFETY x the reliable size, capped by the walker's foot-distance check; None if none passed."""
+    if reliable is None:
+        return None
+    rec = SAFETY * reliable
+    if kind in ("forward", "backward"):
+        rec = min(rec, math.sqrt(max(cfg0.max_step_length_m**2 - (2 * half_w) ** 2, 0.0)))
+    if kind == "side":
+        rec = min(rec, cfg0.max_step_length_m - 2 * half_w)
+    return rec
 
 
 def kinematic_forward_limit(z: float, robot, cfg, half_w: float) -> float:
@@ -267,15 +297,15 @@ def main() -> int:
     for pname, post in postures.items():
         static = static_extents(pm, ub, post)
         for kind in kinds:
-            sizes = ([NOMINAL[kind]] if pname == "twisted_folded" else
-                     quick(LOW_LADDERS if pname == "ducked" else LADDERS)[kind])
+            sizes = quick({"ducked": LOW_LADDERS, "twisted_folded": TWIST_LADDERS}.get(pname, LADDERS))[kind]
             rows = []
             for size in sizes:
                 r = run_case(kind, size, post, args.steps, robot, cfg, pm, ub, half_w, static)
                 r["size"] = size
                 rows.append(r)
-                print(f"  {pname:15s} {kind:8s} {size:5.2f}: {'ok ' if r['ok'] else 'FAIL'} "
+                print(f"  {pname:15s} {kind:8s} {size:5.3f}: {'ok ' if r['ok'] else 'FAIL'} "
                       + (r.get("refused", "") or f"fell={r['fell']} zmp_in={r['zmp_inside_share']:.3f} "
+                                               f"(whole walk {r['zmp_inside_share_all']:.3f}) "
                          f"slip={r['slip_m']:.3f} yaw_err={r['yaw_err_rad']:.3f}") + f" ({r['wall_s']} s)",
                       file=sys.stderr, flush=True)
                 if not r["ok"]:
@@ -285,12 +315,17 @@ def main() -> int:
                 if not r["ok"]:
                     break
                 reliable = r["size"]
-            sway_rows = [r for r in rows if r["ok"] and "pelvis" in r]
+            # sway of the sizes a planner may use: walked (no fall, completed) and at most the
+            # recommended limit (all walked sizes where none passed)
+            rec = recommended(pname, kind, reliable, cfg0, half_w)
+            sway_rows = [r for r in rows if "pelvis" in r and not r["fell"] and r["completed"]
+                         and (rec is None or r["size"] <= rec + 1e-9)]
             sway = None
             if sway_rows:
                 sway = {part: {k: max(r[part][k] for r in sway_rows) for k in sway_rows[0][part]}
                         for part in ("pelvis", "body")}
-            results[(pname, kind)] = {"runs": rows, "reliable": reliable, "sway": sway,
+            results[(pname, kind)] = {"runs": rows, "reliable": reliable, "sway": sway, "recommended": rec,
+                                      "sway_sizes": [r["size"] for r in sway_rows],
                                       "failed_at": rows[-1]["size"] if not rows[-1]["ok"] else None}
     kin = []
     if not args.no_kinematic:
@@ -308,16 +343,10 @@ def main() -> int:
     cap_fwd = math.sqrt(max(cfg0.max_step_length_m**2 - (2 * half_w) ** 2, 0.0))
     summary = {}
     for (pname, kind), v in results.items():
-        rec = None
-        if v["reliable"] is not None and pname != "twisted_folded":
-            rec = SAFETY * v["reliable"]
-            if kind in ("forward", "backward"):
-                rec = min(rec, cap_fwd)
-            if kind == "side":
-                rec = min(rec, cfg0.max_step_length_m - 2 * half_w)
+        rec = v["recommended"]
         sw = v["sway"]
         f = lambda d: "/".join(f"{d[k]:.3f}" for k in ("left_m", "right_m", "forward_m", "back_m"))
-        top = v["failed_at"] is None and pname != "twisted_folded"  # passed the whole ladder: a lower bound
+        top = v["failed_at"] is None  # passed the whole ladder: a lower bound
         rel = "-" if v["reliable"] is None else (">=" if top else "") + f"{v['reliable']:.2f}"
         print(f"{pname:15s} {kind:8s} {rel:>8s} "
               f"{v['failed_at'] if v['failed_at'] is not None else '-':>7} "
@@ -325,7 +354,8 @@ def main() -> int:
               f"{f(sw['body']) if sw else '-':>36s}")
         summary[f"{pname}.{kind}"] = {"reliable": v["reliable"], "whole_ladder_passed": top,
                                       "failed_at": v["failed_at"], "recommended": rec,
-                                      "sway": sw, "tested": [r["size"] for r in v["runs"]]}
+                                      "sway": sw, "sway_sizes": v["sway_sizes"],
+                                      "tested": [r["size"] for r in v["runs"]]}
     if kin:
         print("forward step limit of the kinematic check (open-loop pattern + leg IK, 4 steps; no physics):")
         print("  waist [m]      " + " ".join(f"{z:6.3f}" for z, _ in kin))
@@ -354,9 +384,10 @@ def write_yaml(summary: dict, postures: dict, half_w: float, cfg0, argv: str, ki
         return round(float(s["recommended"]), 3) if s and s["recommended"] is not None else 0.0
 
     by_posture = {}
-    for p in ("standard", "ducked"):
+    for p in ("standard", "ducked", "twisted_folded"):
         if p in postures:
             by_posture[p] = {"waist_height_m": round(postures[p]["waist_height_m"], 3),
+                             "torso_yaw_rad": postures[p]["torso_yaw_rad"], "arms": postures[p]["arms"],
                              "max_forward_step_m": lim("forward", p), "max_backward_step_m": lim("backward", p),
                              "max_side_step_m": lim("side", p), "max_turn_step_rad": lim("turn", p)}
     sway: dict = {}

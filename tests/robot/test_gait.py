@@ -86,7 +86,8 @@ def test_measured_talos_file():
     assert 0.1 <= g.limits_for("standard").max_forward_step_m <= 0.45
     assert g.max_forward_step_m <= g.limits_for("ducked").max_forward_step_m
     assert g.min_feet_spread_m < g.nominal_feet_spread_m
-    assert set(g.limits_by_posture) == {"standard", "ducked"}
+    assert set(g.limits_by_posture) == {"standard", "ducked", "twisted_folded"}
+    assert g.limits_for("twisted_folded").arms == "folded"
     assert g.limits_by_posture["ducked"].waist_height_m < g.limits_by_posture["standard"].waist_height_m
     for kind in g.sway:
         for env in g.sway[kind].values():

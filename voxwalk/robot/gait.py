@@ -38,6 +38,8 @@ class StepLimits:
     """Largest steps of one posture (after the safety factor)."""
 
     waist_height_m: float = field(1.019, "waist (pelvis) height of this posture [m]")
+    torso_yaw_rad: float = field(0.0, "waist twist of this posture [rad]")
+    arms: str = field("standard", "arm posture: 'standard' or 'folded'")
     max_forward_step_m: float = field(0.2, "largest landing-foot advance over the support foot [m] (0 = none)")
     max_backward_step_m: float = field(0.0, "largest backward step [m] (0 = not supported)")
     max_side_step_m: float = field(0.1, "largest sideways move of the outer foot per step [m]")
@@ -45,6 +47,7 @@ class StepLimits:
 
     def __post_init__(self):
         check(self.waist_height_m > 0, "waist_height_m", "a positive height [m]", self.waist_height_m)
+        check(self.arms in ("standard", "folded"), "arms", "'standard' or 'folded'", self.arms)
         check(0 <= self.max_forward_step_m <= 1.0, "max_forward_step_m", "a length in [0, 1] m", self.max_forward_step_m)
         check(0 <= self.max_backward_step_m <= 1.0, "max_backward_step_m", "a length in [0, 1] m",
               self.max_backward_step_m)
@@ -84,7 +87,8 @@ class GaitLimits:
     min_feet_spread_m: float = field(0.10, "closest the sole centres may come (the walker refuses less) [m]")
     safety_factor: float = field(0.8, "limits = this x the largest size walked reliably")
     sway_margin_m: float = field(0.01, "margin already added to every sway value [m]")
-    limits_by_posture: dict[str, StepLimits] = field(dict, "step limits per posture (standard, ducked)")
+    limits_by_posture: dict[str, StepLimits] = field(dict, "step limits per posture (standard, ducked, "
+                                                           "twisted_folded)")
     max_forward_step_by_waist: tuple[tuple[float, float], ...] = field(
         (), "[waist height m, largest forward step m] pairs from the walker's kinematic check (after the safety "
             "factor); between them linear, outside clamped")
