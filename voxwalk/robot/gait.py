@@ -122,9 +122,9 @@ class GaitLimits:
         """Step limits of ``posture`` (the top-level ones where the file has none for it)."""
         if posture in self.limits_by_posture:
             return self.limits_by_posture[posture]
-        return StepLimits(self.limits_by_posture.get("standard", StepLimits()).waist_height_m,
-                          self.max_forward_step_m, self.max_backward_step_m, self.max_side_step_m,
-                          self.max_turn_step_rad)
+        return StepLimits(waist_height_m=self.limits_by_posture.get("standard", StepLimits()).waist_height_m,
+                          max_forward_step_m=self.max_forward_step_m, max_backward_step_m=self.max_backward_step_m,
+                          max_side_step_m=self.max_side_step_m, max_turn_step_rad=self.max_turn_step_rad)
 
     def max_forward_step_at(self, waist_height_m: float) -> float:
         """Largest forward step [m] at a waist height: the kinematic table (interpolated), capped by
