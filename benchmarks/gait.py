@@ -316,10 +316,11 @@ def main() -> int:
                     break
                 reliable = r["size"]
             # sway of the sizes a planner may use: walked (no fall, completed) and at most the
-            # recommended limit (all walked sizes where none passed)
+            # recommended limit, or the smallest size if none is that small, or every walked size
+            # where none passed
             rec = recommended(pname, kind, reliable, cfg0, half_w)
-            sway_rows = [r for r in rows if "pelvis" in r and not r["fell"] and r["completed"]
-                         and (rec is None or r["size"] <= rec + 1e-9)]
+            walked = [r for r in rows if "pelvis" in r and not r["fell"] and r["completed"]]
+            sway_rows = walked if rec is None else [r for r in walked if r["size"] <= max(rec, sizes[0]) + 1e-9]
             sway = None
             if sway_rows:
                 sway = {part: {k: max(r[part][k] for r in sway_rows) for k in sway_rows[0][part]}
