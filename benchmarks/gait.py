@@ -348,9 +348,9 @@ def main() -> int:
         sw = v["sway"]
         f = lambda d: "/".join(f"{d[k]:.3f}" for k in ("left_m", "right_m", "forward_m", "back_m"))
         top = v["failed_at"] is None  # passed the whole ladder: a lower bound
-        rel = "-" if v["reliable"] is None else (">=" if top else "") + f"{v['reliable']:.2f}"
-        print(f"{pname:15s} {kind:8s} {rel:>8s} "
-              f"{v['failed_at'] if v['failed_at'] is not None else '-':>7} "
+        rel = "-" if v["reliable"] is None else (">=" if top else "") + f"{v['reliable']:.3f}"
+        fail = "-" if v["failed_at"] is None else f"{v['failed_at']:.3f}"
+        print(f"{pname:15s} {kind:8s} {rel:>8s} {fail:>7s} "
               f"{(f'{rec:.3f}' if rec is not None else '-'):>6s} | {f(sw['pelvis']) if sw else '-':>27s} | "
               f"{f(sw['body']) if sw else '-':>36s}")
         summary[f"{pname}.{kind}"] = {"reliable": v["reliable"], "whole_ladder_passed": top,
