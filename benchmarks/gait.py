@@ -28,6 +28,7 @@ over the walked sizes up to the recommended limit. Also: the forward-step limit 
 height from the walker's kinematic check alone (open-loop pattern + leg IK, no physics).
 About 10-15 minutes on 2 busy cores (``--quick``: every other ladder size).
 
+Baseline (same run): the same posture standing still, against which the body extents are compared.
 Prints a table, then one JSON line (last line). ``--write`` writes configs/robots/talos_gait.yaml
 (limits after the safety factor, sway + ``SWAY_MARGIN_M``).
 """
@@ -361,7 +362,8 @@ def main() -> int:
         print("forward step limit of the kinematic check (open-loop pattern + leg IK, 4 steps; no physics):")
         print("  waist [m]      " + " ".join(f"{z:6.3f}" for z, _ in kin))
         print("  max step [m]   " + " ".join(f"{v:6.3f}" for _, v in kin))
-    units = "sizes: forward/backward/side in m (landing foot vs support foot), turn in rad per step pair"
+    units = ("sizes: forward/backward in m (landing foot ahead of/behind the support foot), side in m (outer "
+             "foot's sideways move), turn in rad (foot yaw change per step); sway over the walked sizes <= rec.")
     print(units)
     print(f"total wall time {wall:.0f} s; safety factor {SAFETY}; forward cap from max_step_length_m "
           f"{cfg0.max_step_length_m} m: {cap_fwd:.3f} m")
