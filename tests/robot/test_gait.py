@@ -148,3 +148,25 @@ def test_benchmark_plans_are_what_they_claim(kind, size):
     assert l[2] == pytest.approx(r[2])
     assert np.hypot(*(l[:2] - r[:2])) == pytest.approx(0.17)
     check_steps(plan.steps, np.r_[0.0, 0.085, 0.0, 0.0], np.r_[0.0, -0.085, 0.0, 0.0], WalkConfig())
+
+
+@pytest.mark.slow
+def test_short_side_step_walk_measures_sway():
+    """One short walk through the benchmark's measurement (2 side steps of 0.10 m): it passes, the
+    pelvis sways sideways by a few centimetres, and the upper body moves with it."""
+    pytest.importorskip("pybullet")
+    from voxwalk.robot.config import load_robot
+    from voxwalk.robot.envelope import PostureModel
+    from voxwalk.walking.config import load_walk_config
+
+    b = _bench()
+    robot = load_robot("talos")
+    cfg = load_walk_config("talos", overrides={"video": False, "initial_hold_s": 0.3, "final_hold_s": 0.3})
+    pm = PostureModel(robot)
+    ub = b.UpperBody(pm)
+    post = {"waist_height_m": pm.std_waist_height_m, "torso_yaw_rad": 0.0, "arms": "standard"}
+    r = b.run_case("side", 0.10, post, 2, robot, cfg, pm, ub, 0.085, b.static_extents(pm, ub, post))
+    assert r["ok"], r
+    for side in ("left_m", "right_m"):
+        assert 0.02 < r["pelvis"][side] < 0.15
+        assert abs(r["body"][side] - r["pelvis"][side]) < 0.02
