@@ -21,6 +21,8 @@ import numpy as np
 
 from .errors import VoxwalkError
 
+GRAVITY_M_S2 = 9.81  # standard gravity, along world -z [m/s^2]
+
 
 def _check_shape(name: str, a: np.ndarray, shape: tuple) -> None:
     if a.ndim != len(shape) or any(s is not None and s != d for s, d in zip(shape, a.shape)):

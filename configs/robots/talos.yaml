@@ -14,6 +14,8 @@ joints:
   neck_yaw: head_2_joint
   left_leg: [leg_left_1_joint, leg_left_2_joint, leg_left_3_joint, leg_left_4_joint, leg_left_5_joint, leg_left_6_joint]
   right_leg: [leg_right_1_joint, leg_right_2_joint, leg_right_3_joint, leg_right_4_joint, leg_right_5_joint, leg_right_6_joint]
+  left_knee: leg_left_4_joint     # knee pitch (its effort limit bounds the lowest waist)
+  right_knee: leg_right_4_joint
   left_arm: [arm_left_1_joint, arm_left_2_joint, arm_left_3_joint, arm_left_4_joint, arm_left_5_joint, arm_left_6_joint, arm_left_7_joint]
   right_arm: [arm_right_1_joint, arm_right_2_joint, arm_right_3_joint, arm_right_4_joint, arm_right_5_joint, arm_right_6_joint, arm_right_7_joint]
 # The SRDF's "half_sitting" state: Talos's standard walking posture.

@@ -93,12 +93,17 @@ class JointRoles:
     neck_yaw: str = field("head_2_joint", "neck yaw")
     left_leg: tuple[str, ...] = field(tuple(f"leg_left_{i}_joint" for i in range(1, 7)), "hip to ankle")
     right_leg: tuple[str, ...] = field(tuple(f"leg_right_{i}_joint" for i in range(1, 7)), "hip to ankle")
+    left_knee: str = field("leg_left_4_joint", "left knee (one of left_leg): its torque bounds the lowest waist")
+    right_knee: str = field("leg_right_4_joint", "right knee (one of right_leg)")
     left_arm: tuple[str, ...] = field(tuple(f"arm_left_{i}_joint" for i in range(1, 8)), "shoulder to wrist")
     right_arm: tuple[str, ...] = field(tuple(f"arm_right_{i}_joint" for i in range(1, 8)), "shoulder to wrist")
 
     def __post_init__(self):
         for leg in ("left_leg", "right_leg"):
             check(len(getattr(self, leg)) == 6, leg, "6 joint names (hip yaw/roll/pitch, knee, ankle pitch/roll)")
+        for side in ("left", "right"):
+            check(getattr(self, f"{side}_knee") in getattr(self, f"{side}_leg"), f"{side}_knee",
+                  f"one of {side}_leg", getattr(self, f"{side}_knee"))
 
     def all_joints(self) -> list[str]:
         return [self.waist_yaw, self.waist_pitch, self.neck_pitch, self.neck_yaw, *self.left_leg,

@@ -54,7 +54,8 @@ def resolve_urdf(cfg: RobotConfig) -> tuple[Path, list[Path]]:
     return path, pkg_dirs
 
 
-def _cache_root() -> Path:
+def cache_root() -> Path:
+    """``$VOXWALK_CACHE``, default ``<tmp>/voxwalk-cache``: derived files (URDF copies, meshes, envelopes)."""
     return Path(os.environ.get("VOXWALK_CACHE", Path(tempfile.gettempdir()) / "voxwalk-cache"))
 
 
@@ -101,7 +102,7 @@ def _mirrored_mesh(path: Path, signs: np.ndarray) -> Path:
     if np.prod(signs) < 0:
         tris = tris[:, [0, 2, 1]]
     key = hashlib.sha1(path.read_bytes() + signs.tobytes()).hexdigest()[:12]
-    return _write_cached(_cache_root() / "meshes" / f"{path.stem}-{key}.stl", stl_bytes(tris))
+    return _write_cached(cache_root() / "meshes" / f"{path.stem}-{key}.stl", stl_bytes(tris))
 
 
 def pybullet_urdf(cfg: RobotConfig) -> Path:
@@ -135,25 +136,33 @@ def pybullet_urdf(cfg: RobotConfig) -> Path:
     out = re.sub(r'<mesh\s+filename="package://([^"]+)"(?:\s+scale="([^"]+)")?', sub_mesh, text)
     out = re.sub(r'filename="package://([^"]+)"', lambda m: f'filename="{locate(m.group(1))}"', out)
     digest = hashlib.sha1(out.encode()).hexdigest()[:12]
-    return _write_cached(_cache_root() / "urdf" / f"{path.stem}-{digest}.urdf", out.encode())
+    return _write_cached(cache_root() / "urdf" / f"{path.stem}-{digest}.urdf", out.encode())
+
+
+@functools.lru_cache(maxsize=8)
+def _parse_urdf(urdf: str, pkg_dirs: tuple[str, ...]):
+    """(Pinocchio model, collision model) of a URDF, parsed once per process. Both are read-only
+    descriptions: every :class:`RobotModel` makes its own ``Data`` from them."""
+    import pinocchio as pin
+
+    model = pin.buildModelFromUrdf(urdf, pin.JointModelFreeFlyer())
+    try:
+        collision = pin.buildGeomFromUrdf(model, urdf, pin.GeometryType.COLLISION, package_dirs=list(pkg_dirs))
+    except (RuntimeError, ValueError, OSError) as e:  # meshes missing or unreadable
+        raise ConfigError(f"{urdf}: cannot load collision meshes ({e})") from None
+    return model, collision
 
 
 class RobotModel:
-    """Pinocchio model of a robot with a free-flyer base, plus name-based helpers."""
+    """Pinocchio model of a robot with a free-flyer base, plus name-based helpers. The parsed
+    model is shared between instances (it is never modified); each instance owns its ``data``."""
 
     def __init__(self, cfg: RobotConfig):
-        import pinocchio as pin
-
         self.cfg = cfg
         urdf, pkg_dirs = resolve_urdf(cfg)
         self.urdf_path = urdf
-        self.model = pin.buildModelFromUrdf(str(urdf), pin.JointModelFreeFlyer())
+        self.model, self.collision_model = _parse_urdf(str(urdf), tuple(str(d) for d in pkg_dirs))
         self.data = self.model.createData()
-        try:
-            self.collision_model = pin.buildGeomFromUrdf(self.model, str(urdf), pin.GeometryType.COLLISION,
-                                                         package_dirs=[str(d) for d in pkg_dirs])
-        except Exception as e:  # meshes missing: kinematics still usable
-            raise ConfigError(f"{urdf}: cannot load collision meshes ({e})") from None
         missing = [j for j in cfg.joints.all_joints() if not self.model.existJointName(j)]
         if missing:
             raise ConfigError(
@@ -229,15 +238,10 @@ class RobotModel:
         return float(pin.computeTotalMass(self.model))
 
 
-_MODELS: dict[str, RobotModel] = {}
-
-
 def load_model(cfg: RobotConfig) -> RobotModel:
-    """Build (or reuse, keyed by the config's content) the Pinocchio model of ``cfg``."""
-    key = repr(cfg)
-    if key not in _MODELS:
-        _MODELS[key] = RobotModel(cfg)
-    return _MODELS[key]
+    """The Pinocchio model of ``cfg``: the URDF is parsed once per process, the returned object
+    (and its ``data``) belongs to the caller."""
+    return RobotModel(cfg)
 
 
 def check_joint_roles(cfg: RobotConfig) -> None:

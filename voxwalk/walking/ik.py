@@ -1,19 +1,21 @@
 """Lower body by inverse kinematics (Pinocchio): waist pose + sole poses -> leg joint angles.
 
 Each leg is a 6-joint chain from the waist (free-flyer base) to its sole frame; it is solved by
-damped Gauss-Newton on the SE(3) error ``log6(world_from_sole^-1 * target)`` with the frame
-Jacobian in the local frame, warm-started from the previous tick. The whole-body posture is the
+the one leg IK of :mod:`voxwalk.robot.kinematics` (damped Gauss-Newton on the SE(3) error
+``log6(world_from_sole^-1 * target)``, kept inside the joint limits), warm-started from the
+previous tick. The whole-body posture is the
 lower body merged with the planned upper body (waist twist, arms, neck), as in Fig. 8.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
 from ..errors import VoxwalkError
+from ..robot.kinematics import TRACKING_IK, Kinematics
 from ..robot.model import RobotModel
 
 
@@ -47,55 +49,36 @@ class IKResult:
 
 
 class LegIK:
-    """Solve both legs for given waist and sole targets."""
+    """Solve both legs for given waist and sole targets (the leg IK of
+    :mod:`voxwalk.robot.kinematics` with the walker's settings, on its own Pinocchio ``Data``)."""
 
-    def __init__(self, model: RobotModel, max_iter: int = 20, tol_m: float = 1e-6, damping: float = 1e-8):
+    def __init__(self, model: RobotModel, max_iter: int = TRACKING_IK.max_iter, tol_m: float = TRACKING_IK.tol_m,
+                 damping: float = TRACKING_IK.damping):
         import pinocchio as pin
 
         self.pin = pin
         self.m = model
-        cfg = model.cfg
-        self.max_iter, self.tol, self.damping = max_iter, tol_m, damping
-        self.legs = []
-        for names, frame in ((cfg.joints.left_leg, cfg.left_sole_frame), (cfg.joints.right_leg, cfg.right_sole_frame)):
-            iq = np.array([model.idx_q(j) for j in names])
-            iv = np.array([model.idx_v(j) for j in names])
-            jid = [model.model.getJointId(j) for j in names]
-            lo = model.model.lowerPositionLimit[iq]
-            hi = model.model.upperPositionLimit[iq]
-            self.legs.append((iq, iv, model.model.getFrameId(frame), lo, hi, names))
-        self._data = model.model.createData()
+        self.kin = Kinematics(model)
+        self.settings = replace(TRACKING_IK, max_iter=max_iter, tol_m=tol_m, tol_rad=tol_m, damping=damping)
 
     def solve(self, q_seed: np.ndarray, world_from_waist: np.ndarray, world_from_left: np.ndarray,
               world_from_right: np.ndarray, joints: dict[int, float] | None = None) -> IKResult:
         """``joints``: q index -> angle for the upper body (merged before solving)."""
-        pin, model, data = self.pin, self.m.model, self._data
+        nq = self.m.model.nq
         q = np.array(q_seed, dtype=np.float64)
-        if q.shape != (model.nq,):
-            raise ValueError(f"LegIK.solve: expected q of shape ({model.nq},), got {q.shape}")
+        if q.shape != (nq,):
+            raise ValueError(f"LegIK.solve: expected q of shape ({nq},), got {q.shape}")
         q[:3] = world_from_waist[:3, 3]
         q[3:7] = _quat_xyzw(world_from_waist[:3, :3])
         if joints:
             for i, a in joints.items():
                 q[i] = a
         worst_m, worst_rad, its = 0.0, 0.0, 0
-        for (iq, iv, fid, lo, hi, names), target in zip(self.legs, (world_from_left, world_from_right)):
-            T = pin.SE3(target[:3, :3].copy(), target[:3, 3].copy())
-            for it in range(self.max_iter):
-                pin.forwardKinematics(model, data, q)
-                pin.updateFramePlacement(model, data, fid)
-                err = pin.log6(data.oMf[fid].actInv(T)).vector
-                if np.linalg.norm(err[:3]) < self.tol and np.linalg.norm(err[3:]) < self.tol:
-                    break
-                J = pin.computeFrameJacobian(model, data, q, fid, pin.ReferenceFrame.LOCAL)[:, iv]
-                dq = np.linalg.solve(J.T @ J + self.damping * np.eye(6), J.T @ err)
-                q[iq] = np.clip(q[iq] + dq, lo, hi)
-                its += 1
-            pin.forwardKinematics(model, data, q)
-            pin.updateFramePlacement(model, data, fid)
-            err = pin.log6(data.oMf[fid].actInv(T)).vector
-            worst_m = max(worst_m, float(np.linalg.norm(err[:3])))
-            worst_rad = max(worst_rad, float(np.linalg.norm(err[3:])))
+        for side, target in (("left", world_from_left), ("right", world_from_right)):
+            T = self.pin.SE3(target[:3, :3].copy(), target[:3, 3].copy())
+            sol = self.kin.solve_leg(q, self.kin.legs[side], T, self.settings)
+            worst_m, worst_rad = max(worst_m, sol.err_m), max(worst_rad, sol.err_rad)
+            its += sol.iterations
         return IKResult(q, worst_m, worst_rad, its)
 
     def check(self, res: IKResult, where: str, tol_m: float = 1e-3) -> None:

@@ -29,7 +29,8 @@ import numpy as np
 
 from ..errors import VoxwalkError
 from ..formats.plan import Step
-from .preview import GRAVITY_M_S2, GainTable, PreviewAxis
+from ..geometry import GRAVITY_M_S2
+from .preview import GainTable, PreviewAxis
 
 
 @dataclass(frozen=True)

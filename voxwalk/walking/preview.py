@@ -24,7 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg
 
-GRAVITY_M_S2 = 9.81
+from ..geometry import GRAVITY_M_S2
 
 
 def cart_table(dt_s: float, z_c_m: float, g: float = GRAVITY_M_S2) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
