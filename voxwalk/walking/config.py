@@ -2,9 +2,13 @@
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
+import numpy as np
+
 from ..config import check, field
+from ..errors import ConfigError
 
 
 @dataclass(frozen=True)
@@ -27,10 +31,15 @@ class WalkConfig:
                                       "path (voxwalk run --closed-loop sets it: its cameras are on the head)")
     com_ik_iterations: int = field(0, "waist corrections putting the whole-body CoM (swing leg included) on the pattern")
     # kinematic limits checked before walking
-    min_waist_height_m: float = field(0.70, "lowest safe waist height [m]")
+    min_waist_height_m: float | None = field(None, "lowest safe waist height [m]; null = the robot envelope's "
+                                                   "(lowest_waist_height_m, the planner's lowest waist)")
     max_waist_height_m: float = field(1.04, "highest reachable waist height [m]")
     kinematic_check: bool = field(True, "run the pattern + leg IK over the plan first; refuse unreachable steps")
-    max_step_length_m: float = field(0.40, "largest distance from the landing foot to the support foot [m]")
+    max_step_length_m: float = field(0.40, "largest distance from the landing foot to the support foot [m]; "
+                                           "where the robot envelope's reach at the step's waist height is "
+                                           "shorter, that applies")
+    envelope_robot: str = field("", "robot (name or YAML) whose envelope gives the limits above; "
+                                    "load_walk_config sets it, empty = max_step_length_m only")
     # simulator
     sim_dt_s: float = field(0.0025, "physics step [s]")
     solver_iterations: int = field(100, "PyBullet constraint solver iterations")
@@ -67,11 +76,51 @@ class WalkConfig:
         check(self.preview_s >= 2 * self.dt_s, "preview_s", "a horizon of at least two control periods",
               self.preview_s)
         check(self.solver_iterations >= 1, "solver_iterations", "a positive integer", self.solver_iterations)
-        check(0 < self.min_waist_height_m < self.max_waist_height_m, "min_waist_height_m",
-              "0 < min_waist_height_m < max_waist_height_m", self.min_waist_height_m)
+        check(self.min_waist_height_m is None or 0 < self.min_waist_height_m < self.max_waist_height_m,
+              "min_waist_height_m", "null or 0 < min_waist_height_m < max_waist_height_m", self.min_waist_height_m)
         check(self.max_step_length_m > 0, "max_step_length_m", "a positive length [m]", self.max_step_length_m)
         check(self.video_fps >= 1, "video_fps", "a positive integer", self.video_fps)
         check(self.swing_clearance_m >= 0, "swing_clearance_m", "a non-negative height [m]", self.swing_clearance_m)
+
+
+@dataclass(frozen=True)
+class StepLimits:
+    """The walker's kinematic limits for one walk config (:func:`step_limits`): the waist range,
+    and the longest landing-to-support foot distance over the envelope's waist heights."""
+
+    min_waist_height_m: float
+    max_waist_height_m: float
+    waist_heights_m: tuple[float, ...]     # ascending; empty = max_distance_m[0] everywhere
+    max_distance_m: tuple[float, ...]      # at each waist height [m]
+    source: str                            # where the limits come from (for messages)
+
+    def max_step_length_m(self, waist_height_m: float) -> float:
+        """Largest distance from the landing foot to the support foot at this waist height [m]."""
+        if len(self.waist_heights_m) < 2:
+            return self.max_distance_m[0]
+        return float(np.interp(waist_height_m, self.waist_heights_m, self.max_distance_m))
+
+
+@functools.lru_cache(maxsize=16)
+def step_limits(cfg: WalkConfig) -> StepLimits:
+    """The limits of ``cfg``: the waist range and ``max_step_length_m``, tightened by the
+    envelope of ``cfg.envelope_robot`` (the one the planner reads): its lowest safe waist height
+    when ``min_waist_height_m`` is null, and at each waist height its longest step (feet apart
+    along x in the standard stance, :meth:`Envelope.step_length_limit_m`) as a distance between
+    the feet, ``hypot(step, feet_spread_m)``."""
+    if not cfg.envelope_robot:
+        if cfg.min_waist_height_m is None:
+            raise ConfigError("walk config: min_waist_height_m: expected a height [m] when envelope_robot is empty "
+                              "(null takes it from the robot envelope; load_walk_config(robot) sets envelope_robot)")
+        return StepLimits(cfg.min_waist_height_m, cfg.max_waist_height_m, (), (cfg.max_step_length_m,), "config")
+    from ..robot.envelope import robot_envelope
+
+    env = robot_envelope(cfg.envelope_robot)
+    reach = np.hypot(env.max_step_length_m, env.feet_spread_m)
+    lowest = env.lowest_waist_height_m if cfg.min_waist_height_m is None else cfg.min_waist_height_m
+    return StepLimits(float(lowest), cfg.max_waist_height_m, tuple(float(h) for h in env.waist_heights_m),
+                      tuple(float(d) for d in np.minimum(reach, cfg.max_step_length_m)),
+                      f"the {env.robot} envelope")
 
 
 def walk_config_path(robot_name: str) -> "Path | None":
@@ -87,10 +136,11 @@ def walk_config_path(robot_name: str) -> "Path | None":
 def load_walk_config(robot_name: str = "talos", config_file=None, overrides: dict | None = None,
                      spec_overrides: dict | None = None) -> WalkConfig:
     """defaults < configs/walk/<robot>.yaml < a walk spec's ``walk:`` section < ``config_file``
-    < ``overrides`` (flags; None = not given)."""
+    < ``overrides`` (flags; None = not given). The limits left null come from ``robot_name``'s
+    envelope (:func:`step_limits`)."""
     from ..config import resolve
 
-    cfg = WalkConfig()
+    cfg = WalkConfig(envelope_robot=robot_name)
     robot_file = walk_config_path(robot_name)
     if robot_file is not None:
         cfg = resolve(WalkConfig, robot_file, base=cfg)

@@ -16,7 +16,7 @@ from ..errors import VoxwalkError
 from ..formats.plan import Plan, Step
 from ..robot.model import RobotModel
 from .compensation import CoMCompensator, UpperBodyMap
-from .config import WalkConfig
+from .config import WalkConfig, step_limits
 from .ik import LegIK, pose_xyz_yaw
 from .pattern import GeneratorParams, PatternGenerator, Sample, UpperBody, _blend
 
@@ -72,19 +72,24 @@ def initial_stance(model: RobotModel, plan: Plan) -> tuple[np.ndarray, np.ndarra
 
 def check_steps(steps: list[Step] | tuple[Step, ...], left0: np.ndarray, right0: np.ndarray, cfg: WalkConfig,
                 source: str = "plan") -> None:
-    """Refuse kinematically impossible steps with a message naming the step."""
+    """Refuse kinematically impossible steps with a message naming the step (limits from
+    :func:`~voxwalk.walking.config.step_limits`: the config, tightened by the robot envelope)."""
+    lim = step_limits(cfg)
     feet = {"left": left0[:2].copy(), "right": right0[:2].copy()}
     for k, st in enumerate(steps):
         where = f"{source}: steps[{k}] (index {st.index})"
-        if not (cfg.min_waist_height_m <= st.waist_height_m <= cfg.max_waist_height_m):
+        # 1e-6: plan.json's precision (the planner floors the envelope's lowest waist to it)
+        if not (lim.min_waist_height_m - 1e-6 <= st.waist_height_m <= lim.max_waist_height_m):
             raise VoxwalkError(f"{where}: waist_height_m {st.waist_height_m:.3f} m is outside the safe range "
-                               f"[{cfg.min_waist_height_m}, {cfg.max_waist_height_m}] m")
+                               f"[{lim.min_waist_height_m:.4g}, {lim.max_waist_height_m:.4g}] m ({lim.source})")
         new = np.array([st.foot.x_m, st.foot.y_m])
         other = feet["right" if st.swing_foot == "left" else "left"]
         d = float(np.linalg.norm(new - other))
-        if d > cfg.max_step_length_m + 1e-9:
+        d_max = lim.max_step_length_m(st.waist_height_m)
+        if d > d_max + 1e-9:
             raise VoxwalkError(f"{where}: the {st.swing_foot} foot lands {d:.3f} m from the support foot, more "
-                               f"than max_step_length_m {cfg.max_step_length_m} m")
+                               f"than max_step_length_m {d_max:.3f} m at waist height {st.waist_height_m:.3f} m "
+                               f"({lim.source})")
         if d < 0.10:
             raise VoxwalkError(f"{where}: the {st.swing_foot} foot lands {d:.3f} m from the support foot "
                                "(the feet would collide; need >= 0.10 m)")
