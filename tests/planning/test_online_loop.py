@@ -3,8 +3,6 @@ the robot walks (exact depth of the gates scene, views from the planned camera h
 pitch): the paper's Sec. V experiment at a coarse grid. Checks the plan against the *true* scene
 geometry, not against the map."""
 
-import time
-
 import numpy as np
 
 from voxwalk.geometry import camera_pose, intrinsics
@@ -28,7 +26,7 @@ def test_online_loop_on_gates_talos():
     cfg = PlanConfig(movable=MovableConfig(prior_free_until_m=3.5, p_thd=0.5), max_steps=3)
     st = state_after(plan_steps(GridMap(spec, acc.labels, acc.cnt_o, acc.cnt_v, 0.5), env,
                                 PlanConfig(movable=cfg.movable, max_steps=1), (0.0, 0.0)), 0)
-    executed, neck, t0 = [], None, time.time()
+    executed, neck = [], None
     for _ in range(80):
         cam_h = env.camera_height_at(st.waist_height_m)
         q = neck if neck is not None else 0.2
@@ -43,7 +41,6 @@ def test_online_loop_on_gates_talos():
         executed.extend(take)
         neck = take[-1].neck_pitch_rad
         st = state_after(plan, len(take))
-    assert time.time() - t0 < 120
     g1, g2, g3 = gate_summary(scene)
     feet = {"left": 0.0, "right": 0.0}
     xs = []

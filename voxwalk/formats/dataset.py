@@ -28,7 +28,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import VoxwalkError
-from .atomic import _umask, atomic_write_image, atomic_write_json, read_json
+from .atomic import current_umask, atomic_write_image, atomic_write_json, read_json
 from .pfm import read_pfm, write_pfm
 
 FORMAT = "voxwalk-dataset"
@@ -146,7 +146,7 @@ class DatasetWriter:
                 raise VoxwalkError(f"{self.root}: already holds {what}; pass --overwrite to replace it")
         self.root.parent.mkdir(parents=True, exist_ok=True)
         self.tmp = Path(tempfile.mkdtemp(prefix=f".{self.root.name}.partial-", dir=self.root.parent))
-        os.chmod(self.tmp, 0o777 & ~_umask())
+        os.chmod(self.tmp, 0o777 & ~current_umask())
         self.rig_json = rig_json
         self.meta = dict(meta or {})
         self.frames: list[dict] = []

@@ -12,6 +12,12 @@ import taichi as ti
 
 from ..backend import ensure_taichi
 from ..errors import VoxwalkError
+from ..mapping.grid import Label
+from .movable import BLOCK_MAP_TOP, BLOCK_OCCUPIED, BLOCK_UNOBSERVED
+
+# Python ints: Taichi folds them into the kernel as constants
+_HIDDEN, _VACANT, _OCCUPIED, _OBSERVED = (int(Label.HIDDEN), int(Label.VACANT), int(Label.OCCUPIED),
+                                          int(Label.OBSERVED))
 
 
 @ti.kernel
@@ -22,25 +28,24 @@ def _column_scan(labels: ti.types.ndarray(dtype=ti.u8, ndim=3), o: ti.types.ndar
     for i, j in out_k:
         nz = labels.shape[2]
         kb = nz
-        b = 2
+        b = BLOCK_MAP_TOP
         for k in range(k0, nz):
             lab = ti.i32(labels[i, j, k])
             oo = ti.i32(o[i, j, k])
             vv = ti.i32(v[i, j, k])
-            single = lab == 3 or lab == 4  # VACANT, OCCUPIED (one view)
-            enough = single or (lab == 5 and (oo + vv) >= min_obs)  # OBSERVED often enough
-            occ = enough and (lab == 4 or (lab == 5 and ti.f32(oo) >= thd * ti.f32(oo + vv)))
+            single = lab == _VACANT or lab == _OCCUPIED  # one view
+            enough = single or (lab == _OBSERVED and (oo + vv) >= min_obs)  # observed often enough
+            occ = enough and (lab == _OCCUPIED or (lab == _OBSERVED and ti.f32(oo) >= thd * ti.f32(oo + vv)))
             if occ:
                 kb = k
-                b = 0
+                b = BLOCK_OCCUPIED
                 break
-            if not enough and (unobserved_is_free == 0 or (hidden_blocks == 1 and lab == 2)):  # 2 = HIDDEN
+            if not enough and (unobserved_is_free == 0 or (hidden_blocks == 1 and lab == _HIDDEN)):
                 kb = k
-                b = 1
+                b = BLOCK_UNOBSERVED
                 break
         out_k[i, j] = kb
         out_b[i, j] = ti.u8(b)
-
 
 
 def column_scan(labels: np.ndarray, cnt_occupied: np.ndarray, cnt_vacant: np.ndarray, k0: int, min_observations: int,

@@ -21,6 +21,7 @@ import numpy as np
 import pybullet as pb
 
 from ..errors import VoxwalkError
+from ..geometry import GRAVITY_M_S2
 from ..robot.model import RobotModel, pybullet_urdf
 
 
@@ -60,7 +61,7 @@ def connect(gui: bool = False, dt_s: float = 0.001, solver_iterations: int = 100
     cid = pb.connect(pb.GUI if gui else pb.DIRECT)
     if cid < 0:
         raise VoxwalkError("PyBullet: cannot connect (GUI needs a display; drop --gui)")
-    pb.setGravity(0, 0, -9.81, physicsClientId=cid)
+    pb.setGravity(0, 0, -GRAVITY_M_S2, physicsClientId=cid)
     pb.setPhysicsEngineParameter(fixedTimeStep=dt_s, numSolverIterations=solver_iterations, numSubSteps=0,
                                  physicsClientId=cid)
     pb.setTimeStep(dt_s, physicsClientId=cid)

@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import VoxwalkError
-from ..geometry import rot_z
+from ..geometry import GRAVITY_M_S2, rot_z
 from ..scene import SceneConfig, chessboard_box, gate_boxes, scene_boxes
 from .textures import TexturedMesh, box_mesh, chessboard_texture
 
@@ -33,19 +33,21 @@ def connect(gui: bool = False) -> int:
     cid = p.connect(p.GUI if gui else p.DIRECT)
     if cid < 0:
         raise VoxwalkError("PyBullet: could not connect to a physics server")
-    p.setGravity(0, 0, -9.81, physicsClientId=cid)
+    p.setGravity(0, 0, -GRAVITY_M_S2, physicsClientId=cid)
     return cid
 
 
 @dataclass
 class World:
     """A scene in a PyBullet client. ``body_ids``: name -> body id (gate parts are
-    ``gate1/left`` etc., static robots ``robot0``...); ``robot_ids`` only the robots."""
+    ``gate1/left`` etc., static robots ``robot0``...); ``robot_ids`` only the robots;
+    ``floor_ids`` the bodies that are floor (the feet may touch them)."""
 
     client_id: int
     scene: SceneConfig
     body_ids: dict[str, int] = field(default_factory=dict)
     robot_ids: dict[str, int] = field(default_factory=dict)
+    floor_ids: set[int] = field(default_factory=set)
     texture_dir: Path | None = None
 
     def name_of(self, body_id: int) -> str:
@@ -59,7 +61,7 @@ class World:
 
         try:
             p.disconnect(self.client_id)
-        except Exception:
+        except p.error:  # already disconnected
             pass
         if self.texture_dir is not None:
             shutil.rmtree(self.texture_dir, ignore_errors=True)
@@ -107,6 +109,7 @@ def build_world(scene: SceneConfig, client_id: int | None = None, *, with_robots
                         tx.blur_texels, base_rgb=FLOOR_TINT_RGB)
         world.body_ids["floor"] = _add_textured_box(
             cid, mesh, (fl.center_m[0], fl.center_m[1], -FLOOR_THICKNESS_M / 2), np.eye(3), tex_dir / "floor.png")
+        world.floor_ids.add(world.body_ids["floor"])
     for g in scene.gates:
         for b in gate_boxes(g):
             mesh = box_mesh(b.size_m, tx.texel_m, rng, tx.contrast, tx.blur_texels, base_rgb=GATE_TINT_RGB)

@@ -82,7 +82,7 @@ class Sample:
     step_index: int            # -1 before the first step / after the last
 
 
-def _blend(s: np.ndarray) -> np.ndarray:
+def blend(s: np.ndarray) -> np.ndarray:
     """Smooth 0 -> 1 (zero velocity and acceleration at both ends): quintic."""
     s = np.clip(s, 0.0, 1.0)
     return s**3 * (10 - 15 * s + 6 * s**2)
@@ -114,11 +114,11 @@ class Timeline:
                 up_a: UpperBody, up_b: UpperBody, z_frac: tuple[float, float], idx: int):
             for i in range(n):
                 s = (i + 1) / n
-                b = float(_blend(np.array(s)))
+                b = float(blend(np.array(s)))
                 zmp = zmp_a + (zmp_b - zmp_a) * (s if swing is None else 1.0)
                 # height and upper body blend over the whole step (z_frac maps s into the step)
                 sz = z_frac[0] + (z_frac[1] - z_frac[0]) * s
-                bz = float(_blend(np.array(sz)))
+                bz = float(blend(np.array(sz)))
                 l, r = lf_a.copy(), rf_a.copy()
                 cl, cr = True, True
                 if swing is not None:

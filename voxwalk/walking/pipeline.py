@@ -18,6 +18,7 @@ from tqdm import tqdm
 from ..config import to_dict, write_config
 from ..formats.atomic import atomic_write_json, atomic_write_npz
 from ..formats.plan import Plan
+from ..geometry import GRAVITY_M_S2
 from ..robot.config import RobotConfig
 from ..robot.model import load_model
 from .config import WalkConfig
@@ -79,7 +80,7 @@ class WalkSession:
             pb.setPhysicsEngineParameter(fixedTimeStep=cfg.sim_dt_s, numSolverIterations=cfg.solver_iterations,
                                          numSubSteps=0, physicsClientId=client_id)
             pb.setTimeStep(cfg.sim_dt_s, physicsClientId=client_id)
-            pb.setGravity(0, 0, -9.81, physicsClientId=client_id)
+            pb.setGravity(0, 0, -GRAVITY_M_S2, physicsClientId=client_id)
         self.cid = cid = connect(gui, cfg.sim_dt_s, cfg.solver_iterations) if client_id is None else client_id
         self.floor_ids: set[int] = set()
         self.obstacle_ids: list[int] = []
@@ -91,8 +92,7 @@ class WalkSession:
                 world = build_world(scene, cid)
             if world is not None:
                 self.scene_names = {bid: name for name, bid in world.body_ids.items()}
-                self.floor_ids = {bid for name, bid in world.body_ids.items()
-                                  if "floor" in name or "ground" in name or "plane" in name}
+                self.floor_ids = set(world.floor_ids)
                 self.obstacle_ids = [bid for bid in world.body_ids.values() if bid not in self.floor_ids]
             if not self.floor_ids:
                 self.floor_ids = {add_plane(cid, cfg.foot_friction)}

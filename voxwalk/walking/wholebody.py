@@ -18,7 +18,7 @@ from ..robot.model import RobotModel
 from .compensation import CoMCompensator, UpperBodyMap
 from .config import WalkConfig, step_limits
 from .ik import LegIK, pose_xyz_yaw
-from .pattern import GeneratorParams, PatternGenerator, Sample, UpperBody, _blend
+from .pattern import GeneratorParams, PatternGenerator, Sample, UpperBody, blend
 
 
 @dataclass(frozen=True)
@@ -33,7 +33,7 @@ class ArmMotion:
     def share(self, t_s: float) -> float:
         if self.duration_s <= 0:
             return float(t_s >= self.start_s)
-        return float(_blend(np.array((t_s - self.start_s) / self.duration_s)))
+        return float(blend(np.array((t_s - self.start_s) / self.duration_s)))
 
     @staticmethod
     def from_json(d: dict | None, where: str = "arm_motion") -> "ArmMotion | None":
