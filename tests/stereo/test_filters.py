@@ -25,11 +25,12 @@ def test_post_filter_matches_reference(rng):
     tex = ref.texture_map(left, 2)
     want_d, want_c = flt.filter_reference(costs, 2, cfg, tex)
     pf = flt.PostFilter(*left.shape)
-    got_d, got_c = flt.finish(*pf.run_arrays(costs, tex, 2, 12, cfg), cfg, pf.last_q)
+    out = pf.run_arrays(costs, tex, 2, cfg)
     # the kernel's quantised disparities (spike filter input) are the reference's
     q_ref = flt.quantise(want_d)
     both = want_c == 0
-    np.testing.assert_array_equal(pf.last_q[both], q_ref[both])
+    np.testing.assert_array_equal(out.q[both], q_ref[both])
+    got_d, got_c = flt.finish(out, cfg)
     # float32 (kernel) vs float64 (reference): only pixels at the sharpness threshold may differ
     sharp = ref.sharpness(costs["s0"], costs["s_m1"], costs["s_p1"])
     ok = np.abs(sharp - cfg.sharp_thd_effective) > 1e-5
@@ -102,9 +103,9 @@ def test_fast_chain_on_taichi_fields_equals_arrays(rng):
     m.run(left, right)
     cfg = StereoConfig(window_half_px=2)
     pf = flt.PostFilter(*left.shape)
-    a = pf.run(m.k_out, m.s0, m.sm1, m.sp1, m.kmax, None, 2, 12, cfg)
-    b = flt.PostFilter(*left.shape).run_arrays(costs, None, 2, 12, cfg)
-    np.testing.assert_array_equal(a[1], b[1])
+    a = pf.run(m.costs, None, cfg)
+    b = flt.PostFilter(*left.shape).run_arrays(costs, None, 2, cfg)
+    np.testing.assert_array_equal(a.code, b.code)
 
 
 def test_sharpness_threshold_scales_with_the_window(rng):

@@ -11,6 +11,9 @@ removed it. Filters are applied in that order; a pixel removed by one is not cou
   to 1/16 px; :func:`reference.spike_keep` is its NumPy reference.
 """
 
+from dataclasses import dataclass
+from typing import Any
+
 import numpy as np
 
 from ..backend import ensure_taichi
@@ -19,6 +22,44 @@ from .config import FILTERS, StereoConfig
 
 CODE = {name: i + 1 for i, name in enumerate(FILTERS)}  # border 1 ... spike 7
 SPIKE_SCALE = 16
+
+
+@dataclass(frozen=True)
+class WtaCosts:
+    """The winner-take-all result a matcher hands to the filters: five int32 (H, W) Taichi fields
+    (a matcher's own, see ``SadMatcher.costs``) or arrays (:meth:`from_arrays`, for
+    :meth:`PostFilter.run_arrays`), as :func:`reference.wta` returns them.
+
+    ``k``: best hypothesis (disparity ``dmin + k``; -1 = no candidate, the border); ``s0``: its
+    cost; ``s_m1`` / ``s_p1``: the costs at k - 1 / k + 1 (-1 = none); ``kmax``: the largest
+    valid hypothesis. ``pairs`` scales the minimum-SAD threshold to the matcher's costs (number
+    of windows x cost scale: 1 binocular, 2 x 16 trinocular).
+    """
+
+    k: Any
+    s0: Any
+    s_m1: Any
+    s_p1: Any
+    kmax: Any
+    dmin: int
+    pairs: float = 1.0
+
+    @classmethod
+    def from_arrays(cls, costs: dict, dmin: int, pairs: float = 1.0) -> "WtaCosts":
+        """From a dict with keys k, s0, s_m1, s_p1, kmax (as :func:`reference.match_costs` returns)."""
+        return cls(*(np.ascontiguousarray(costs[key], dtype=np.int32) for key in ("k", "s0", "s_m1", "s_p1", "kmax")),
+                   dmin=int(dmin), pairs=float(pairs))
+
+
+@dataclass
+class Filtered:
+    """:class:`PostFilter` output before the spike filter, (H, W) each: ``disparity_px`` float32
+    (inf where ``code`` != 0), ``code`` int32 (0 = valid, else :data:`CODE`), ``q`` int16 the
+    disparity in 1/16 px for the spike filter (``NO_DISP_Q`` where ``code`` != 0)."""
+
+    disparity_px: np.ndarray
+    code: np.ndarray
+    q: np.ndarray
 
 
 def texture_fast(left: np.ndarray, w: int, vertical: bool = False) -> np.ndarray:
@@ -71,7 +112,8 @@ def spike_fast(disp: np.ndarray, valid: np.ndarray, area_px: int, thd_px: float,
 
 
 def filter_reference(costs: dict, dmin: int, cfg: StereoConfig, texture: np.ndarray | None, pairs: float = 1) -> tuple:
-    """NumPy reference of :class:`PostFilter` + the spike filter: (disparity float32, code int32)."""
+    """NumPy reference of :class:`PostFilter` + the spike filter: (disparity float32, inf where
+    invalid; code int32)."""
     k, s0, sm1, sp1, kmax = costs["k"], costs["s0"], costs["s_m1"], costs["s_p1"], costs["kmax"]
     w = cfg.window_half_px
     code = np.zeros(k.shape, dtype=np.int32)
@@ -93,163 +135,142 @@ def filter_reference(costs: dict, dmin: int, cfg: StereoConfig, texture: np.ndar
     if cfg.subpixel:
         disp = ref.subpixel(k, s0, sm1, sp1, dmin)
     else:
-        disp = np.where(k >= 0, dmin + k, np.nan).astype(np.float32)
+        disp = np.where(k >= 0, dmin + k, np.inf).astype(np.float32)
     if cfg.spike:
         q = quantise(disp).astype(np.float64) / SPIKE_SCALE
         keep = ref.spike_keep(q, code == 0, cfg.spike_area_px, cfg.spike_thd_px)
         mark(~keep, "spike")
-    disp = np.where(code == 0, disp, np.nan).astype(np.float32)
+    disp = np.where(code == 0, disp, np.inf).astype(np.float32)
     return disp, code
 
 
 class PostFilter:
     """Taichi kernel: sub-pixel fit, competitive, limit, min-SAD, sharpness and texture filters.
 
-    Works on the fields of a :class:`~voxwalk.stereo.sad.SadMatcher` (or arrays uploaded with
-    :meth:`run_arrays`); allocated once per image size.
+    Works on a matcher's :class:`WtaCosts` (its Taichi fields, :meth:`run`) or on arrays
+    (:meth:`run_arrays`); allocated once per image size.
     """
 
     def __init__(self, height_px: int, width_px: int):
         ti = ensure_taichi()
         H, W = int(height_px), int(width_px)
         self.shape = (H, W)
-        self.k = ti.field(ti.i32, shape=(H, W))
-        self.s0 = ti.field(ti.i32, shape=(H, W))
-        self.sm1 = ti.field(ti.i32, shape=(H, W))
-        self.sp1 = ti.field(ti.i32, shape=(H, W))
+        self.k, self.s0, self.sm1, self.sp1, self.kmax = (ti.field(ti.i32, shape=(H, W)) for _ in range(5))
         self._no_tex = np.zeros((H, W), dtype=np.float32)
-        self.kmax = ti.field(ti.i32, shape=(H, W))
         NBP, G = min(8, H), 128  # row bands x iterations each (Taichi's CPU range-for needs >= ~1024)
         # competitive-filter cells, one row per band (stays in cache)
         self.cell_s = ti.field(ti.i32, shape=(NBP, W))
         self.cell_x = ti.field(ti.i32, shape=(NBP, W))
-        self.last_q = None
-        cell_s, cell_x = self.cell_s, self.cell_x
-        C = CODE
-        SQ, NOQ = float(SPIKE_SCALE), NO_DISP_Q
+        self._post = _post_kernel(ti, H, W, NBP, G, self.cell_s, self.cell_x)
 
-        @ti.kernel
-        def post(k: ti.template(), s0: ti.template(), sm1: ti.template(), sp1: ti.template(), kmaxf: ti.template(),
-                 tex: ti.types.ndarray(dtype=ti.f32, ndim=2),
-                 dmin: ti.i32, nd: ti.i32, use_comp: ti.i32, use_limit: ti.i32, use_minsad: ti.i32, sad_thd: ti.f32,
-                 use_sharp: ti.i32, sharp_thd: ti.f32, use_tex: ti.i32, tex_thd: ti.f32, use_sub: ti.i32,
-                 disp: ti.types.ndarray(dtype=ti.f32, ndim=2), code: ti.types.ndarray(dtype=ti.i32, ndim=2),
-                 qd: ti.types.ndarray(dtype=ti.i16, ndim=2), final: ti.i32):
-            # outputs straight into NumPy arrays (one pass; no field -> NumPy copies). final = 0: disparity
-            # wherever k >= 0 (NaN at the border); final = 1: disparity only where valid, inf elsewhere
-            # bands of rows, each spread over G iterations: Taichi's CPU range-for is single-threaded
-            # below ~1024 iterations; the band's rows run in order with its cells in cache
-            ti.loop_config(block_dim=1)
-            for t in range(NBP * G):
-                band = t // G
-                lo = band * H // NBP
-                hi = (band + 1) * H // NBP
-                if t % G != 0:
-                    hi = lo
-                for y in range(lo, hi):
-                    # competitive filter: cell per right pixel holds the best (smallest SAD, first x)
-                    for x in range(W):
-                        cell_s[band, x] = 2147483647
-                        cell_x[band, x] = -1
-                    for x in range(W):
-                        kk = k[y, x]
-                        if kk >= 0:
-                            xr = x - dmin - kk
-                            if s0[y, x] < cell_s[band, xr]:
-                                cell_s[band, xr] = s0[y, x]
-                                cell_x[band, xr] = x
-                    for x in range(W):
-                        kk = k[y, x]
-                        c = 0
-                        d = ti.cast(dmin + kk, ti.f32)
-                        if kk < 0:
-                            c = C["border"]
-                        else:
-                            a = sm1[y, x]
-                            b = s0[y, x]
-                            e = sp1[y, x]
-                            kmax = kmaxf[y, x]
-                            if use_comp and cell_x[band, x - dmin - kk] != x:
-                                c = C["competitive"]
-                            elif use_limit and (kk == 0 or kk == kmax):
-                                c = C["limit"]
-                            elif use_minsad and ti.cast(b, ti.f32) > sad_thd:
-                                c = C["min_sad"]
-                            else:
-                                n = 0.0
-                                mean = 0.0
-                                if a >= 0:
-                                    n += 1.0
-                                    mean += ti.cast(a, ti.f32)
-                                if e >= 0:
-                                    n += 1.0
-                                    mean += ti.cast(e, ti.f32)
-                                sharp = 0.0
-                                if n > 0.0 and mean > 0.0:
-                                    sharp = 1.0 - ti.cast(b, ti.f32) / (mean / n)
-                                if use_sharp and sharp < sharp_thd:
-                                    c = C["sharpness"]
-                                elif use_tex and tex[y, x] < tex_thd:
-                                    c = C["texture"]
-                            if use_sub and a >= 0 and e >= 0:
-                                den = ti.cast(a, ti.f32) - 2.0 * ti.cast(b, ti.f32) + ti.cast(e, ti.f32)
-                                if den > 0.0:
-                                    d += (ti.cast(a, ti.f32) - ti.cast(e, ti.f32)) / (2.0 * den)
-                        code[y, x] = c
-                        if final:
-                            disp[y, x] = d if c == 0 else ti.math.inf
-                        else:
-                            disp[y, x] = d if kk >= 0 else ti.math.nan
-                        qd[y, x] = ti.cast(ti.floor(d * SQ + 0.5), ti.i16) if c == 0 else ti.cast(NOQ, ti.i16)
-
-        self._post = post
-
-    def run(self, k, s0, sm1, sp1, kmax, texture: np.ndarray | None, dmin: int, nd: int, cfg: StereoConfig,
-            pairs: float = 1, final: bool = False):
-        """Filter from Taichi fields (k, s0, sm1, sp1, kmax): (disparity float32, code int32), before spike.
-
-        ``pairs`` multiplies the minimum-SAD threshold (number of windows x cost scale).
-        ``final``: the disparity is inf wherever the code is not 0 (else NaN only at the border).
-        The outputs are written by the kernel straight into NumPy arrays; ``self.last_q`` gets the
-        1/16 px disparities for the spike filter (``NO_DISP_Q`` where the code is not 0).
-        """
+    def run(self, costs: WtaCosts, texture: np.ndarray | None, cfg: StereoConfig) -> Filtered:
+        """Filter a matcher's costs (Taichi fields), before the spike filter (:func:`finish`).
+        The kernel writes the outputs straight into NumPy arrays."""
         w = cfg.window_half_px
         use_tex = cfg.texture and texture is not None
         tex = np.ascontiguousarray(texture, dtype=np.float32) if use_tex else self._no_tex
         H, W = self.shape
-        disp = np.empty((H, W), dtype=np.float32)
-        code = np.empty((H, W), dtype=np.int32)
-        q = np.empty((H, W), dtype=np.int16)
-        self._post(k, s0, sm1, sp1, kmax, tex, int(dmin), int(nd), int(cfg.competitive), int(cfg.limit),
-                   int(cfg.min_sad), float(pairs * cfg.min_sad_thd * (2 * w + 1) ** 2), int(cfg.sharpness),
-                   float(cfg.sharp_thd_effective), int(use_tex), float(cfg.texture_thd), int(cfg.subpixel),
-                   disp, code, q, int(final))
-        self.last_q = q
-        return disp, code
+        out = Filtered(np.empty((H, W), dtype=np.float32), np.empty((H, W), dtype=np.int32),
+                       np.empty((H, W), dtype=np.int16))
+        self._post(costs.k, costs.s0, costs.s_m1, costs.s_p1, costs.kmax, tex, int(costs.dmin), int(cfg.competitive),
+                   int(cfg.limit), int(cfg.min_sad), float(costs.pairs * cfg.min_sad_thd * (2 * w + 1) ** 2),
+                   int(cfg.sharpness), float(cfg.sharp_thd_effective), int(use_tex), float(cfg.texture_thd),
+                   int(cfg.subpixel), out.disparity_px, out.code, out.q)
+        return out
 
-    def run_arrays(self, costs: dict, texture, dmin: int, nd: int, cfg: StereoConfig, pairs: float = 1):
-        """Same as :meth:`run` from NumPy arrays (used by the trinocular matcher and the tests)."""
-        for f, key in ((self.k, "k"), (self.s0, "s0"), (self.sm1, "s_m1"), (self.sp1, "s_p1"), (self.kmax, "kmax")):
-            f.from_numpy(np.ascontiguousarray(costs[key], dtype=np.int32))
-        return self.run(self.k, self.s0, self.sm1, self.sp1, self.kmax, texture, dmin, nd, cfg, pairs)
-
-
-def finish(disp: np.ndarray, code: np.ndarray, cfg: StereoConfig,
-           q: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
-    """Spike filter, then invalid pixels set to NaN: (disparity float32, code int32)."""
-    code = code.copy()
-    if cfg.spike:
-        keep = spike_fast(disp, code == 0, cfg.spike_area_px, cfg.spike_thd_px, q)
-        code[(code == 0) & ~keep] = CODE["spike"]
-    out = np.where(code == 0, disp, np.nan).astype(np.float32)
-    return out, code
+    def run_arrays(self, costs: dict | WtaCosts, texture, dmin: int, cfg: StereoConfig, pairs: float = 1) -> Filtered:
+        """Same as :meth:`run` from NumPy arrays (a dict as :func:`reference.match_costs` returns,
+        or :meth:`WtaCosts.from_arrays`), uploaded into this filter's own fields."""
+        c = costs if isinstance(costs, WtaCosts) else WtaCosts.from_arrays(costs, dmin, pairs)
+        mine = WtaCosts(self.k, self.s0, self.sm1, self.sp1, self.kmax, c.dmin, c.pairs)
+        for f, a in ((self.k, c.k), (self.s0, c.s0), (self.sm1, c.s_m1), (self.sp1, c.s_p1), (self.kmax, c.kmax)):
+            f.from_numpy(np.ascontiguousarray(a, dtype=np.int32))
+        return self.run(mine, texture, cfg)
 
 
-def finish_final(disp: np.ndarray, code: np.ndarray, q: np.ndarray, cfg: StereoConfig) -> tuple[np.ndarray, np.ndarray]:
-    """Spike filter in place on :meth:`PostFilter.run` ``final=True`` outputs (inf = invalid): (disparity, code).
+def _post_kernel(ti, H: int, W: int, NBP: int, G: int, cell_s, cell_x):
+    """The filter kernel for (H, W) images in NBP row bands of G iterations each."""
+    C = CODE
+    SQ, NOQ = float(SPIKE_SCALE), NO_DISP_Q
 
-    Same result as :func:`finish` (with inf instead of NaN), without copies: ``q`` is overwritten.
-    """
+    @ti.kernel
+    def post(k: ti.template(), s0: ti.template(), sm1: ti.template(), sp1: ti.template(), kmaxf: ti.template(),
+             tex: ti.types.ndarray(dtype=ti.f32, ndim=2),
+             dmin: ti.i32, use_comp: ti.i32, use_limit: ti.i32, use_minsad: ti.i32, sad_thd: ti.f32,
+             use_sharp: ti.i32, sharp_thd: ti.f32, use_tex: ti.i32, tex_thd: ti.f32, use_sub: ti.i32,
+             disp: ti.types.ndarray(dtype=ti.f32, ndim=2), code: ti.types.ndarray(dtype=ti.i32, ndim=2),
+             qd: ti.types.ndarray(dtype=ti.i16, ndim=2)):
+        # outputs straight into NumPy arrays (one pass; no field -> NumPy copies): the disparity
+        # where valid, inf elsewhere. Bands of rows, each spread over G iterations: Taichi's CPU
+        # range-for is single-threaded below ~1024 iterations; the band's rows run in order with
+        # its cells in cache
+        ti.loop_config(block_dim=1)
+        for t in range(NBP * G):
+            band = t // G
+            lo = band * H // NBP
+            hi = (band + 1) * H // NBP
+            if t % G != 0:
+                hi = lo
+            for y in range(lo, hi):
+                # competitive filter: cell per right pixel holds the best (smallest SAD, first x)
+                for x in range(W):
+                    cell_s[band, x] = 2147483647
+                    cell_x[band, x] = -1
+                for x in range(W):
+                    kk = k[y, x]
+                    if kk >= 0:
+                        xr = x - dmin - kk
+                        if s0[y, x] < cell_s[band, xr]:
+                            cell_s[band, xr] = s0[y, x]
+                            cell_x[band, xr] = x
+                for x in range(W):
+                    kk = k[y, x]
+                    c = 0
+                    d = ti.cast(dmin + kk, ti.f32)
+                    if kk < 0:
+                        c = C["border"]
+                    else:
+                        a = sm1[y, x]
+                        b = s0[y, x]
+                        e = sp1[y, x]
+                        kmax = kmaxf[y, x]
+                        if use_comp and cell_x[band, x - dmin - kk] != x:
+                            c = C["competitive"]
+                        elif use_limit and (kk == 0 or kk == kmax):
+                            c = C["limit"]
+                        elif use_minsad and ti.cast(b, ti.f32) > sad_thd:
+                            c = C["min_sad"]
+                        else:
+                            n = 0.0
+                            mean = 0.0
+                            if a >= 0:
+                                n += 1.0
+                                mean += ti.cast(a, ti.f32)
+                            if e >= 0:
+                                n += 1.0
+                                mean += ti.cast(e, ti.f32)
+                            sharp = 0.0
+                            if n > 0.0 and mean > 0.0:
+                                sharp = 1.0 - ti.cast(b, ti.f32) / (mean / n)
+                            if use_sharp and sharp < sharp_thd:
+                                c = C["sharpness"]
+                            elif use_tex and tex[y, x] < tex_thd:
+                                c = C["texture"]
+                        if use_sub and a >= 0 and e >= 0:
+                            den = ti.cast(a, ti.f32) - 2.0 * ti.cast(b, ti.f32) + ti.cast(e, ti.f32)
+                            if den > 0.0:
+                                d += (ti.cast(a, ti.f32) - ti.cast(e, ti.f32)) / (2.0 * den)
+                    code[y, x] = c
+                    disp[y, x] = d if c == 0 else ti.math.inf
+                    qd[y, x] = ti.cast(ti.floor(d * SQ + 0.5), ti.i16) if c == 0 else ti.cast(NOQ, ti.i16)
+
+    return post
+
+
+def finish(f: Filtered, cfg: StereoConfig) -> tuple[np.ndarray, np.ndarray]:
+    """Spike filter in place on :meth:`PostFilter.run`'s outputs (inf = invalid; ``f.q`` is
+    overwritten): (disparity float32, code int32)."""
+    disp, code, q = f.disparity_px, f.code, f.q
     if cfg.spike:
         import cv2
 

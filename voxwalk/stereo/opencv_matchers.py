@@ -16,7 +16,7 @@ def round16(n: int) -> int:
 
 
 def opencv_match(left: np.ndarray, right: np.ndarray, cfg: StereoConfig, dmin: int, nd: int):
-    """Disparity float32 [px] (NaN = invalid) from cv2.StereoBM or StereoSGBM."""
+    """Disparity float32 [px] (inf = invalid) from cv2.StereoBM or StereoSGBM."""
     import cv2
 
     bs = 2 * cfg.window_half_px + 1
@@ -35,5 +35,5 @@ def opencv_match(left: np.ndarray, right: np.ndarray, cfg: StereoConfig, dmin: i
                                   mode=cv2.STEREO_SGBM_MODE_SGBM_3WAY)
     raw = m.compute(left, right)
     disp = raw.astype(np.float32) / 16.0
-    disp[raw < dmin * 16] = np.nan
+    disp[raw < dmin * 16] = np.inf
     return disp, nd16

@@ -134,9 +134,7 @@ class StereoMatcher:
             texture = tex_job.result() if tex_job is not None else None
             timing["sad_s"] = time.perf_counter() - t0
             t1 = time.perf_counter()
-            disp, code = self._post.run(s.k_out, s.s0, s.sm1, s.sp1, s.kmax, texture, self.dmin, self.nd, cfg,
-                                        final=True)
-            disp, code = flt.finish_final(disp, code, self._post.last_q, cfg)
+            disp, code = flt.finish(self._post.run(s.costs, texture, cfg), cfg)
             timing["filters_s"] = time.perf_counter() - t1
             timing["match_s"] = time.perf_counter() - t0
             return StereoResult(disp, code == 0, code, _removed(code), self.dmin, self.nd, timing)
@@ -157,18 +155,13 @@ class StereoMatcher:
             self._tri.run(left, right, top)
             timing["sad_s"] = time.perf_counter() - t0
             t1 = time.perf_counter()
-            tr = self._tri
-            disp, code = self._post.run(tr.k_out, tr.s0, tr.sm1, tr.sp1, tr.kmax, texture, self.dmin, self.nd, cfg,
-                                        pairs=2 * SCALE, final=True)
-            disp, code = flt.finish_final(disp, code, self._post.last_q, cfg)
+            disp, code = flt.finish(self._post.run(self._tri.costs, texture, cfg), cfg)
         else:
             costs = trinocular_costs(left, right, top, cfg.window_half_px, self.dmin, self.nd,
                                      self.top_offset_m / self.baseline_m)
             timing["sad_s"] = time.perf_counter() - t0
             t1 = time.perf_counter()
-            disp, code = self._post.run_arrays(costs, texture, self.dmin, self.nd, cfg, pairs=2 * SCALE)
-            disp, code = flt.finish(disp, code, cfg, self._post.last_q)
-            disp = np.where(code == 0, disp, np.inf).astype(np.float32)
+            disp, code = flt.finish(self._post.run_arrays(costs, texture, self.dmin, cfg, pairs=2 * SCALE), cfg)
         timing["filters_s"] = time.perf_counter() - t1
         timing["match_s"] = time.perf_counter() - t0
         return StereoResult(disp, code == 0, code, _removed(code), self.dmin, self.nd, timing)

@@ -99,7 +99,7 @@ def match_costs(left: np.ndarray, right: np.ndarray, w: int, dmin: int, nd: int)
 
 
 def subpixel(k: np.ndarray, s0: np.ndarray, sm1: np.ndarray, sp1: np.ndarray, dmin: int) -> np.ndarray:
-    """Disparity [px] with the parabola fit through (k-1, k, k+1); NaN where k = -1.
+    """Disparity [px] with the parabola fit through (k-1, k, k+1); inf where k = -1 (invalid).
 
     offset = (S(k-1) - S(k+1)) / (2 (S(k-1) - 2 S(k) + S(k+1))), used only when both neighbours
     exist and the curvature is positive (then |offset| <= 0.5).
@@ -112,7 +112,7 @@ def subpixel(k: np.ndarray, s0: np.ndarray, sm1: np.ndarray, sp1: np.ndarray, dm
     off = np.zeros(k.shape, dtype=np.float64)
     np.divide(a - c, 2.0 * denom, out=off, where=ok)
     d = (dmin + k).astype(np.float64) + off
-    return np.where(k >= 0, d, np.nan).astype(np.float32)
+    return np.where(k >= 0, d, np.inf).astype(np.float32)
 
 
 def sharpness(s0: np.ndarray, sm1: np.ndarray, sp1: np.ndarray) -> np.ndarray:

@@ -21,6 +21,7 @@ import numpy as np
 
 from ..backend import ensure_taichi
 from ..errors import VoxwalkError
+from .filters import WtaCosts
 from .reference import check_pair
 
 LANES = 8
@@ -285,8 +286,13 @@ class SadMatcher:
         return {"k": self.k_out.to_numpy(), "s0": self.s0.to_numpy(), "s_m1": self.sm1.to_numpy(),
                 "s_p1": self.sp1.to_numpy(), "kmax": self._kmax.copy()}
 
+    @property
+    def costs(self) -> WtaCosts:
+        """The last match's winner-take-all costs (this matcher's fields) for :class:`PostFilter`."""
+        return WtaCosts(self.k_out, self.s0, self.sm1, self.sp1, self.kmax, self.params["dmin"])
+
     def run(self, left: np.ndarray, right: np.ndarray) -> None:
-        """Match and leave the result in the fields (k_out, s0, sm1, sp1, kmax) for :class:`PostFilter`."""
+        """Match and leave the result in the fields (:attr:`costs`) for :class:`PostFilter`."""
         self.upload(left, right)
         self._shift_kernel()
         self._sad_kernel()

@@ -16,6 +16,7 @@ matcher, the minimum-SAD threshold scaled to two windows and the factor 16 (:dat
 import numpy as np
 
 from . import reference as ref
+from .filters import WtaCosts
 
 SCALE = 16
 
@@ -29,15 +30,6 @@ def vertical_shift(dmin: int, nd: int, ratio: float) -> tuple[np.ndarray, np.nda
 def vertical_rows(dmin: int, nd: int, ratio: float) -> np.ndarray:
     """Vertical disparity [rows, rounded] of the top camera for each horizontal disparity hypothesis."""
     return np.rint((dmin + np.arange(nd)) * float(ratio)).astype(np.int64)
-
-
-def _box(img: np.ndarray, w: int) -> np.ndarray:
-    import cv2
-
-    n = 2 * w + 1
-    s = cv2.boxFilter(img.astype(np.float64), cv2.CV_64F, (n, n), normalize=False, anchor=(w, w),
-                      borderType=cv2.BORDER_CONSTANT)
-    return s[w:-w, w:-w]
 
 
 def streaming_wta(cost, nd: int, shape: tuple[int, int]) -> dict:
@@ -337,8 +329,14 @@ class TrinocularSad:
         s_max = 2 * SCALE * (2 * window_half_px + 1) ** 2 * int(max_value)
         return s_max < (1 << (31 - cls._bits(num_disparities)))
 
+    @property
+    def costs(self) -> WtaCosts:
+        """The last match's winner-take-all costs (this matcher's fields, in 1/16 grey levels of
+        two windows) for :class:`~voxwalk.stereo.filters.PostFilter`."""
+        return WtaCosts(self.k_out, self.s0, self.sm1, self.sp1, self.kmax, self.params["dmin"], pairs=2 * SCALE)
+
     def run(self, left: np.ndarray, right: np.ndarray, top: np.ndarray) -> None:
-        """Match; the results stay in the fields (k_out, s0, sm1, sp1, kmax)."""
+        """Match; the results stay in the fields (:attr:`costs`)."""
         from ..errors import VoxwalkError
 
         ref.check_pair(left, right)
