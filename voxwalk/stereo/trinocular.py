@@ -15,10 +15,11 @@ matcher, the minimum-SAD threshold scaled to two windows and the factor 16 (:dat
 
 import numpy as np
 
+from ..backend import ensure_taichi
+from ..errors import VoxwalkError
 from . import reference as ref
 from .filters import WtaCosts
-
-SCALE = 16
+from .sad_kernel import LANES, SCALE, SadLayout, sad_kernel
 
 
 def vertical_shift(dmin: int, nd: int, ratio: float) -> tuple[np.ndarray, np.ndarray]:
@@ -131,12 +132,12 @@ def trinocular_reference(left, right, top, w: int, dmin: int, nd: int, ratio: fl
 class TrinocularSad:
     """Taichi kernel of :func:`trinocular_costs` (same costs, same WTA, exact integers) for one image size.
 
-    Layout of :class:`~voxwalk.stereo.sad.SadMatcher`: row bands matched in parallel, column sums
-    updated per row by the entering and leaving rows, a horizontal running sum per pixel, 8
-    hypotheses per int32 vector, winner-take-all as a vector ``min`` over ``(S << bits) | k``.
-    Two column sums per hypothesis (horizontal pair ``S_h``, vertical pair ``S_v16``); the top
-    image is stored transposed so that the 8 lanes' rows ``y + d_v(k)`` of one column are close
-    together. Results stay in the fields ``k_out, s0, sm1, sp1, kmax`` (for
+    The SAD kernel of :mod:`voxwalk.stereo.sad_kernel` with the vertical pair: row bands matched
+    in parallel, column sums updated per row by the entering and leaving rows, a horizontal
+    running sum per pixel, 8 hypotheses per int32 vector, winner-take-all as a vector ``min`` over
+    ``(S << bits) | k``. Two column sums per hypothesis (horizontal pair ``S_h``, vertical pair
+    ``S_v16``); the top image is stored transposed so that the 8 lanes' rows ``y + d_v(k)`` of one
+    column are close together. Results stay in the fields (:attr:`costs`, for
     :class:`~voxwalk.stereo.filters.PostFilter`); :meth:`compute` returns them as arrays.
     ``max_value`` bounds the image values (255, or 2 x the pre-filter cap): the kernel refuses
     sizes whose packed costs would not fit 31 bits (:meth:`fits`).
@@ -146,48 +147,30 @@ class TrinocularSad:
                  num_disparities: int, ratio: float, bands: int | None = None, max_value: int = 255):
         import os
 
-        from ..backend import ensure_taichi
-        from ..errors import VoxwalkError
-        from .sad import GRAIN, LANES
-
         ti = ensure_taichi()
         H, W, w, dmin, nd = int(height_px), int(width_px), int(window_half_px), int(min_disparity_px), int(num_disparities)
         if not self.fits(w, nd, max_value):
             raise VoxwalkError(f"window_half_px {w} with {nd} disparities: the packed trinocular SAD would overflow 32 bits")
         if dmin >= W or nd < 2:
             raise VoxwalkError(f"disparity range: min {dmin} px, {nd} disparities does not fit a {W} px wide image")
-        V = LANES
-        KB = (nd + V - 1) // V
-        bits = self._bits(nd)
         NB = max(1, min(int(bands or os.cpu_count() or 1), H))
+        layout = SadLayout(H, W, w, dmin, nd, NB, vertical=True)
+        V, KB = LANES, layout.blocks
         rows, frac = vertical_shift(dmin, nd, ratio)
         dv16 = rows * SCALE + frac
         dvmax = int(rows.max(initial=0))
-        P = w + 1
-        XS = W + 2 * w + 1
-        U0 = W - 1 + w
-        UB = (U0 + w + 1 + KB * V) // V + 2
+        P, XS, U0 = layout.pad_rows, layout.sum_columns, layout.u0
         TR = H + 2 * P + dvmax + 2
         self.shape = (H, W)
         self.params = dict(w=w, dmin=dmin, nd=nd, bands=NB, ratio=float(ratio))
         f = ti.field
         self.Lp = f(ti.i32, shape=(H + 2 * P, XS))
-        self.Rs = f(ti.u8, shape=(H + 2 * P, UB * V + 2 * V))
+        self.Rs = f(ti.u8, shape=(H + 2 * P, layout.right_columns))
         self.Tt = f(ti.i32, shape=(XS, TR))            # transposed top image, rows edge-clamped
-        self.csh = ti.Vector.field(V, ti.i32, shape=(NB, XS, KB))
-        self.csv = ti.Vector.field(V, ti.i32, shape=(NB, XS, KB))
-        self.Sh = ti.Vector.field(V, ti.i32, shape=(NB, KB + 4))
-        self.Sv = ti.Vector.field(V, ti.i32, shape=(NB, KB + 4))
-        self.Sc = ti.Vector.field(V, ti.i32, shape=(NB, KB + 4))
-        self.kvec = ti.Vector.field(V, ti.i32, shape=KB)
-        self.r0v = ti.Vector.field(V, ti.i32, shape=KB)
-        self.av = ti.Vector.field(V, ti.i32, shape=KB)
-        self.dv16v = ti.Vector.field(V, ti.i32, shape=KB)
-        self.k_out = f(ti.i32, shape=(H, W))
-        self.s0 = f(ti.i32, shape=(H, W))
-        self.sm1 = f(ti.i32, shape=(H, W))
-        self.sp1 = f(ti.i32, shape=(H, W))
-        self.kmax = f(ti.i32, shape=(H, W))
+        self.csh, self.csv = (ti.Vector.field(V, ti.i32, shape=(NB, XS, KB)) for _ in range(2))
+        self.Sh, self.Sv, self.Sc = (ti.Vector.field(V, ti.i32, shape=(NB, KB + 4)) for _ in range(3))
+        self.kvec, self.r0v, self.av, self.dv16v = (ti.Vector.field(V, ti.i32, shape=KB) for _ in range(4))
+        self.k_out, self.s0, self.sm1, self.sp1, self.kmax = (f(ti.i32, shape=(H, W)) for _ in range(5))
         pad = lambda a: np.concatenate([a, np.zeros(KB * V - nd, dtype=np.int64)]).reshape(KB, V).astype(np.int32)  # noqa: E731
         self.kvec.from_numpy(np.arange(KB * V, dtype=np.int32).reshape(KB, V))
         self.r0v.from_numpy(pad(rows))
@@ -196,13 +179,14 @@ class TrinocularSad:
         kmax = np.minimum(nd - 1, np.arange(W) - dmin)
         self._kmax = np.broadcast_to(np.where(kmax >= 0, kmax, -1), (H, W)).astype(np.int32)
         self.kmax.from_numpy(self._kmax)
+        self._build_kernel = self._build(ti, H, W, w, dmin, P, U0)
+        sad = sad_kernel(layout)
+        args = (self.Lp, self.Rs, self.csh, self.Sh, self.kvec, self.k_out, self.s0, self.sm1, self.sp1,
+                self.Tt, self.csv, self.Sv, self.Sc, self.r0v, self.av, self.dv16v)
+        self._sad_kernel = lambda: sad(*args)
 
-        Lp, Rs, Tt, csh, csv, Sh, Sv, Sc = self.Lp, self.Rs, self.Tt, self.csh, self.csv, self.Sh, self.Sv, self.Sc
-        kvec, r0v, av, dv16v = self.kvec, self.r0v, self.av, self.dv16v
-        k_out, s0, sm1, sp1 = self.k_out, self.s0, self.sm1, self.sp1
-        mask = (1 << bits) - 1
-        IMAX = 2147483647
-        S16 = SCALE
+    def _build(self, ti, H, W, w, dmin, P, U0):
+        Lp, Rs, Tt = self.Lp, self.Rs, self.Tt
 
         @ti.kernel
         def build(lim: ti.types.ndarray(dtype=ti.u8, ndim=2), rim: ti.types.ndarray(dtype=ti.u8, ndim=2),
@@ -214,113 +198,10 @@ class TrinocularSad:
             for xi, yp in Tt:
                 Tt[xi, yp] = ti.cast(tim[ti.min(ti.max(yp - P, 0), H - 1), ti.min(ti.max(xi - w - 1, 0), W - 1)], ti.i32)
 
-        @ti.func
-        def rvec(yp, u):
-            return ti.Vector([ti.cast(Rs[yp, u + j], ti.i32) for j in ti.static(range(V))])
-
-        @ti.func
-        def tvec(xi, yp, kb):
-            # 16 x the top image interpolated at rows yp + d_v(k), lanes k = kb*V + j
-            r = r0v[kb]
-            a = av[kb]
-            return ti.Vector([(S16 - a[j]) * Tt[xi, yp + r[j]] + a[j] * Tt[xi, yp + r[j] + 1]
-                              for j in ti.static(range(V))])
-
-        @ti.func
-        def adh(yp, xi, kb, l):
-            return ti.abs(l - rvec(yp, U0 - (xi - w - 1) + kb * V))
-
-        @ti.func
-        def adv(yp, xi, kb, l):
-            return ti.abs(S16 * l - tvec(xi, yp, kb))
-
-        @ti.kernel
-        def sad():
-            ti.loop_config(block_dim=1)
-            for t in range(NB * GRAIN):
-                if t % GRAIN == 0:
-                    b = t // GRAIN
-                    y0 = b * H // NB
-                    y1 = (b + 1) * H // NB
-                    for xi in range(XS):
-                        for kb in range(KB):
-                            ah = ti.Vector.zero(ti.i32, V)
-                            avv = ti.Vector.zero(ti.i32, V)
-                            for yy in range(y0 - w, y0 + w + 1):
-                                l = Lp[yy + P, xi]
-                                ah += adh(yy + P, xi, kb, l)
-                                avv += adv(yy + P, xi, kb, l)
-                            csh[b, xi, kb] = ah
-                            csv[b, xi, kb] = avv
-                    for y in range(y0, y1):
-                        ya = y + w + P
-                        yr = y - w - 1 + P
-                        lim16 = (H - 1 - y) * S16
-                        if y > y0:
-                            for xi in range(2 * w + 1):
-                                la = Lp[ya, xi]
-                                lr = Lp[yr, xi]
-                                for kb in range(KB):
-                                    csh[b, xi, kb] = csh[b, xi, kb] + adh(ya, xi, kb, la) - adh(yr, xi, kb, lr)
-                                    csv[b, xi, kb] = csv[b, xi, kb] + adv(ya, xi, kb, la) - adv(yr, xi, kb, lr)
-                        for kb in range(KB):
-                            ah = ti.Vector.zero(ti.i32, V)
-                            avv = ti.Vector.zero(ti.i32, V)
-                            for xi in range(2 * w + 1):
-                                ah += csh[b, xi, kb]
-                                avv += csv[b, xi, kb]
-                            Sh[b, kb] = ah
-                            Sv[b, kb] = avv
-                        for x in range(W):
-                            lim = ti.min(x - dmin, nd - 1)
-                            xn = x + 2 * w + 1
-                            la = Lp[ya, xn]
-                            lr = Lp[yr, xn]
-                            mv = ti.Vector([IMAX] * V, dt=ti.i32)
-                            for kb in range(KB):
-                                ch = csh[b, xn, kb]
-                                cv = csv[b, xn, kb]
-                                if y > y0:
-                                    ch = ch + adh(ya, xn, kb, la) - adh(yr, xn, kb, lr)
-                                    cv = cv + adv(ya, xn, kb, la) - adv(yr, xn, kb, lr)
-                                    csh[b, xn, kb] = ch
-                                    csv[b, xn, kb] = cv
-                                sh = Sh[b, kb] + ch - csh[b, x, kb]
-                                sv = Sv[b, kb] + cv - csv[b, x, kb]
-                                Sh[b, kb] = sh
-                                Sv[b, kb] = sv
-                                # top pixel inside the top image: 16 S_h + S_v16, else 32 S_h
-                                tin = dv16v[kb] <= lim16
-                                sc = ti.select(tin, S16 * sh + sv, 2 * S16 * sh)
-                                Sc[b, kb] = sc
-                                k = kvec[kb]
-                                mv = ti.min(mv, ti.select(k <= lim, (sc << bits) | k, IMAX))
-                            m = mv[0]
-                            for j in ti.static(range(1, V)):
-                                m = ti.min(m, mv[j])
-                            kk = m & mask
-                            a = -1
-                            c = -1
-                            if lim < 0:
-                                kk = -1
-                                m = -1 << bits
-                            else:
-                                if kk >= 1:
-                                    a = Sc[b, (kk - 1) // V][(kk - 1) % V]
-                                if kk + 1 <= lim:
-                                    c = Sc[b, (kk + 1) // V][(kk + 1) % V]
-                            k_out[y, x] = kk
-                            s0[y, x] = m >> bits
-                            sm1[y, x] = a
-                            sp1[y, x] = c
-
-        self._build_kernel = build
-        self._sad_kernel = sad
+        return build
 
     @staticmethod
     def _bits(nd: int) -> int:
-        from .sad import LANES
-
         return max(1, int(np.ceil(np.log2((nd + LANES - 1) // LANES * LANES))))
 
     @classmethod
@@ -337,8 +218,6 @@ class TrinocularSad:
 
     def run(self, left: np.ndarray, right: np.ndarray, top: np.ndarray) -> None:
         """Match; the results stay in the fields (:attr:`costs`)."""
-        from ..errors import VoxwalkError
-
         ref.check_pair(left, right)
         ref.check_pair(left, top, ("left", "top"))
         if left.shape != self.shape:

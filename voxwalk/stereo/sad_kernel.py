@@ -1,0 +1,267 @@
+"""The one SAD + winner-take-all kernel, for the horizontal pair and (trinocular) the vertical pair.
+
+:func:`sad_kernel` is a cached factory: one compiled skeleton per :class:`SadLayout` (image size,
+window, disparity range, bands, pairs), taking its buffers as ``ti.template()`` arguments (the
+fields of a :class:`~voxwalk.stereo.sad.SadMatcher` or
+:class:`~voxwalk.stereo.trinocular.TrinocularSad`, which also build its inputs). The skeleton
+(measured on a 2-core CPU, see docs/stereo.md): the image is cut into ``bands`` horizontal bands
+matched in parallel; inside a band the rows are processed in order with running sums, the way the
+paper's recursive correlation (Kagami et al.) and StereoBM do:
+
+* ``cs[band, x', k]`` = column sums of |L - R| over the 2w+1 rows of the window, updated per row
+  by adding the entering row and subtracting the leaving one (cost independent of w);
+* ``S[k]`` = the horizontal running sum of ``cs`` over 2w+1 columns, updated per pixel;
+* winner-take-all as a vector ``min`` over ``(S << bits) | k`` (one packed integer gives both
+  the minimum and its index, smallest k on ties), so the inner loops are plain vector ops.
+
+Disparities are the lanes of 8-wide int32 vectors. The right image ``Rs`` is stored
+column-reversed (uint8, edge-clamped) so that the 8 lanes ``R(x - d .. x - d - 7)`` of any pixel are
+8 consecutive bytes. With the vertical pair, a second set of column and running sums holds the
+SAD against 16 x the top image interpolated at rows ``y + d_v(k)`` (``Tt``, stored transposed),
+and the cost is ``16 S_h + S_v16`` (``32 S_h`` where the top pixel is outside the top image).
+
+Outputs (int32 (H, W) fields): ``k`` (-1 = no candidate), ``s0`` its cost, ``sm1`` / ``sp1`` the
+costs at k -+ 1 (-1 = none), as :func:`voxwalk.stereo.reference.wta`.
+"""
+
+import functools
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..backend import ensure_taichi
+
+LANES = 8
+GRAIN = 512  # iterations per band in the parallel loop (Taichi's CPU range-for is serial below ~1024)
+BIG = 1 << 30       # binocular: masked lanes / hypotheses beyond the range
+IMAX = 2147483647   # trinocular: masked lanes
+SCALE = 16          # trinocular: the top image interpolated in 1/16 (every cost an exact integer)
+
+
+@dataclass(frozen=True)
+class SadLayout:
+    """Sizes of one SAD kernel: image, window half-size, disparity range, row bands, pairs."""
+
+    height_px: int
+    width_px: int
+    window_half_px: int
+    min_disparity_px: int
+    num_disparities: int
+    bands: int
+    vertical: bool = False   # add the vertical (left-top) pair: trinocular
+
+    @property
+    def blocks(self) -> int:
+        """KB: 8-lane vectors of hypotheses."""
+        return (self.num_disparities + LANES - 1) // LANES
+
+    @property
+    def bits(self) -> int:
+        """Bits of the hypothesis index in the packed ``(S << bits) | k``."""
+        return max(1, int(np.ceil(np.log2(self.blocks * LANES))))
+
+    @property
+    def pad_rows(self) -> int:
+        """P: rows of padding above and below the padded images."""
+        return self.window_half_px + 1
+
+    @property
+    def sum_columns(self) -> int:
+        """XS: column sums for x' = -w-1 .. W+w-1 (index x' + w + 1)."""
+        return self.width_px + 2 * self.window_half_px + 1
+
+    @property
+    def u0(self) -> int:
+        """U0: ``u = U0 - x' + k`` indexes the reversed right image."""
+        return self.width_px - 1 + self.window_half_px
+
+    @property
+    def right_columns(self) -> int:
+        """Width of the reversed right image ``Rs`` (padded by whole vectors)."""
+        ub = (self.u0 + self.window_half_px + 1 + self.blocks * LANES) // LANES + 2
+        return ub * LANES + 2 * LANES
+
+
+@functools.lru_cache(maxsize=None)
+def sad_kernel(layout: SadLayout):
+    """The SAD + WTA kernel of ``layout``: ``sad(Lp, Rs, cs, S, kidx, k_out, s0, sm1, sp1, Tt, csv,
+    Sv, Sc, r0v, av, dv16v)`` (the last seven only read with ``layout.vertical``; pass any field
+    otherwise)."""
+    ti = ensure_taichi()
+    L = layout
+    H, W, w, dmin, nd, NB = L.height_px, L.width_px, L.window_half_px, L.min_disparity_px, L.num_disparities, L.bands
+    V, KB, bits, P, XS, U0 = LANES, L.blocks, L.bits, L.pad_rows, L.sum_columns, L.u0
+    mask = (1 << bits) - 1
+    TRI = bool(L.vertical)
+    S16 = SCALE
+
+    @ti.func
+    def rvec(Rs: ti.template(), yp, u):
+        return ti.Vector([ti.cast(Rs[yp, u + j], ti.i32) for j in ti.static(range(V))])
+
+    @ti.func
+    def adh(Rs: ti.template(), yp, xi, kb, l):
+        # |L(row, x') - R(row, x' - dmin - kb*V - j)|, lanes j; xi = x' + w + 1
+        return ti.abs(l - rvec(Rs, yp, U0 - (xi - w - 1) + kb * V))
+
+    @ti.func
+    def adv(Tt: ti.template(), r0v: ti.template(), av: ti.template(), yp, xi, kb, l):
+        # |16 L - 16 x the top image interpolated at rows yp + d_v(k)|, lanes k = kb*V + j
+        r = r0v[kb]
+        a = av[kb]
+        t = ti.Vector([(S16 - a[j]) * Tt[xi, yp + r[j]] + a[j] * Tt[xi, yp + r[j] + 1] for j in ti.static(range(V))])
+        return ti.abs(S16 * l - t)
+
+    @ti.func
+    def _step1(Rs: ti.template(), cs: ti.template(), S: ti.template(), kidx: ti.template(),
+               b, y, y0, x, xn, kb, ya, yr, la, lr):
+        # column x+w enters (updated for this row), column x-w-1 leaves; returns (S << bits) | k
+        cn = cs[b, xn, kb]
+        if y > y0:
+            cn = cn + adh(Rs, ya, xn, kb, la) - adh(Rs, yr, xn, kb, lr)
+            cs[b, xn, kb] = cn
+        sv = S[b, kb] + cn - cs[b, x, kb]
+        S[b, kb] = sv
+        return (sv << bits) + kidx[kb]
+
+    @ti.func
+    def _wta_pair1(Rs: ti.template(), cs: ti.template(), S: ti.template(), kidx: ti.template(),
+                   b, y, y0, x, xn, ya, yr, la, lr, lim):
+        mv = ti.Vector([BIG] * V, dt=ti.i32)
+        # two copies of the disparity loop: the branch-free one vectorises (the lane mask for
+        # candidates outside the right image costs ~2x where it is needed)
+        if lim >= KB * V - 1:
+            for kb in range(KB):
+                mv = ti.min(mv, _step1(Rs, cs, S, kidx, b, y, y0, x, xn, kb, ya, yr, la, lr))
+        else:
+            for kb in range(KB):
+                pk = _step1(Rs, cs, S, kidx, b, y, y0, x, xn, kb, ya, yr, la, lr)
+                for j in ti.static(range(V)):
+                    if kb * V + j > lim:
+                        pk[j] = BIG
+                mv = ti.min(mv, pk)
+        m = mv[0]
+        for j in ti.static(range(1, V)):
+            m = ti.min(m, mv[j])
+        return m
+
+    @ti.func
+    def _wta_pair2(Rs: ti.template(), cs: ti.template(), S: ti.template(), Tt: ti.template(), csv: ti.template(),
+                   Sv: ti.template(), Sc: ti.template(), r0v: ti.template(), av: ti.template(), dv16v: ti.template(),
+                   kidx: ti.template(), b, y, y0, x, xn, ya, yr, la, lr, lim, lim16):
+        mv = ti.Vector([IMAX] * V, dt=ti.i32)
+        for kb in range(KB):
+            ch = cs[b, xn, kb]
+            cv = csv[b, xn, kb]
+            if y > y0:
+                ch = ch + adh(Rs, ya, xn, kb, la) - adh(Rs, yr, xn, kb, lr)
+                cv = cv + adv(Tt, r0v, av, ya, xn, kb, la) - adv(Tt, r0v, av, yr, xn, kb, lr)
+                cs[b, xn, kb] = ch
+                csv[b, xn, kb] = cv
+            sh = S[b, kb] + ch - cs[b, x, kb]
+            sv = Sv[b, kb] + cv - csv[b, x, kb]
+            S[b, kb] = sh
+            Sv[b, kb] = sv
+            # top pixel inside the top image: 16 S_h + S_v16, else 32 S_h
+            sc = ti.select(dv16v[kb] <= lim16, S16 * sh + sv, 2 * S16 * sh)
+            Sc[b, kb] = sc
+            k = kidx[kb]
+            mv = ti.min(mv, ti.select(k <= lim, (sc << bits) | k, IMAX))
+        m = mv[0]
+        for j in ti.static(range(1, V)):
+            m = ti.min(m, mv[j])
+        return m
+
+    @ti.func
+    def _row(Lp: ti.template(), Rs: ti.template(), cs: ti.template(), S: ti.template(), kidx: ti.template(),
+             k_out: ti.template(), s0: ti.template(), sm1: ti.template(), sp1: ti.template(), Tt: ti.template(),
+             csv: ti.template(), Sv: ti.template(), Sc: ti.template(), r0v: ti.template(), av: ti.template(),
+             dv16v: ti.template(), b, y, y0):
+        ya = y + w + P          # row entering the window
+        yr = y - w - 1 + P      # row leaving it
+        lim16 = (H - 1 - y) * S16
+        # columns x' = -w-1 .. w-1 enter this row's first window
+        if y > y0:
+            for xi in range(2 * w + 1):
+                la = Lp[ya, xi]
+                lr = Lp[yr, xi]
+                for kb in range(KB):
+                    cs[b, xi, kb] = cs[b, xi, kb] + adh(Rs, ya, xi, kb, la) - adh(Rs, yr, xi, kb, lr)
+                    if ti.static(TRI):
+                        csv[b, xi, kb] = csv[b, xi, kb] + adv(Tt, r0v, av, ya, xi, kb, la) \
+                            - adv(Tt, r0v, av, yr, xi, kb, lr)
+        for kb in range(KB):
+            ah = ti.Vector.zero(ti.i32, V)
+            avv = ti.Vector.zero(ti.i32, V)
+            for xi in range(2 * w + 1):
+                ah += cs[b, xi, kb]
+                if ti.static(TRI):
+                    avv += csv[b, xi, kb]
+            S[b, kb] = ah
+            if ti.static(TRI):
+                Sv[b, kb] = avv
+        for x in range(W):
+            lim = x - dmin
+            xn = x + 2 * w + 1          # column x + w enters the window
+            la = Lp[ya, xn]
+            lr = Lp[yr, xn]
+            m = 0
+            if ti.static(TRI):
+                m = _wta_pair2(Rs, cs, S, Tt, csv, Sv, Sc, r0v, av, dv16v, kidx, b, y, y0, x, xn, ya, yr, la, lr,
+                               ti.min(lim, nd - 1), lim16)
+            else:
+                m = _wta_pair1(Rs, cs, S, kidx, b, y, y0, x, xn, ya, yr, la, lr, lim)
+            k = m & mask
+            a = -1
+            c = -1
+            if lim < 0:
+                k = -1
+                m = -1 << bits
+            else:
+                # neighbours of the minimum: the running sums now hold S(x, y, k) for every k
+                kmax = ti.min(nd - 1, lim)
+                if k >= 1:
+                    if ti.static(TRI):
+                        a = Sc[b, (k - 1) // V][(k - 1) % V]
+                    else:
+                        a = S[b, (k - 1) // V][(k - 1) % V]
+                if k + 1 <= kmax:
+                    if ti.static(TRI):
+                        c = Sc[b, (k + 1) // V][(k + 1) % V]
+                    else:
+                        c = S[b, (k + 1) // V][(k + 1) % V]
+            k_out[y, x] = k
+            s0[y, x] = m >> bits
+            sm1[y, x] = a
+            sp1[y, x] = c
+
+    # NB: no `+=` on fields in these loops: Taichi turns it into an atomic add that it does not
+    # always demote inside this loop nest (measured 20x slower); plain stores instead.
+    @ti.kernel
+    def sad(Lp: ti.template(), Rs: ti.template(), cs: ti.template(), S: ti.template(), kidx: ti.template(),
+            k_out: ti.template(), s0: ti.template(), sm1: ti.template(), sp1: ti.template(), Tt: ti.template(),
+            csv: ti.template(), Sv: ti.template(), Sc: ti.template(), r0v: ti.template(), av: ti.template(),
+            dv16v: ti.template()):
+        ti.loop_config(block_dim=1)
+        for t in range(NB * GRAIN):
+            if t % GRAIN == 0:
+                b = t // GRAIN
+                y0 = b * H // NB
+                y1 = (b + 1) * H // NB
+                # column sums of the band's first row
+                for xi in range(XS):
+                    for kb in range(KB):
+                        ah = ti.Vector.zero(ti.i32, V)
+                        avv = ti.Vector.zero(ti.i32, V)
+                        for yy in range(y0 - w, y0 + w + 1):
+                            l = Lp[yy + P, xi]
+                            ah += adh(Rs, yy + P, xi, kb, l)
+                            if ti.static(TRI):
+                                avv += adv(Tt, r0v, av, yy + P, xi, kb, l)
+                        cs[b, xi, kb] = ah
+                        if ti.static(TRI):
+                            csv[b, xi, kb] = avv
+                for y in range(y0, y1):
+                    _row(Lp, Rs, cs, S, kidx, k_out, s0, sm1, sp1, Tt, csv, Sv, Sc, r0v, av, dv16v, b, y, y0)
+
+    return sad
