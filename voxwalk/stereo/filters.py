@@ -11,6 +11,7 @@ removed it. Filters are applied in that order; a pixel removed by one is not cou
   to 1/16 px; :func:`reference.spike_keep` is its NumPy reference.
 """
 
+import functools
 from dataclasses import dataclass
 from typing import Any
 
@@ -161,7 +162,7 @@ class PostFilter:
         # competitive-filter cells, one row per band (stays in cache)
         self.cell_s = ti.field(ti.i32, shape=(NBP, W))
         self.cell_x = ti.field(ti.i32, shape=(NBP, W))
-        self._post = _post_kernel(ti, H, W, NBP, G, self.cell_s, self.cell_x)
+        self._post = post_kernel(H, W, NBP, G)
 
     def run(self, costs: WtaCosts, texture: np.ndarray | None, cfg: StereoConfig) -> Filtered:
         """Filter a matcher's costs (Taichi fields), before the spike filter (:func:`finish`).
@@ -172,7 +173,8 @@ class PostFilter:
         H, W = self.shape
         out = Filtered(np.empty((H, W), dtype=np.float32), np.empty((H, W), dtype=np.int32),
                        np.empty((H, W), dtype=np.int16))
-        self._post(costs.k, costs.s0, costs.s_m1, costs.s_p1, costs.kmax, tex, int(costs.dmin), int(cfg.competitive),
+        self._post(costs.k, costs.s0, costs.s_m1, costs.s_p1, costs.kmax, self.cell_s, self.cell_x, tex,
+                   int(costs.dmin), int(cfg.competitive),
                    int(cfg.limit), int(cfg.min_sad), float(costs.pairs * cfg.min_sad_thd * (2 * w + 1) ** 2),
                    int(cfg.sharpness), float(cfg.sharp_thd_effective), int(use_tex), float(cfg.texture_thd),
                    int(cfg.subpixel), out.disparity_px, out.code, out.q)
@@ -188,14 +190,17 @@ class PostFilter:
         return self.run(mine, texture, cfg)
 
 
-def _post_kernel(ti, H: int, W: int, NBP: int, G: int, cell_s, cell_x):
-    """The filter kernel for (H, W) images in NBP row bands of G iterations each."""
+@functools.lru_cache(maxsize=None)
+def post_kernel(H: int, W: int, NBP: int, G: int):
+    """The filter kernel for (H, W) images in NBP row bands of G iterations each (cached; the
+    costs and the competitive filter's cells ``cell_s`` / ``cell_x`` (NBP, W) are arguments)."""
+    ti = ensure_taichi()
     C = CODE
     SQ, NOQ = float(SPIKE_SCALE), NO_DISP_Q
 
     @ti.kernel
     def post(k: ti.template(), s0: ti.template(), sm1: ti.template(), sp1: ti.template(), kmaxf: ti.template(),
-             tex: ti.types.ndarray(dtype=ti.f32, ndim=2),
+             cell_s: ti.template(), cell_x: ti.template(), tex: ti.types.ndarray(dtype=ti.f32, ndim=2),
              dmin: ti.i32, use_comp: ti.i32, use_limit: ti.i32, use_minsad: ti.i32, sad_thd: ti.f32,
              use_sharp: ti.i32, sharp_thd: ti.f32, use_tex: ti.i32, tex_thd: ti.f32, use_sub: ti.i32,
              disp: ti.types.ndarray(dtype=ti.f32, ndim=2), code: ti.types.ndarray(dtype=ti.i32, ndim=2),

@@ -82,18 +82,10 @@ class SadLayout:
         return ub * LANES + 2 * LANES
 
 
-@functools.lru_cache(maxsize=None)
-def sad_kernel(layout: SadLayout):
-    """The SAD + WTA kernel of ``layout``: ``sad(Lp, Rs, cs, S, kidx, k_out, s0, sm1, sp1, Tt, csv,
-    Sv, Sc, r0v, av, dv16v)`` (the last seven only read with ``layout.vertical``; pass any field
-    otherwise)."""
+def _pair_funcs(layout: SadLayout):
+    """(adh, adv): the absolute differences of the horizontal and the vertical pair, 8 lanes."""
     ti = ensure_taichi()
-    L = layout
-    H, W, w, dmin, nd, NB = L.height_px, L.width_px, L.window_half_px, L.min_disparity_px, L.num_disparities, L.bands
-    V, KB, bits, P, XS, U0 = LANES, L.blocks, L.bits, L.pad_rows, L.sum_columns, L.u0
-    mask = (1 << bits) - 1
-    TRI = bool(L.vertical)
-    S16 = SCALE
+    V, w, U0, S16 = LANES, layout.window_half_px, layout.u0, SCALE
 
     @ti.func
     def rvec(Rs: ti.template(), yp, u):
@@ -111,6 +103,15 @@ def sad_kernel(layout: SadLayout):
         a = av[kb]
         t = ti.Vector([(S16 - a[j]) * Tt[xi, yp + r[j]] + a[j] * Tt[xi, yp + r[j] + 1] for j in ti.static(range(V))])
         return ti.abs(S16 * l - t)
+
+    return adh, adv
+
+
+def _wta_funcs(layout: SadLayout, adh, adv):
+    """(wta1, wta2): one pixel's running sums updated and its packed minimum, for the horizontal
+    pair alone and for both pairs."""
+    ti = ensure_taichi()
+    V, KB, bits, S16 = LANES, layout.blocks, layout.bits, SCALE
 
     @ti.func
     def _step1(Rs: ti.template(), cs: ti.template(), S: ti.template(), kidx: ti.template(),
@@ -172,6 +173,19 @@ def sad_kernel(layout: SadLayout):
             m = ti.min(m, mv[j])
         return m
 
+    return _wta_pair1, _wta_pair2
+
+
+def _row_func(layout: SadLayout, adh, adv, wta1, wta2):
+    """One image row of a band: column sums updated, running sums, winner-take-all, neighbours."""
+    ti = ensure_taichi()
+    L = layout
+    H, W, w, dmin, nd = L.height_px, L.width_px, L.window_half_px, L.min_disparity_px, L.num_disparities
+    V, KB, bits, P = LANES, L.blocks, L.bits, L.pad_rows
+    mask = (1 << bits) - 1
+    TRI = bool(L.vertical)
+    S16 = SCALE
+
     @ti.func
     def _row(Lp: ti.template(), Rs: ti.template(), cs: ti.template(), S: ti.template(), kidx: ti.template(),
              k_out: ti.template(), s0: ti.template(), sm1: ti.template(), sp1: ti.template(), Tt: ti.template(),
@@ -207,10 +221,10 @@ def sad_kernel(layout: SadLayout):
             lr = Lp[yr, xn]
             m = 0
             if ti.static(TRI):
-                m = _wta_pair2(Rs, cs, S, Tt, csv, Sv, Sc, r0v, av, dv16v, kidx, b, y, y0, x, xn, ya, yr, la, lr,
+                m = wta2(Rs, cs, S, Tt, csv, Sv, Sc, r0v, av, dv16v, kidx, b, y, y0, x, xn, ya, yr, la, lr,
                                ti.min(lim, nd - 1), lim16)
             else:
-                m = _wta_pair1(Rs, cs, S, kidx, b, y, y0, x, xn, ya, yr, la, lr, lim)
+                m = wta1(Rs, cs, S, kidx, b, y, y0, x, xn, ya, yr, la, lr, lim)
             k = m & mask
             a = -1
             c = -1
@@ -234,6 +248,21 @@ def sad_kernel(layout: SadLayout):
             s0[y, x] = m >> bits
             sm1[y, x] = a
             sp1[y, x] = c
+
+    return _row
+
+
+@functools.lru_cache(maxsize=None)
+def sad_kernel(layout: SadLayout):
+    """The SAD + WTA kernel of ``layout``: ``sad(Lp, Rs, cs, S, kidx, k_out, s0, sm1, sp1, Tt, csv,
+    Sv, Sc, r0v, av, dv16v)`` (the last seven only read with ``layout.vertical``; pass any field
+    otherwise)."""
+    ti = ensure_taichi()
+    L = layout
+    H, w, NB, V, KB, P, XS = L.height_px, L.window_half_px, L.bands, LANES, L.blocks, L.pad_rows, L.sum_columns
+    TRI = bool(L.vertical)
+    adh, adv = _pair_funcs(layout)
+    _row = _row_func(layout, adh, adv, *_wta_funcs(layout, adh, adv))
 
     # NB: no `+=` on fields in these loops: Taichi turns it into an atomic add that it does not
     # always demote inside this loop nest (measured 20x slower); plain stores instead.
