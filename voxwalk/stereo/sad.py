@@ -14,7 +14,7 @@ from ..backend import ensure_taichi
 from ..errors import VoxwalkError
 from .filters import WtaCosts
 from .reference import check_pair
-from .sad_kernel import BIG, GRAIN, LANES, SadLayout, sad_kernel
+from .sad_kernel import BIG, GRAIN, LANES, SadLayout, kmax_table, sad_kernel
 
 __all__ = ["GRAIN", "LANES", "SadMatcher"]
 
@@ -62,8 +62,7 @@ class SadMatcher:
         ki = np.arange(KB * V, dtype=np.int64).reshape(KB, V)
         ki[ki >= nd] = BIG
         self.kidx.from_numpy(ki.astype(np.int32))
-        kmax = np.minimum(nd - 1, np.arange(W) - dmin)
-        self._kmax = np.broadcast_to(np.where(kmax >= 0, kmax, -1), (H, W)).astype(np.int32)
+        self._kmax = kmax_table(layout)
         self.kmax.from_numpy(self._kmax)
         self._shift_kernel = self._build_shift(ti, H, W, w, dmin, P, U0)
         sad = sad_kernel(layout)

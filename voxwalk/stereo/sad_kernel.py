@@ -252,6 +252,14 @@ def _row_func(layout: SadLayout, adh, adv, wta1, wta2):
     return _row
 
 
+def kmax_table(layout: SadLayout) -> np.ndarray:
+    """(H, W) int32: the largest valid hypothesis k at each pixel (its right pixel inside the
+    image), -1 where there is none."""
+    L = layout
+    kmax = np.minimum(L.num_disparities - 1, np.arange(L.width_px) - L.min_disparity_px)
+    return np.broadcast_to(np.where(kmax >= 0, kmax, -1), (L.height_px, L.width_px)).astype(np.int32)
+
+
 @functools.lru_cache(maxsize=None)
 def sad_kernel(layout: SadLayout):
     """The SAD + WTA kernel of ``layout``: ``sad(Lp, Rs, cs, S, kidx, k_out, s0, sm1, sp1, Tt, csv,

@@ -19,7 +19,7 @@ from ..backend import ensure_taichi
 from ..errors import VoxwalkError
 from . import reference as ref
 from .filters import WtaCosts
-from .sad_kernel import LANES, SCALE, SadLayout, sad_kernel
+from .sad_kernel import LANES, SCALE, SadLayout, kmax_table, sad_kernel
 
 
 def vertical_shift(dmin: int, nd: int, ratio: float) -> tuple[np.ndarray, np.ndarray]:
@@ -176,8 +176,7 @@ class TrinocularSad:
         self.r0v.from_numpy(pad(rows))
         self.av.from_numpy(pad(frac))
         self.dv16v.from_numpy(pad(dv16))
-        kmax = np.minimum(nd - 1, np.arange(W) - dmin)
-        self._kmax = np.broadcast_to(np.where(kmax >= 0, kmax, -1), (H, W)).astype(np.int32)
+        self._kmax = kmax_table(layout)
         self.kmax.from_numpy(self._kmax)
         self._build_kernel = self._build(ti, H, W, w, dmin, P, U0)
         sad = sad_kernel(layout)
