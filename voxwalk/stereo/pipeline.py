@@ -2,9 +2,9 @@
 
 ``match(left, right, cfg, top_u8=None, focal_px=..., baseline_m=...)`` returns a
 :class:`StereoResult`; a :class:`StereoMatcher` keeps its Taichi fields for one image size and
-reuses them across frames (the online loop holds one); both live in :mod:`voxwalk.stereo.matcher`. ``run_stereo`` processes a voxwalk
-dataset, a Middlebury 2014 scene or a folder of scenes and writes the files described in
-docs/stereo.md.
+reuses them across frames (the online loop holds one); both live in :mod:`voxwalk.stereo.matcher`.
+``run_stereo`` processes a voxwalk dataset, a Middlebury 2014 scene or a folder of scenes and
+writes the files described in docs/stereo.md.
 """
 
 from __future__ import annotations

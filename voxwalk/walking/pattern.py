@@ -22,6 +22,7 @@ causes is compensated, not ignored. ``Sample.zmp_model_m`` is the exact point-ma
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, field
 
@@ -92,6 +93,43 @@ def _wrap(a: float) -> float:
     return (a + math.pi) % (2 * math.pi) - math.pi
 
 
+def _foot_zmp(p: "GeneratorParams", f: np.ndarray, side: float) -> np.ndarray:
+    """ZMP target on a sole: offset forward and inward (side +1 left, -1 right)."""
+    c, s = math.cos(f[3]), math.sin(f[3])
+    ox, oy = p.zmp_offset_x_m, -side * p.zmp_inward_m
+    return f[:2] + np.array([c * ox - s * oy, s * ox + c * oy])
+
+def _segment(rows: list, p: "GeneratorParams", n: int, zmp_a, zmp_b, lf_a, lf_b, rf_a, rf_b, swing: str | None,
+             z_a, z_b, up_a: UpperBody, up_b: UpperBody, z_frac: tuple[float, float], idx: int) -> None:
+    """Append ``n`` ticks to ``rows``: the ZMP from ``zmp_a`` to ``zmp_b`` (at once when a foot
+    swings), the swing foot from its ``_a`` to its ``_b`` pose, height and upper body blended."""
+    for i in range(n):
+        s = (i + 1) / n
+        b = float(blend(np.array(s)))
+        zmp = zmp_a + (zmp_b - zmp_a) * (s if swing is None else 1.0)
+        # height and upper body blend over the whole step (z_frac maps s into the step)
+        sz = z_frac[0] + (z_frac[1] - z_frac[0]) * s
+        bz = float(blend(np.array(sz)))
+        l, r = lf_a.copy(), rf_a.copy()
+        cl, cr = True, True
+        if swing is not None:
+            a, bb = (lf_a, lf_b) if swing == "left" else (rf_a, rf_b)
+            f = a.copy()
+            f[:2] = a[:2] + (bb[:2] - a[:2]) * b
+            f[3] = a[3] + _wrap(bb[3] - a[3]) * b
+            f[2] = p.swing_clearance_m * 0.5 * (1 - math.cos(2 * math.pi * s)) if 0 < s < 1 else 0.0
+            if swing == "left":
+                l, cl = f, s >= 1.0
+            else:
+                r, cr = f, s >= 1.0
+        up = UpperBody(
+            up_a.torso_yaw_rad + (up_b.torso_yaw_rad - up_a.torso_yaw_rad) * bz,
+            up_a.torso_pitch_rad + (up_b.torso_pitch_rad - up_a.torso_pitch_rad) * bz,
+            up_a.fold + (up_b.fold - up_a.fold) * bz,
+            up_a.neck_pitch_rad + (up_b.neck_pitch_rad - up_a.neck_pitch_rad) * bz)
+        rows.append(dict(zmp=zmp, lf=l, rf=r, cl=cl, cr=cr, wz=z_a + (z_b - z_a) * bz, up=up, idx=idx))
+
+
 class Timeline:
     """Per-tick reference arrays built from an initial stance and a list of steps."""
 
@@ -103,40 +141,8 @@ class Timeline:
         lf, rf = np.array(left0, float), np.array(right0, float)
         z_prev = waist_z0_m
         up_prev = upper0
-
-        def foot_zmp(f: np.ndarray, side: float) -> np.ndarray:
-            """ZMP target on a sole: offset forward and inward (side +1 left, -1 right)."""
-            c, s = math.cos(f[3]), math.sin(f[3])
-            ox, oy = p.zmp_offset_x_m, -side * p.zmp_inward_m
-            return f[:2] + np.array([c * ox - s * oy, s * ox + c * oy])
-
-        def seg(n: int, zmp_a, zmp_b, lf_a, lf_b, rf_a, rf_b, swing: str | None, z_a, z_b,
-                up_a: UpperBody, up_b: UpperBody, z_frac: tuple[float, float], idx: int):
-            for i in range(n):
-                s = (i + 1) / n
-                b = float(blend(np.array(s)))
-                zmp = zmp_a + (zmp_b - zmp_a) * (s if swing is None else 1.0)
-                # height and upper body blend over the whole step (z_frac maps s into the step)
-                sz = z_frac[0] + (z_frac[1] - z_frac[0]) * s
-                bz = float(blend(np.array(sz)))
-                l, r = lf_a.copy(), rf_a.copy()
-                cl, cr = True, True
-                if swing is not None:
-                    a, bb = (lf_a, lf_b) if swing == "left" else (rf_a, rf_b)
-                    f = a.copy()
-                    f[:2] = a[:2] + (bb[:2] - a[:2]) * b
-                    f[3] = a[3] + _wrap(bb[3] - a[3]) * b
-                    f[2] = p.swing_clearance_m * 0.5 * (1 - math.cos(2 * math.pi * s)) if 0 < s < 1 else 0.0
-                    if swing == "left":
-                        l, cl = f, s >= 1.0
-                    else:
-                        r, cr = f, s >= 1.0
-                up = UpperBody(
-                    up_a.torso_yaw_rad + (up_b.torso_yaw_rad - up_a.torso_yaw_rad) * bz,
-                    up_a.torso_pitch_rad + (up_b.torso_pitch_rad - up_a.torso_pitch_rad) * bz,
-                    up_a.fold + (up_b.fold - up_a.fold) * bz,
-                    up_a.neck_pitch_rad + (up_b.neck_pitch_rad - up_a.neck_pitch_rad) * bz)
-                rows.append(dict(zmp=zmp, lf=l, rf=r, cl=cl, cr=cr, wz=z_a + (z_b - z_a) * bz, up=up, idx=idx))
+        seg = functools.partial(_segment, rows, p)       # seg(n, ...): append n ticks to rows
+        foot_zmp = functools.partial(_foot_zmp, p)
 
         n_init = max(1, int(round(p.initial_ds_s / dt)))
         centre = 0.5 * (foot_zmp(lf, 1.0) + foot_zmp(rf, -1.0))

@@ -55,7 +55,7 @@ class WalkSession:
         import pybullet as pb
 
         from ..sim import monitor
-        from ..sim.humanoid import Humanoid, HumanoidSimParams, add_plane, connect, set_floor_friction
+        from ..sim.humanoid import Humanoid, HumanoidSimParams, connect
 
         self.pb, self.monitor = pb, monitor
         self.plan, self.robot_cfg, self.cfg = plan, robot_cfg, walk_cfg
@@ -82,22 +82,8 @@ class WalkSession:
             pb.setTimeStep(cfg.sim_dt_s, physicsClientId=client_id)
             pb.setGravity(0, 0, -GRAVITY_M_S2, physicsClientId=client_id)
         self.cid = cid = connect(gui, cfg.sim_dt_s, cfg.solver_iterations) if client_id is None else client_id
-        self.floor_ids: set[int] = set()
-        self.obstacle_ids: list[int] = []
-        self.scene_names: dict[int, str] = {}
         try:
-            if scene is not None and world is None:
-                from ..sim.world import build_world  # the lead's scene builder
-
-                world = build_world(scene, cid)
-            if world is not None:
-                self.scene_names = {bid: name for name, bid in world.body_ids.items()}
-                self.floor_ids = set(world.floor_ids)
-                self.obstacle_ids = [bid for bid in world.body_ids.values() if bid not in self.floor_ids]
-            if not self.floor_ids:
-                self.floor_ids = {add_plane(cid, cfg.foot_friction)}
-            for fid in self.floor_ids:
-                set_floor_friction(cid, fid, cfg.foot_friction)
+            self._scene_bodies(scene, world)
             self.hum = hum = Humanoid(cid, model, HumanoidSimParams(
                 cfg.position_gain, cfg.velocity_gain, cfg.force_scale, cfg.foot_friction, cfg.sim_urdf,
                 cfg.spinning_friction, cfg.contact_stiffness, cfg.contact_damping))
@@ -137,6 +123,27 @@ class WalkSession:
         self.k = 0
         self.done = False
         self._result: dict | None = None
+
+    def _scene_bodies(self, scene, world) -> None:
+        """The scene's bodies in the client: floors (``World.floor_ids``; a plane if there is none,
+        all with the sole friction), obstacles and their names for the contact monitor."""
+        from ..sim.humanoid import add_plane, set_floor_friction
+
+        self.floor_ids: set[int] = set()
+        self.obstacle_ids: list[int] = []
+        self.scene_names: dict[int, str] = {}
+        if scene is not None and world is None:
+            from ..sim.world import build_world  # the lead's scene builder
+
+            world = build_world(scene, self.cid)
+        if world is not None:
+            self.scene_names = {bid: name for name, bid in world.body_ids.items()}
+            self.floor_ids = set(world.floor_ids)
+            self.obstacle_ids = [bid for bid in world.body_ids.values() if bid not in self.floor_ids]
+        if not self.floor_ids:
+            self.floor_ids = {add_plane(self.cid, self.cfg.foot_friction)}
+        for fid in self.floor_ids:
+            set_floor_friction(self.cid, fid, self.cfg.foot_friction)
 
     @property
     def t_s(self) -> float:
