@@ -52,7 +52,7 @@ def walk_cmd(steps, out, robot, scene, config_file, gui, no_video, compensation,
     if plan.robot and robot is None and plan.robot != robot_cfg.name:
         raise VoxwalkError(f"{steps}: robot {plan.robot!r} has no config; pass --robot")
     flags = {"video": False if no_video else None, "compensation": compensation, "stabilizer": stabilizer}
-    cfg = load_walk_config(robot_cfg.name, config_file, flags, spec_over)
+    cfg = load_walk_config(robot_cfg.name, config_file, flags, spec_over, envelope_robot=str(robot_name))
     scene_cfg = load_scene(scene) if scene else None
     res = walk(plan, robot_cfg, cfg, out, scene=scene_cfg, gui=gui, progress=not quiet)
     keys = ("fell", "fall_time_s", "fall_cause", "distance_m", "zmp_inside_share", "com_error_rms_m",

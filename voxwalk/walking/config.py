@@ -134,13 +134,13 @@ def walk_config_path(robot_name: str) -> "Path | None":
 
 
 def load_walk_config(robot_name: str = "talos", config_file=None, overrides: dict | None = None,
-                     spec_overrides: dict | None = None) -> WalkConfig:
+                     spec_overrides: dict | None = None, envelope_robot: str | None = None) -> WalkConfig:
     """defaults < configs/walk/<robot>.yaml < a walk spec's ``walk:`` section < ``config_file``
     < ``overrides`` (flags; None = not given). The limits left null come from ``robot_name``'s
-    envelope (:func:`step_limits`)."""
+    envelope (:func:`step_limits`): ``envelope_robot`` (a robot name or YAML), default ``robot_name``."""
     from ..config import resolve
 
-    cfg = WalkConfig(envelope_robot=robot_name)
+    cfg = WalkConfig(envelope_robot=envelope_robot or robot_name)
     robot_file = walk_config_path(robot_name)
     if robot_file is not None:
         cfg = resolve(WalkConfig, robot_file, base=cfg)
