@@ -148,6 +148,11 @@ class Kinematics:
                 return self.joint_at_q(i)
         return None
 
+    def legs_at_limit(self, q: np.ndarray, tol_rad: float = 1e-4) -> list[str]:
+        """The leg joints (left leg, then right, hip to ankle) within ``tol_rad`` of a URDF limit."""
+        return [name for leg in self.legs.values() for name, i, lo, hi in zip(leg.joints, leg.iq, leg.lo, leg.hi)
+                if min(q[i] - lo, hi - q[i]) < tol_rad]
+
     def max_step_length_m(self, waist_height_m: float, margin_rad: float, search_max_m: float,
                           resolution_m: float = 0.005) -> float:
         """Reach: the longest step (feet apart along x, standard upper body) whose stance keeps

@@ -169,16 +169,13 @@ def kinematic_check(model: RobotModel, cfg: WalkConfig, steps, left0: np.ndarray
     limit on a long step at a low waist). Returns the number of ticks checked."""
     gen = WholeBodyGenerator(model, cfg, left0, right0, waist_z0_m, arm_motion)
     gen.add_steps(list(steps))
-    legs = list(model.cfg.joints.left_leg) + list(model.cfg.joints.right_leg)
     n = 0
     while not gen.done:
         tk = gen.tick()
         n += 1
         if tk.ik_err_m > tol_m:
             k = tk.sample.step_index
-            lo, hi = model.model.lowerPositionLimit, model.model.upperPositionLimit
-            at_limit = [j for j in legs if min(tk.q[model.idx_q(j)] - lo[model.idx_q(j)],
-                                                hi[model.idx_q(j)] - tk.q[model.idx_q(j)]) < 1e-4]
+            at_limit = gen.ik.kin.legs_at_limit(tk.q)
             st = list(steps)[k] if 0 <= k < len(steps) else None
             where = f"{source}: steps[{k}] (index {st.index})" if st is not None else f"{source}: t = {tk.sample.t_s:.2f} s"
             detail = f" ({', '.join(at_limit)} at its limit)" if at_limit else ""
