@@ -124,3 +124,20 @@ def test_sharpness_threshold_scales_with_the_window(rng):
     d2, c2 = flt.filter_reference(costs, 2, plain, tex)
     assert np.array_equal(c1, c2) and np.array_equal(np.isfinite(d1), np.isfinite(d2))
     assert (c1 == flt.CODE["sharpness"]).any()
+
+
+def test_invalid_is_inf_in_the_kernel_the_reference_and_the_array_path(rng):
+    """One contract for every path (file formats: inf = invalid): the filter kernel on a matcher's
+    fields, on arrays (the NumPy trinocular fallback's path) and the NumPy reference."""
+    left, right, costs = _costs(rng)
+    cfg = StereoConfig(window_half_px=2, min_sad_thd=60.0, spike_area_px=6, spike_thd_px=1.0)
+    m = SadMatcher(*left.shape, 2, 2, 12)
+    m.run(left, right)
+    outs = [flt.finish(flt.PostFilter(*left.shape).run(m.costs, None, cfg), cfg),
+            flt.finish(flt.PostFilter(*left.shape).run_arrays(flt.WtaCosts.from_arrays(costs, 2), None, 2, cfg), cfg),
+            flt.filter_reference(costs, 2, cfg, None)]
+    for d, c in outs:
+        assert (c != 0).any() and (c == 0).any()
+        assert np.all(np.isinf(d[c != 0])) and np.all(np.isfinite(d[c == 0]))
+        assert not np.isnan(d).any()
+    np.testing.assert_array_equal(outs[0][1], outs[1][1])
