@@ -14,7 +14,8 @@ from ..backend import ensure_taichi
 from ..errors import VoxwalkError
 from .filters import WtaCosts
 from .reference import check_pair
-from .sad_kernel import BIG, GRAIN, LANES, SadLayout, kmax_table, sad_kernel
+from .sad_kernel import (BIG, GRAIN, LANES, SadLayout, input_kernel, kmax_table, prefilter_input_kernel,
+                         sad_kernel)
 
 __all__ = ["GRAIN", "LANES", "SadMatcher"]
 
@@ -42,12 +43,9 @@ class SadMatcher:
             raise VoxwalkError(f"window_half_px {w} with {nd} disparities: the packed SAD would overflow 32 bits")
         self.shape = (H, W)
         self.params = dict(w=w, dmin=dmin, nd=nd, bands=NB)
-        P, XS, U0 = layout.pad_rows, layout.sum_columns, layout.u0
-        self._P, self._XS, self._U0, self._V, self._KB = P, XS, U0, V, KB
+        P, XS = layout.pad_rows, layout.sum_columns
         f = ti.field
         self.Lp = f(ti.i32, shape=(H + 2 * P, XS))
-        self.Lraw = f(ti.u8, shape=(H, W))
-        self.Rraw = f(ti.u8, shape=(H, W))
         # right image, column-reversed and edge-clamped: Rs[row, u] = R(row, U0 - dmin - u)
         self.Rs = ti.field(ti.u8, shape=(H + 2 * P, layout.right_columns))
         self.cs = ti.Vector.field(V, ti.i32, shape=(NB, XS, KB))
@@ -64,76 +62,21 @@ class SadMatcher:
         self.kidx.from_numpy(ki.astype(np.int32))
         self._kmax = kmax_table(layout)
         self.kmax.from_numpy(self._kmax)
-        self._shift_kernel = self._build_shift(ti, H, W, w, dmin, P, U0)
+        self.layout = layout
+        inputs = input_kernel(layout)
+        self._inputs = lambda left, right: inputs(self.Lp, self.Rs, self.Lp, left, right, left)
         sad = sad_kernel(layout)
         # the vertical pair's buffers are not read: any fields stand in for them
         args = (self.Lp, self.Rs, self.cs, self.Srow, self.kidx, self.k_out, self.s0, self.sm1, self.sp1,
                 self.Lp, self.cs, self.Srow, self.Srow, self.kidx, self.kidx, self.kidx)
         self._sad_kernel = lambda: sad(*args)
 
-    def _build_shift(self, ti, H, W, w, dmin, P, U0):
-        Lp, Rs, Lraw, Rraw = self.Lp, self.Rs, self.Lraw, self.Rraw
-
-        @ti.kernel
-        def build_shift():
-            # padded left image and the reversed right image, edge-clamped
-            for yp, xi in Lp:
-                Lp[yp, xi] = ti.cast(Lraw[ti.min(ti.max(yp - P, 0), H - 1), ti.min(ti.max(xi - w - 1, 0), W - 1)], ti.i32)
-            for yp, u in Rs:
-                yy = ti.min(ti.max(yp - P, 0), H - 1)
-                Rs[yp, u] = Rraw[yy, ti.min(ti.max(U0 - dmin - u, 0), W - 1)]
-
-        return build_shift
-
     def build_prep(self, prefilter_size_px: int, prefilter_cap: int) -> None:
-        """Compile :meth:`run_prepared`'s kernel: pre-filter + the padded SAD inputs in one pass.
-
-        Same definition as :func:`reference.prefilter` in exact integers: rint(I - S/N) =
-        floor((2 (N I - S) + N) / 2N) (no ties since N is odd), S = the window sum given by the
-        caller (OpenCV's integer box filter, SIMD). Each row is written straight into the padded
-        left image and the reversed right image (edge-replicated), rows spread over the threads.
-        """
-        ti = ensure_taichi()
-        H, W = self.shape
-        w, dmin = self.params["w"], self.params["dmin"]
-        P, XS, U0 = self._P, self._XS, self._U0
-        RW = self.Rs.shape[1]
-        rp = int(prefilter_size_px) // 2
-        Np = (2 * rp + 1) ** 2
-        cap = int(prefilter_cap)
-        Lp, Rs = self.Lp, self.Rs
-        G = 4  # iterations per row: Taichi's CPU range-for runs on one thread below ~1024 iterations
-
-        @ti.func
-        def pre(v, s):
-            out = v
-            if ti.static(cap > 0):
-                # floor division of a number made positive (+ 2N * 256): a plain truncating one
-                out = ti.min(ti.max(ti.raw_div(2 * (v * Np - s) + Np + 2 * Np * 256, 2 * Np) - 256, -cap), cap) + cap
-            return out
-
-        @ti.kernel
-        def prep(lim: ti.types.ndarray(dtype=ti.u8, ndim=2), rim: ti.types.ndarray(dtype=ti.u8, ndim=2),
-                 lsum: ti.types.ndarray(dtype=ti.i32, ndim=2), rsum: ti.types.ndarray(dtype=ti.i32, ndim=2)):
-            for t in range(H * G):
-                if t % G == 0:
-                    y = t // G
-                    lo = y + P
-                    hi = y + P
-                    if y == 0:
-                        lo = 0
-                    if y == H - 1:
-                        hi = H + 2 * P - 1
-                    for yp in range(lo, hi + 1):
-                        for xi in range(XS):
-                            x = ti.min(ti.max(xi - w - 1, 0), W - 1)
-                            Lp[yp, xi] = pre(ti.cast(lim[y, x], ti.i32), lsum[y, x])
-                        for u in range(RW):
-                            x = ti.min(ti.max(U0 - dmin - u, 0), W - 1)
-                            Rs[yp, u] = ti.cast(pre(ti.cast(rim[y, x], ti.i32), rsum[y, x]), ti.u8)
-
-        self._prep_kernel = prep
-        self._prep_size = (2 * rp + 1, cap)
+        """Compile :meth:`run_prepared`'s kernel: pre-filter + the padded SAD inputs in one pass
+        (:func:`~voxwalk.stereo.sad_kernel.prefilter_input_kernel`)."""
+        prep = prefilter_input_kernel(self.layout, int(prefilter_size_px) // 2 * 2 + 1, int(prefilter_cap))
+        self._prep_kernel = lambda *arrays: prep(self.Lp, self.Rs, *arrays)
+        self._prep_size = (int(prefilter_size_px) // 2 * 2 + 1, int(prefilter_cap))
 
     def run_prepared(self, left: np.ndarray, right: np.ndarray, pool=None) -> None:
         """Pre-filter and match from the raw images (see :meth:`build_prep`); results in the fields.
@@ -160,17 +103,16 @@ class SadMatcher:
         self._sad_kernel()
 
     def upload(self, left: np.ndarray, right: np.ndarray) -> None:
+        """The images into the SAD kernel's inputs (padded left, reversed right), not pre-filtered."""
         check_pair(left, right)
         if left.shape != self.shape:
             raise VoxwalkError(f"left image: expected {self.shape[1]}x{self.shape[0]} (this matcher's size), "
                                f"got {left.shape[1]}x{left.shape[0]}")
-        self.Lraw.from_numpy(np.ascontiguousarray(left))
-        self.Rraw.from_numpy(np.ascontiguousarray(right))
+        self._inputs(np.ascontiguousarray(left), np.ascontiguousarray(right))
 
     def compute(self, left: np.ndarray, right: np.ndarray) -> dict[str, np.ndarray]:
         """k (-1 = border), s0, s_m1, s_p1 (int32 (H, W)), as :func:`reference.match_costs` (plus kmax)."""
         self.upload(left, right)
-        self._shift_kernel()
         self._sad_kernel()
         return {"k": self.k_out.to_numpy(), "s0": self.s0.to_numpy(), "s_m1": self.sm1.to_numpy(),
                 "s_p1": self.sp1.to_numpy(), "kmax": self._kmax.copy()}
@@ -183,5 +125,4 @@ class SadMatcher:
     def run(self, left: np.ndarray, right: np.ndarray) -> None:
         """Match and leave the result in the fields (:attr:`costs`) for :class:`PostFilter`."""
         self.upload(left, right)
-        self._shift_kernel()
         self._sad_kernel()

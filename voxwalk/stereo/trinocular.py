@@ -19,7 +19,7 @@ from ..backend import ensure_taichi
 from ..errors import VoxwalkError
 from . import reference as ref
 from .filters import WtaCosts
-from .sad_kernel import LANES, SCALE, SadLayout, kmax_table, sad_kernel
+from .sad_kernel import LANES, SCALE, SadLayout, input_kernel, kmax_table, sad_kernel
 
 
 def vertical_shift(dmin: int, nd: int, ratio: float) -> tuple[np.ndarray, np.ndarray]:
@@ -159,7 +159,7 @@ class TrinocularSad:
         rows, frac = vertical_shift(dmin, nd, ratio)
         dv16 = rows * SCALE + frac
         dvmax = int(rows.max(initial=0))
-        P, XS, U0 = layout.pad_rows, layout.sum_columns, layout.u0
+        P, XS = layout.pad_rows, layout.sum_columns
         TR = H + 2 * P + dvmax + 2
         self.shape = (H, W)
         self.params = dict(w=w, dmin=dmin, nd=nd, bands=NB, ratio=float(ratio))
@@ -178,26 +178,12 @@ class TrinocularSad:
         self.dv16v.from_numpy(pad(dv16))
         self._kmax = kmax_table(layout)
         self.kmax.from_numpy(self._kmax)
-        self._build_kernel = self._build(ti, H, W, w, dmin, P, U0)
+        inputs = input_kernel(layout)
+        self._build_kernel = lambda left, right, top: inputs(self.Lp, self.Rs, self.Tt, left, right, top)
         sad = sad_kernel(layout)
         args = (self.Lp, self.Rs, self.csh, self.Sh, self.kvec, self.k_out, self.s0, self.sm1, self.sp1,
                 self.Tt, self.csv, self.Sv, self.Sc, self.r0v, self.av, self.dv16v)
         self._sad_kernel = lambda: sad(*args)
-
-    def _build(self, ti, H, W, w, dmin, P, U0):
-        Lp, Rs, Tt = self.Lp, self.Rs, self.Tt
-
-        @ti.kernel
-        def build(lim: ti.types.ndarray(dtype=ti.u8, ndim=2), rim: ti.types.ndarray(dtype=ti.u8, ndim=2),
-                  tim: ti.types.ndarray(dtype=ti.u8, ndim=2)):
-            for yp, xi in Lp:
-                Lp[yp, xi] = ti.cast(lim[ti.min(ti.max(yp - P, 0), H - 1), ti.min(ti.max(xi - w - 1, 0), W - 1)], ti.i32)
-            for yp, u in Rs:
-                Rs[yp, u] = rim[ti.min(ti.max(yp - P, 0), H - 1), ti.min(ti.max(U0 - dmin - u, 0), W - 1)]
-            for xi, yp in Tt:
-                Tt[xi, yp] = ti.cast(tim[ti.min(ti.max(yp - P, 0), H - 1), ti.min(ti.max(xi - w - 1, 0), W - 1)], ti.i32)
-
-        return build
 
     @staticmethod
     def _bits(nd: int) -> int:
