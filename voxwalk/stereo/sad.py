@@ -1,9 +1,9 @@
 """Binocular SAD + winner-take-all (eq. 1), same definitions as :mod:`voxwalk.stereo.reference`.
 
-:class:`SadMatcher` holds the fields of one image size and disparity range and builds the
-inputs of the SAD kernel (the padded left image, the column-reversed right image; optionally
-pre-filtered, :meth:`SadMatcher.build_prep`); the kernel itself is the shared skeleton of
-:mod:`voxwalk.stereo.sad_kernel` (row bands, running column and row sums, 8-lane packed
+:class:`SadMatcher` holds the fields of one image size and disparity range: the inputs of the
+SAD kernel (the padded left image, the column-reversed right image; optionally pre-filtered,
+:meth:`SadMatcher.build_prep`), its running sums and its outputs. The kernels are the cached ones
+of :mod:`voxwalk.stereo.sad_kernel` (row bands, running column and row sums, 8-lane packed
 winner-take-all). Fields are allocated once per (image size, w, disparity range) and reused
 across frames.
 """
