@@ -16,9 +16,9 @@ from ..errors import VoxwalkError
 from ..formats.plan import Plan, Step
 from ..robot.model import RobotModel
 from .compensation import CoMCompensator, UpperBodyMap
-from .config import WalkConfig
+from .config import WalkConfig, step_limits
 from .ik import LegIK, pose_xyz_yaw
-from .pattern import GeneratorParams, PatternGenerator, Sample, UpperBody, _blend
+from .pattern import GeneratorParams, PatternGenerator, Sample, UpperBody, blend
 
 
 @dataclass(frozen=True)
@@ -33,7 +33,7 @@ class ArmMotion:
     def share(self, t_s: float) -> float:
         if self.duration_s <= 0:
             return float(t_s >= self.start_s)
-        return float(_blend(np.array((t_s - self.start_s) / self.duration_s)))
+        return float(blend(np.array((t_s - self.start_s) / self.duration_s)))
 
     @staticmethod
     def from_json(d: dict | None, where: str = "arm_motion") -> "ArmMotion | None":
@@ -72,19 +72,24 @@ def initial_stance(model: RobotModel, plan: Plan) -> tuple[np.ndarray, np.ndarra
 
 def check_steps(steps: list[Step] | tuple[Step, ...], left0: np.ndarray, right0: np.ndarray, cfg: WalkConfig,
                 source: str = "plan") -> None:
-    """Refuse kinematically impossible steps with a message naming the step."""
+    """Refuse kinematically impossible steps with a message naming the step (limits from
+    :func:`~voxwalk.walking.config.step_limits`: the config, tightened by the robot envelope)."""
+    lim = step_limits(cfg)
     feet = {"left": left0[:2].copy(), "right": right0[:2].copy()}
     for k, st in enumerate(steps):
         where = f"{source}: steps[{k}] (index {st.index})"
-        if not (cfg.min_waist_height_m <= st.waist_height_m <= cfg.max_waist_height_m):
+        # 1e-6: plan.json's precision (the planner floors the envelope's lowest waist to it)
+        if not (lim.min_waist_height_m - 1e-6 <= st.waist_height_m <= lim.max_waist_height_m):
             raise VoxwalkError(f"{where}: waist_height_m {st.waist_height_m:.3f} m is outside the safe range "
-                               f"[{cfg.min_waist_height_m}, {cfg.max_waist_height_m}] m")
+                               f"[{lim.min_waist_height_m:.4g}, {lim.max_waist_height_m:.4g}] m ({lim.source})")
         new = np.array([st.foot.x_m, st.foot.y_m])
         other = feet["right" if st.swing_foot == "left" else "left"]
         d = float(np.linalg.norm(new - other))
-        if d > cfg.max_step_length_m + 1e-9:
+        d_max = lim.max_step_length_m(st.waist_height_m)
+        if d > d_max + 1e-9:
             raise VoxwalkError(f"{where}: the {st.swing_foot} foot lands {d:.3f} m from the support foot, more "
-                               f"than max_step_length_m {cfg.max_step_length_m} m")
+                               f"than max_step_length_m {d_max:.3f} m at waist height {st.waist_height_m:.3f} m "
+                               f"({lim.source})")
         if d < 0.10:
             raise VoxwalkError(f"{where}: the {st.swing_foot} foot lands {d:.3f} m from the support foot "
                                "(the feet would collide; need >= 0.10 m)")
@@ -164,16 +169,13 @@ def kinematic_check(model: RobotModel, cfg: WalkConfig, steps, left0: np.ndarray
     limit on a long step at a low waist). Returns the number of ticks checked."""
     gen = WholeBodyGenerator(model, cfg, left0, right0, waist_z0_m, arm_motion)
     gen.add_steps(list(steps))
-    legs = list(model.cfg.joints.left_leg) + list(model.cfg.joints.right_leg)
     n = 0
     while not gen.done:
         tk = gen.tick()
         n += 1
         if tk.ik_err_m > tol_m:
             k = tk.sample.step_index
-            lo, hi = model.model.lowerPositionLimit, model.model.upperPositionLimit
-            at_limit = [j for j in legs if min(tk.q[model.idx_q(j)] - lo[model.idx_q(j)],
-                                                hi[model.idx_q(j)] - tk.q[model.idx_q(j)]) < 1e-4]
+            at_limit = gen.ik.kin.legs_at_limit(tk.q)
             st = list(steps)[k] if 0 <= k < len(steps) else None
             where = f"{source}: steps[{k}] (index {st.index})" if st is not None else f"{source}: t = {tk.sample.t_s:.2f} s"
             detail = f" ({', '.join(at_limit)} at its limit)" if at_limit else ""
