@@ -57,7 +57,7 @@ def _cfg(**kw):
 def test_build_map_outputs_roundtrip(dataset, tmp_path):
     out = tmp_path / "map"
     s = build_map(dataset, out, _cfg(), progress=False)
-    for f in ("map.npz", "map.ply", "summary.json", "config.yaml"):
+    for f in ("map.npz", "map.ply", "map_points.ply", "map.bt", "summary.json", "config.yaml"):
         assert (out / f).is_file(), f
     gm = GridMap.load(out / "map.npz")
     assert list(gm.spec.shape) == s["grid"]["shape"] and s["timing"]["frames"] == 4
@@ -67,8 +67,9 @@ def test_build_map_outputs_roundtrip(dataset, tmp_path):
     with np.load(out / "map.npz") as z:
         for key in ("labels", "cnt_occupied", "cnt_vacant", "origin_m", "resolution_m", "shape", "p_thd", "legend"):
             assert key in z.files
-    ply = read_ply(out / "map.ply")
-    assert len(ply) == s["classes"]["OCCUPIED"]
+    ply = read_ply(out / "map_points.ply")
+    assert len(ply) == s["classes"]["OCCUPIED"] == s["ply_points"] == s["ply_voxels"] == len(read_ply(out / "map.ply"))
+    assert s["octomap"]["occupied"] == s["classes"]["OCCUPIED"] and s["octomap"]["free"] == s["classes"]["VACANT"]
     idx = gm.spec.index_of(np.stack([ply["x"], ply["y"], ply["z"]], 1))
     centres = np.asarray(gm.spec.origin_m) + gm.spec.resolution_m * idx
     np.testing.assert_allclose(np.stack([ply["x"], ply["y"], ply["z"]], 1), centres, atol=1e-5)  # metric centres
@@ -102,6 +103,7 @@ def test_cli_map_and_eval(dataset, tmp_path):
     r = CliRunner().invoke(cli, ["map", str(dataset), "--out", str(tmp_path / "o"), "--no-render", "--quiet", *BOUNDS])
     assert r.exit_code == 0, r.output
     assert "voxels" in r.output and (tmp_path / "o" / "map.npz").is_file()
+    assert "map.bt (OctoMap)" in r.output and "shifted by (+0.020, +0.020, +0.000) m" in r.output
     r = CliRunner().invoke(cli, ["eval", "map", str(tmp_path / "o" / "map.npz"), "--scene",
                                  str(dataset / "scene.yaml"), "--out", str(tmp_path / "e.json")])
     assert r.exit_code == 0, r.output
@@ -153,11 +155,11 @@ def test_render_and_open3d_reads_ply_in_metres(dataset, tmp_path):
     code = ("import json, sys, numpy as np, open3d as o3d; pc = o3d.io.read_point_cloud(sys.argv[1]); "
             "print(json.dumps({'n': len(pc.points), 'min': np.asarray(pc.points).min(0).tolist(), "
             "'max': np.asarray(pc.points).max(0).tolist()}))")
-    p = subprocess.run([sys.executable, "-c", code, str(tmp_path / "m" / "map.ply")], capture_output=True,
+    p = subprocess.run([sys.executable, "-c", code, str(tmp_path / "m" / "map_points.ply")], capture_output=True,
                        text=True, timeout=120)
     assert p.returncode == 0, p.stderr
     info = json.loads(p.stdout.strip().splitlines()[-1])
-    ply = read_ply(tmp_path / "m" / "map.ply")
+    ply = read_ply(tmp_path / "m" / "map_points.ply")
     assert info["n"] == len(ply) > 0
     np.testing.assert_allclose(info["min"], [ply["x"].min(), ply["y"].min(), ply["z"].min()], atol=1e-5)
     assert 1.0 <= info["min"][0] and info["max"][0] <= 3.0  # metres, not grid indices

@@ -15,7 +15,8 @@ from .config import MapConfig
 
 @click.command("map")
 @click.argument("dataset", required=False, type=click.Path(path_type=Path))
-@click.option("--out", type=click.Path(path_type=Path), help="output folder (map.npz, map.ply, renders, summary.json)")
+@click.option("--out", type=click.Path(path_type=Path), help="output folder (map.npz, map.ply voxel grid, map_points.ply, map.bt, renders, "
+              "summary.json)")
 @click.option("--depth", type=click.Choice(["gt", "stereo"]), default=None,
               help="range source: the dataset's exact depth (gt) or `voxwalk stereo` output (stereo); "
                    "default stereo when --stereo is given, else gt")
@@ -82,7 +83,12 @@ def map_cmd(dataset, out, depth, stereo_dir, config_file, resolution_m, bounds_m
     r = summary.get("render")
     if r is not None and not r.get("ok"):
         click.echo(f"warning: renders skipped: {r.get('error')}", err=True)
-    click.echo(f"wrote {out / 'map.npz'}, {out / 'map.ply'}, {out / 'summary.json'}")
+    click.echo(f"wrote {out / 'map.npz'}, {out / 'map.ply'} (Open3D voxel grid), {out / 'map_points.ply'} "
+               f"(voxel centres), {out / 'map.bt'} (OctoMap), {out / 'summary.json'}")
+    off = summary["octomap"]["offset_m"]
+    if any(off):
+        click.echo(f"note: map.bt is shifted by ({off[0]:+.3f}, {off[1]:+.3f}, {off[2]:+.3f}) m onto OctoMap's "
+                   "cell grid (cells span [n, n+1) x resolution)")
 
 
 @click.command("map")

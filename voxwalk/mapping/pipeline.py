@@ -1,7 +1,8 @@
 """``voxwalk map``: accumulate a dataset's depth images into a 3D grid map and write it out.
 
-Outputs in ``OUT/``: ``map.npz`` (:mod:`voxwalk.mapping.grid`), ``map.ply``
-(:mod:`voxwalk.mapping.export`), ``render_*.png`` (:mod:`voxwalk.mapping.render`, optional),
+Outputs in ``OUT/``: ``map.npz`` (:mod:`voxwalk.mapping.grid`), ``map.ply`` (Open3D voxel grid) and
+``map_points.ply`` (voxel centres) (:mod:`voxwalk.mapping.export`), ``map.bt`` (OctoMap,
+:mod:`voxwalk.mapping.octomap_io`), ``render_*.png`` (:mod:`voxwalk.mapping.render`, optional),
 ``config.yaml`` (the resolved :class:`MapConfig`) and ``summary.json``. Nothing is written until
 every frame has been integrated, so a bad frame leaves no partial map behind.
 """
@@ -21,7 +22,7 @@ from ..formats.atomic import atomic_write_json
 from ..formats.dataset import Dataset, frame_name
 from ..formats.pfm import read_pfm
 from .config import MapConfig, state_bytes
-from .export import class_counts, write_map_ply
+from .export import class_counts, write_map_points_ply, write_map_voxel_ply
 from .grid import GridMap
 from .kernels import MapAccumulator
 
@@ -110,17 +111,23 @@ def map_summary(gm: GridMap, cfg: MapConfig) -> dict:
 
 def build_map(dataset: str | Path, out: str | Path, cfg: MapConfig, depth: DepthSource = "gt",
               stereo_dir: str | Path | None = None, progress: bool = True) -> dict:
-    """Map a dataset and write ``OUT/{map.npz, map.ply, config.yaml, summary.json, render_*.png}``."""
+    """Map a dataset and write ``OUT/{map.npz, map.ply, map_points.ply, map.bt, config.yaml, summary.json,
+    render_*.png}``."""
+    from .octomap_io import write_bt
+
     out = Path(out)
     if out.exists() and not out.is_dir():
         raise VoxwalkError(f"{out}: exists and is not a folder")
     gm, timing = accumulate_dataset(dataset, cfg, depth, stereo_dir, progress)
     out.mkdir(parents=True, exist_ok=True)
     gm.save(out / "map.npz")
-    n_ply = write_map_ply(gm, out / "map.ply", cfg.ply_labels)
+    n_ply = write_map_voxel_ply(gm, out / "map.ply", cfg.ply_labels)
+    n_pts = write_map_points_ply(gm, out / "map_points.ply", cfg.ply_labels)
+    bt = write_bt(gm, out / "map.bt")
     write_config(cfg, out / "config.yaml")
     summary = {"dataset": str(dataset), "depth": depth, "stereo": str(stereo_dir) if stereo_dir else None,
-               **map_summary(gm, cfg), "ply_points": n_ply, "timing": timing,
+               **map_summary(gm, cfg), "ply_voxels": n_ply, "ply_points": n_pts, "octomap": bt,
+               "timing": timing,
                "max_rss_mib": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}
     if cfg.render:
         from .render import render_map_subprocess

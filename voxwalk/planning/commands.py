@@ -27,7 +27,7 @@ from .planner import PlanConfig
 @click.option("--p-thd", "p_thd", type=float, help="occupancy threshold instead of the map's own")
 @click.option("--min-observations", type=int, help="observations for a voxel to count (walking planning space)")
 def plan_cmd(map_path, robot, out, config_file, scene, start_xy_m, goal_x_m, lookahead_m, p_thd, min_observations):
-    """Plan steps through MAP.npz's movable space: waist height, step length, walking width, upper-body
+    """Plan steps through MAP.npz's (or an OctoMap .bt's) movable space: waist height, step length, walking width, upper-body
     posture and view direction per step (paper IV-B), until the space ends or no posture fits.
 
     \b

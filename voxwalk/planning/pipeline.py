@@ -13,6 +13,7 @@ from ..errors import VoxwalkError
 from ..formats.atomic import atomic_write_bytes, atomic_write_json
 from ..formats.plan import Plan
 from ..mapping.grid import GridMap
+from ..mapping.octomap_io import load_map
 from ..robot.envelope import Envelope, robot_envelope
 from ..scene import SceneConfig, gate_summary, load_scene
 from .movable import BLOCK_UNOBSERVED, movable_space
@@ -78,7 +79,7 @@ def run_plan(map_path: str | Path, robot: str | Path, out_dir: str | Path, cfg: 
     map_path, out_dir = Path(map_path), Path(out_dir)
     if out_dir.exists() and not out_dir.is_dir():
         raise VoxwalkError(f"--out {out_dir}: exists and is not a folder")
-    gm = GridMap.load(map_path)
+    gm = load_map(map_path, observations=cfg.movable.min_observations)  # map.npz or an OctoMap .bt
     sc = load_scene(scene) if isinstance(scene, (str, Path)) else scene
     env = robot_envelope(robot, cfg.envelope)
     start = cfg.start_xy_m if cfg.start_xy_m is not None else (sc.start_xy_m if sc is not None else (0.0, 0.0))

@@ -1,0 +1,115 @@
+"""OctoMap ``.bt`` files <-> voxwalk grid maps (octomap-python).
+
+Writing (``map.bt`` of ``voxwalk map``): every voxel that the map classes OCCUPIED (p >= p_thd, or a
+single view's Occupied) becomes an occupied OctoMap leaf and every observed, not occupied voxel
+(VACANT) a free leaf, at the map's resolution; everything else (never observed: HIDDEN, UNKNOWN,
+OUT_OF_VIEW) is left out, which OctoMap reads as unknown. A ``.bt`` holds the maximum-likelihood
+state only (one bit each for known and occupied), so the counters and p_thd are not in it.
+
+OctoMap's cells are fixed to the world: cell n spans [n, n + 1) * resolution on each axis, its centre
+at (n + 1/2) * resolution. A voxwalk grid whose voxel centres sit on those centres is written cell
+for cell; any other grid (e.g. the default bounds, whose centres are multiples of the resolution)
+is written shifted by ``offset_m`` (at most half a voxel per axis, reported by :func:`write_bt`
+and in ``summary.json``) onto the nearest OctoMap cells.
+
+Reading (``voxwalk plan MAP.bt``): the grid spans the tree's known cells (``getMetricMin`` ..
+``getMetricMax``) at its resolution; occupied cells become OBSERVED with CNT_o = ``observations``,
+CNT_v = 0 (p = 1), free cells OBSERVED with CNT_o = 0, CNT_v = ``observations`` (p = 0), unknown
+cells OUT_OF_VIEW. Pruned (coarser) leaves fill all the cells they cover.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import VoxwalkError
+from ..formats.atomic import atomic_path
+from .config import check_memory
+from .grid import GridMap, GridSpec, Label
+
+
+def _octomap():
+    try:
+        import octomap
+    except ImportError:  # pragma: no cover - a dependency of voxwalk
+        raise VoxwalkError("OctoMap files need the octomap-python package (pip install octomap-python)") from None
+    return octomap
+
+
+def bt_offset_m(spec: GridSpec) -> np.ndarray:
+    """Shift (3,) [m] that moves the grid's voxel centres onto OctoMap cell centres (|.| <= res / 2)."""
+    r = spec.resolution_m
+    o = np.asarray(spec.origin_m, np.float64)
+    return r * (np.floor(o / r + 1e-6) + 0.5) - o
+
+
+def write_bt(gm: GridMap, path: str | Path, p_thd: float | None = None) -> dict:
+    """Write ``gm`` as an OctoMap binary tree (atomic); returns counts and the offset applied."""
+    octomap = _octomap()
+    spec = gm.spec
+    off = bt_offset_m(spec)
+    origin = np.asarray(spec.origin_m, np.float64) + off
+    occ = gm.occupied(p_thd)
+    free = gm.free(p_thd)
+    tree = octomap.OcTree(spec.resolution_m)
+    for mask, value in ((free, False), (occ, True)):
+        idx = np.argwhere(mask)
+        if len(idx):
+            tree.updateNodes(origin + spec.resolution_m * idx, value, True)
+    tree.updateInnerOccupancy()
+    with atomic_path(path) as tmp:
+        if not tree.writeBinary(str(tmp).encode()):
+            raise VoxwalkError(f"{path}: OctoMap could not write the file")
+    return {"occupied": int(occ.sum()), "free": int(free.sum()), "resolution_m": spec.resolution_m,
+            "offset_m": [float(v) for v in off], "leaf_nodes": int(tree.getNumLeafNodes())}
+
+
+def read_bt(path: str | Path, observations: int = 1, max_memory_mb: float = 512.0, p_thd: float = 0.5) -> GridMap:
+    """A voxwalk :class:`GridMap` from an OctoMap ``.bt`` (see the module docstring)."""
+    octomap = _octomap()
+    path = Path(path)
+    if not path.is_file():
+        raise VoxwalkError(f"{path}: no such OctoMap file")
+    if not 1 <= observations <= 16383:
+        raise VoxwalkError(f"{path}: observations: expected an integer in 1..16383, got {observations}")
+    if path.read_bytes()[:64].find(b"# Octomap OcTree binary file") != 0:
+        raise VoxwalkError(f"{path}: not an OctoMap binary tree (.bt): expected the header "
+                           "'# Octomap OcTree binary file'")
+    tree = octomap.OcTree(0.1)
+    if not tree.readBinary(str(path).encode()):
+        raise VoxwalkError(f"{path}: OctoMap could not read the binary tree")
+    r = float(tree.getResolution())
+    if tree.getNumLeafNodes() == 0:
+        raise VoxwalkError(f"{path}: the OctoMap tree holds no known cells")
+    lo = np.asarray(tree.getMetricMin(), np.float64)
+    hi = np.asarray(tree.getMetricMax(), np.float64)
+    n0 = np.round(lo / r).astype(np.int64)            # first cell index per axis
+    shape = tuple(int(v) for v in np.maximum(np.round(hi / r).astype(np.int64) - n0, 1))
+    spec = GridSpec(tuple(float(v) for v in (n0 + 0.5) * r), r, shape)
+    try:
+        check_memory(spec, max_memory_mb)
+    except VoxwalkError as e:
+        raise VoxwalkError(f"{path}: {e}") from None
+    gm = GridMap.empty(spec, p_thd)
+    axes = [spec.axis_centers(a) for a in range(3)]
+    yz = np.stack(np.meshgrid(axes[1], axes[2], indexing="ij"), -1).reshape(-1, 2)
+    for i, x in enumerate(axes[0]):  # one x slice at a time keeps the query arrays small
+        pts = np.concatenate([np.full((len(yz), 1), x), yz], 1)
+        lab = np.asarray(tree.getLabels(pts)).reshape(shape[1], shape[2])
+        known = lab >= 0
+        gm.labels[i][known] = Label.OBSERVED
+        gm.cnt_occupied[i][lab == 1] = observations
+        gm.cnt_vacant[i][lab == 0] = observations
+    return gm
+
+
+def load_map(path: str | Path, observations: int = 1) -> GridMap:
+    """``map.npz`` (voxwalk) or ``.bt`` (OctoMap, read by :func:`read_bt`)."""
+    if Path(path).suffix.lower() == ".bt":
+        return read_bt(path, observations=observations)
+    return GridMap.load(path)
+
+
+__all__ = ["write_bt", "read_bt", "load_map", "bt_offset_m"]
