@@ -33,10 +33,12 @@ def stereo(input_path, out_dir, config_file, matcher, window_half_px, min_depth_
            num_disparities, trinocular, no_filters, write_cloud, calibration, gt, overwrite, quiet):
     """Disparity, depth, masks and colour maps for every frame of INPUT.
 
-    INPUT: a voxwalk dataset, a Middlebury 2014 scene (im0.png, im1.png, calib.txt) or a folder
-    of scenes. Frames already in OUT are skipped unless --overwrite.
+    INPUT: a voxwalk dataset, a Middlebury 2014 or ETH3D two-view scene (im0.png, im1.png,
+    calib.txt) or a folder of scenes, or a KITTI 2012/2015 folder (training/image_2, image_3 or
+    colored_0, colored_1). With --gt: Middlebury's metrics, plus KITTI's D1 or ETH3D's bad-1.0 /
+    bad-2.0, per scene. Frames already in OUT are skipped unless --overwrite.
     """
-    from .pipeline import run_stereo
+    from .pipeline import metrics_table, run_stereo
 
     overrides = dict(matcher=matcher, window_half_px=window_half_px, min_depth_m=min_depth_m, max_depth_m=max_depth_m,
                      min_disparity_px=min_disparity_px, num_disparities=num_disparities, trinocular=trinocular,
@@ -53,7 +55,12 @@ def stereo(input_path, out_dir, config_file, matcher, window_half_px, min_depth_
     if "metrics_mean" in agg:
         m = agg["metrics_mean"]
         line += f", bad-2.0 {m['bad_2_pct']:.2f} %, avgerr {m['avgerr_px']:.3f} px"
+        if "kitti_pooled" in agg:
+            line += f", KITTI D1-all {agg['kitti_pooled']['kitti_d1_all_pct']:.2f} % (pooled)"
     click.echo(line)
+    table = metrics_table(summary)
+    if table:
+        click.echo(table)
 
 
 @click.command("stereo")

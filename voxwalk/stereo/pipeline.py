@@ -3,8 +3,8 @@
 ``match(left, right, cfg, top_u8=None, focal_px=..., baseline_m=...)`` returns a
 :class:`StereoResult`; a :class:`StereoMatcher` keeps its Taichi fields for one image size and
 reuses them across frames (the online loop holds one). ``run_stereo`` processes a voxwalk
-dataset, a Middlebury 2014 scene or a folder of scenes and writes the files described in
-docs/stereo.md.
+dataset, a Middlebury 2014 or ETH3D two-view scene or a folder of them, or a KITTI 2012/2015
+folder, and writes the files described in docs/stereo.md and datasets/README.md.
 """
 
 from __future__ import annotations
@@ -18,13 +18,16 @@ import numpy as np
 
 from ..config import to_dict, write_config
 from ..errors import VoxwalkError
+from ..formats import eth3d
+from ..formats import kitti
 from ..formats import middlebury as mb
 from ..formats.atomic import atomic_path, atomic_write_image, atomic_write_json, atomic_write_text
 from ..formats.dataset import Dataset, frame_name, is_dataset
 from ..formats.pfm import read_pfm, write_pfm
 from . import filters as flt
 from .config import FILTERS, StereoConfig, disparity_range
-from .metrics import depth_to_disparity, disparity_metrics, disparity_to_depth
+from .metrics import (depth_to_disparity, disparity_metrics, disparity_to_depth, eth3d_metrics, kitti_metrics,
+                      pooled_kitti)
 from .reference import check_pair
 
 OUTPUT_FORMAT = "voxwalk-stereo"
@@ -283,15 +286,17 @@ def _aggregate(records: list[dict]) -> dict:
     agg["removed_total"] = removed
     mets = [r["metrics"] for r in records if "metrics" in r]
     if mets:
-        agg["metrics_mean"] = {k: float(np.nanmean([m[k] for m in mets])) for k in mets[0]
-                               if isinstance(mets[0][k], float)}
+        keys = list(dict.fromkeys(k for m in mets for k, v in m.items() if isinstance(v, float)))
+        with np.errstate(all="ignore"):  # mean over the frames that have the key (e.g. ETH3D's in a mixed folder)
+            agg["metrics_mean"] = {k: float(np.nanmean([m[k] for m in mets if k in m])) if any(
+                np.isfinite(m[k]) for m in mets if k in m) else float("nan") for k in keys}
     return agg
 
 
 def run_stereo(input_path: str | Path, out_dir: str | Path, cfg: StereoConfig | None = None, *,
                overwrite: bool = False, gt: bool = False, calibration: str | Path | None = None,
                progress: bool = True) -> dict:
-    """Match a dataset, a Middlebury scene or a folder of scenes; returns the summary dict."""
+    """Match a dataset, a Middlebury / ETH3D scene or a folder of them, or a KITTI folder; returns the summary."""
     cfg = cfg or StereoConfig()
     src = Path(input_path)
     out = Path(out_dir)
@@ -299,14 +304,17 @@ def run_stereo(input_path: str | Path, out_dir: str | Path, cfg: StereoConfig | 
         raise VoxwalkError(f"{src}: no such dataset or Middlebury scene")
     if is_dataset(src):
         return _run_dataset(src, out, cfg, overwrite, gt, calibration, progress)
+    if kitti.is_kitti(src):
+        return _run_kitti(kitti.read_layout(src), out, cfg, overwrite, gt, progress)
     if mb.is_scene(src):
         return _run_middlebury([src], out, cfg, overwrite, gt, progress)
     if src.is_dir():
         scenes = sorted(p for p in src.iterdir() if mb.is_scene(p))
         if scenes:
             return _run_middlebury(scenes, out, cfg, overwrite, gt, progress)
-    raise VoxwalkError(f"{src}: expected a voxwalk dataset (dataset.json), a Middlebury scene "
-                       f"(im0.png, im1.png, calib.txt) or a folder of Middlebury scenes")
+    raise VoxwalkError(f"{src}: expected a voxwalk dataset (dataset.json), a Middlebury or ETH3D scene "
+                       f"(im0.png, im1.png, calib.txt), a folder of them, or a KITTI folder "
+                       f"(training/image_2 and image_3)")
 
 
 def _progress(it, total, desc, enabled):
@@ -398,7 +406,10 @@ def _run_middlebury(scenes, out, cfg, overwrite, gt, progress) -> dict:
     for scene in _progress(scenes, len(scenes), "stereo", progress):
         name = scene.name
         dst = out / name
+        is_eth3d = eth3d.is_scene(scene)
         files = [dst / "disp0.pfm", dst / "mask.png", dst / "color.png", dst / "time.txt"]
+        if is_eth3d:
+            files += [out / eth3d.SUBMISSION_DIR / f"{name}.pfm", out / eth3d.SUBMISSION_DIR / f"{name}.txt"]
         if not overwrite and all(f.is_file() for f in files) and name in old and (not gt or "metrics" in old[name]):
             records.append(old[name])
             continue
@@ -416,7 +427,10 @@ def _run_middlebury(scenes, out, cfg, overwrite, gt, progress) -> dict:
         atomic_write_image(files[2], colorize(res.disparity_px, res.min_disparity_px,
                                               res.min_disparity_px + res.num_disparities - 1))
         atomic_write_text(files[3], f"{res.timing_s['match_s']:.4f}\n")
-        rec = {"name": name, "valid_pixels": int(res.valid.sum()), "density_pct": res.density_pct,
+        if is_eth3d:
+            eth3d.write_submission(out, name, res.disparity_px, res.timing_s["match_s"])
+        rec = {"name": name, "benchmark": "eth3d" if is_eth3d else "middlebury",
+               "valid_pixels": int(res.valid.sum()), "density_pct": res.density_pct,
                "removed": res.removed, "time_s": res.timing_s, "min_disparity_px": res.min_disparity_px,
                "num_disparities": res.num_disparities}
         if gt:
@@ -424,6 +438,9 @@ def _run_middlebury(scenes, out, cfg, overwrite, gt, progress) -> dict:
             if g is None:
                 raise VoxwalkError(f"{scene}: --gt given but there is no disp0GT.pfm")
             rec["metrics"] = disparity_metrics(res.disparity_px, g, str(files[0]))
+            if is_eth3d:
+                rec["metrics"].update(eth3d_metrics(res.disparity_px, g, eth3d.read_nocc_mask(scene, g.shape),
+                                                    str(files[0])))
         records.append(rec)
         old[name] = rec
         atomic_write_json(out / "summary.json", {"format": "voxwalk-stereo-summary", "matcher": cfg.matcher,
@@ -432,6 +449,112 @@ def _run_middlebury(scenes, out, cfg, overwrite, gt, progress) -> dict:
                "aggregate": _aggregate(records), "frames": records}
     atomic_write_json(out / "summary.json", summary)
     return summary
+
+
+KITTI_NUM_DISPARITIES = 256  # KITTI's ground truth reaches ~230 px; the config's range overrides it
+
+
+def _run_kitti(layout: kitti.KittiLayout, out: Path, cfg: StereoConfig, overwrite, gt, progress) -> dict:
+    """KITTI frames -> OUT/{disparity/N.pfm, disp_0/N.png (the benchmark's 16-bit submission format),
+    depth/N.pfm (when calibrated), mask/N.png, color/N.png}, N = the input frame's name."""
+    from ..config import replace
+
+    if cfg.trinocular:
+        raise VoxwalkError(f"{layout.root}: KITTI has no top camera; drop --trinocular")
+    c = cfg
+    if cfg.min_disparity_px is None or cfg.num_disparities is None:
+        c = replace(cfg, min_disparity_px=0 if cfg.min_disparity_px is None else cfg.min_disparity_px,
+                    num_disparities=KITTI_NUM_DISPARITIES if cfg.num_disparities is None else cfg.num_disparities)
+    matcher = StereoMatcher(c)
+    _check_out(out, cfg, overwrite)
+    out.mkdir(parents=True, exist_ok=True)
+    write_config(cfg, out / "config.yaml")
+    meta = {"format": OUTPUT_FORMAT, "version": OUTPUT_VERSION, "kitti": str(layout.root), "matcher": cfg.matcher,
+            "left": layout.left_dir, "right": layout.right_dir, "num_frames": len(layout.frames),
+            "min_disparity_px": matcher.dmin, "num_disparities": matcher.nd,
+            "disparity": "float32 PFM [px] of the left camera, inf = invalid",
+            "disp_0": "KITTI 16-bit PNG, disparity = value / 256, 0 = invalid",
+            "depth": "float32 PFM z-depth [m] (frames with a calibration file only), inf = invalid",
+            "mask": "PNG 255 = valid disparity", "color": "PNG colour-mapped disparity (near red, far blue)"}
+    atomic_write_json(out / "stereo.json", meta)
+    old = {} if overwrite else _load_summary(out)
+    records = []
+    for fr in _progress(layout.frames, len(layout.frames), "stereo", progress):
+        name = fr.name
+        fb = kitti.read_calib(fr.calib, layout.left_dir) if fr.calib is not None else None
+        files = [out / "disparity" / f"{name}.pfm", out / "disp_0" / f"{name}.png", out / "mask" / f"{name}.png",
+                 out / "color" / f"{name}.png"] + ([out / "depth" / f"{name}.pfm"] if fb else [])
+        if not overwrite and all(f.is_file() for f in files) and name in old and (not gt or "metrics" in old[name]):
+            records.append(old[name])
+            continue
+        left, right = mb.read_image(fr.left), mb.read_image(fr.right)
+        if left.shape != right.shape:
+            raise VoxwalkError(f"{fr.right}: expected the left image's size {left.shape[1]}x{left.shape[0]}, "
+                               f"got {right.shape[1]}x{right.shape[0]}")
+        gt_all = gt_noc = None
+        if gt:  # read (and check) the ground truth before writing anything of this frame
+            if fr.gt_all is None:
+                raise VoxwalkError(f"{layout.root}: --gt given but there is no disp_occ_0/{name}.png "
+                                   f"(or disp_occ/{name}.png)")
+            gt_all = kitti.read_disparity_png(fr.gt_all)
+            gt_noc = kitti.read_disparity_png(fr.gt_noc) if fr.gt_noc is not None else None
+        res = matcher.match(left, right)
+        write_pfm(files[0], res.disparity_px)
+        atomic_write_image(files[1], kitti.disparity_png(res.disparity_px))
+        atomic_write_image(files[2], res.valid.astype(np.uint8) * 255)
+        atomic_write_image(files[3], colorize(res.disparity_px, matcher.dmin, matcher.dmin + matcher.nd - 1))
+        if fb:
+            depth = res.depth_m(*fb)
+            if cfg.max_range_m is not None:
+                depth[depth > cfg.max_range_m] = np.inf
+            write_pfm(files[4], depth)
+        rec = {"name": name, "benchmark": "kitti", "valid_pixels": int(res.valid.sum()),
+               "density_pct": res.density_pct, "removed": res.removed, "time_s": res.timing_s,
+               "focal_px": fb[0] if fb else None, "baseline_m": fb[1] if fb else None}
+        if gt:
+            rec["metrics"] = {**disparity_metrics(res.disparity_px, gt_all, str(files[0])),
+                              **kitti_metrics(res.disparity_px, gt_all, gt_noc, str(files[0]))}
+        records.append(rec)
+        old[name] = rec
+        atomic_write_json(out / "summary.json", {"format": "voxwalk-stereo-summary", "matcher": cfg.matcher,
+                                                  "frames": sorted(old.values(), key=lambda r: r["name"])})
+    agg = _aggregate(records)
+    pooled = pooled_kitti([r["metrics"] for r in records if "metrics" in r])
+    if pooled:
+        agg["kitti_pooled"] = pooled
+    summary = {"format": "voxwalk-stereo-summary", "matcher": cfg.matcher, "input": str(layout.root),
+               "min_disparity_px": matcher.dmin, "num_disparities": matcher.nd, "aggregate": agg, "frames": records}
+    atomic_write_json(out / "summary.json", summary)
+    return summary
+
+
+TABLE_COLUMNS = (("density_pct", "density%"), ("bad_2_pct", "bad-2.0%"), ("avgerr_px", "avgerr px"),
+                 ("kitti_d1_all_pct", "D1-all%"), ("kitti_d1_noc_pct", "D1-noc%"), ("kitti_d1_all_est_pct", "D1-all est%"),
+                 ("eth3d_bad_1.0_all_pct", "E bad-1.0%"), ("eth3d_bad_2.0_all_pct", "E bad-2.0%"),
+                 ("eth3d_bad_1.0_noc_pct", "E noc bad-1.0%"), ("eth3d_coverage_all_pct", "E coverage%"))
+
+
+def metrics_table(summary: dict) -> str:
+    """Per-scene table of the Middlebury metrics and each benchmark's own (frames with metrics only)."""
+    rows = [r for r in summary.get("frames", []) if "metrics" in r]
+    if not rows:
+        return ""
+    cols = [(k, h) for k, h in TABLE_COLUMNS if any(k in r["metrics"] for r in rows)]
+    width = max(12, max(len(str(r["name"])) for r in rows) + 2)
+    lines = ["scene".ljust(width) + "".join(h.rjust(max(len(h) + 2, 10)) for _, h in cols)]
+
+    def fmt(v, h):
+        return ("-" if v is None else f"{v:.2f}").rjust(max(len(h) + 2, 10))
+
+    for r in rows:
+        lines.append(str(r["name"]).ljust(width) + "".join(fmt(r["metrics"].get(k), h) for k, h in cols))
+    if len(rows) > 1:
+        mean = summary.get("aggregate", {}).get("metrics_mean", {})
+        lines.append("mean".ljust(width) + "".join(fmt(mean.get(k), h) for k, h in cols))
+        pooled = summary.get("aggregate", {}).get("kitti_pooled")
+        if pooled:
+            lines.append("pooled".ljust(width) + "".join(fmt(pooled.get(k), h) for k, h in cols))
+    return "\n".join(lines)
 
 
 # ---------------------------------------------------------------------------------------------
