@@ -213,3 +213,21 @@ def test_cli_prints_the_per_scene_table(tmp_path, rng):
                                  "--quiet"])
     assert r.exit_code == 0, r.output
     assert "E bad-1.0%" in r.output and "E bad-2.0%" in r.output and "playground_1l" in r.output
+
+
+def test_eval_stereo_on_kitti_and_eth3d(tmp_path, rng):
+    root = _kitti(tmp_path / "k", rng)
+    s = run_stereo(root, tmp_path / "o", CFG, gt=True, progress=False)
+    r = CliRunner().invoke(cli, ["eval", "stereo", str(tmp_path / "o"), str(root), "--json"])
+    assert r.exit_code == 0, r.output
+    res = json.loads(r.output)
+    for a, b in zip(res["frames"], s["frames"]):
+        assert a["name"] == b["name"] and a["kitti_d1_all_pct"] == pytest.approx(b["metrics"]["kitti_d1_all_pct"])
+    r = CliRunner().invoke(cli, ["eval", "stereo", str(tmp_path / "o"), str(root)])
+    assert r.exit_code == 0 and "kitti_d1_all_pct" in r.output.splitlines()[0]
+    sc = _eth3d(tmp_path / "e" / "terrace_1s", rng)
+    s = run_stereo(sc, tmp_path / "oe", StereoConfig(window_half_px=3, spike_area_px=20), gt=True, progress=False)
+    r = CliRunner().invoke(cli, ["eval", "stereo", str(tmp_path / "oe"), str(sc), "--json"])
+    assert r.exit_code == 0, r.output
+    got = json.loads(r.output)["frames"][0]
+    assert got["eth3d_bad_1.0_noc_pct"] == pytest.approx(s["frames"][0]["metrics"]["eth3d_bad_1.0_noc_pct"])

@@ -70,8 +70,8 @@ def stereo(input_path, out_dir, config_file, matcher, window_half_px, min_depth_
 def eval_stereo(pred, gt, as_json):
     """Middlebury metrics of PRED (a `voxwalk stereo` output or a PFM) against GT.
 
-    GT: the dataset PRED was made from (exact depth -> disparity), a Middlebury scene or folder
-    of scenes (disp0GT.pfm), or a disparity PFM.
+    GT: the dataset PRED was made from (exact depth -> disparity), a Middlebury or ETH3D scene or
+    folder of scenes (disp0GT.pfm), a KITTI folder (disp_occ_0/), or a disparity PFM.
     """
     from .pipeline import evaluate
 
@@ -80,6 +80,8 @@ def eval_stereo(pred, gt, as_json):
         click.echo(json.dumps(res, indent=2))
         return
     keys = ["density_pct", "invalid_pct", "bad_0.5_pct", "bad_1_pct", "bad_2_pct", "bad_4_pct", "avgerr_px", "rms_px"]
+    keys += [k for k in ("kitti_d1_all_pct", "kitti_d1_noc_pct", "eth3d_bad_1.0_all_pct", "eth3d_bad_2.0_all_pct")
+             if all(k in f for f in res["frames"])]  # each benchmark's own figures beside Middlebury's
     click.echo("frame".ljust(12) + "".join(k.rjust(13) for k in keys))
     for f in res["frames"]:
         click.echo(str(f["name"]).ljust(12) + "".join(f"{f[k]:13.3f}" for k in keys))

@@ -582,10 +582,23 @@ def evaluate(pred: str | Path, gt: str | Path) -> dict:
                 raise VoxwalkError(f"{p}: missing (expected one disparity per dataset frame; see {meta_p})")
             g = depth_to_disparity(ds.depth(i), rig["focal_px"], rig["baseline_m"])
             frames.append({"name": name, **disparity_metrics(read_pfm(p), g, str(p))})
+    elif kitti.is_kitti(gt):
+        for fr in kitti.read_layout(gt).frames:
+            if fr.gt_all is None:
+                continue
+            p = pred / "disparity" / f"{fr.name}.pfm"
+            if not p.is_file():
+                raise VoxwalkError(f"{p}: missing (expected one disparity per KITTI frame with ground truth)")
+            d, g = read_pfm(p), kitti.read_disparity_png(fr.gt_all)
+            g_noc = kitti.read_disparity_png(fr.gt_noc) if fr.gt_noc is not None else None
+            frames.append({"name": fr.name, **disparity_metrics(d, g, str(p)), **kitti_metrics(d, g, g_noc, str(p))})
+        if not frames:
+            raise VoxwalkError(f"{gt}: no KITTI frame has ground truth (disp_occ_0/ or disp_occ/)")
     else:
         scenes = [gt] if mb.is_scene(gt) else sorted(p for p in gt.iterdir() if mb.is_scene(p)) if gt.is_dir() else []
         if not scenes:
-            raise VoxwalkError(f"{gt}: expected a voxwalk dataset, a Middlebury scene or a folder of scenes")
+            raise VoxwalkError(f"{gt}: expected a voxwalk dataset, a Middlebury or ETH3D scene, a folder of scenes "
+                               f"or a KITTI folder")
         for s in scenes:
             g = mb.read_gt(s)
             if g is None:
@@ -593,5 +606,7 @@ def evaluate(pred: str | Path, gt: str | Path) -> dict:
             p = pred / "disp0.pfm" if (pred / "disp0.pfm").is_file() and len(scenes) == 1 else pred / s.name / "disp0.pfm"
             if not p.is_file():
                 raise VoxwalkError(f"{p}: missing")
-            frames.append({"name": s.name, **disparity_metrics(read_pfm(p), g, str(p))})
+            d = read_pfm(p)
+            frames.append({"name": s.name, **disparity_metrics(d, g, str(p)),
+                           **(eth3d_metrics(d, g, eth3d.read_nocc_mask(s, g.shape), str(p)) if eth3d.is_scene(s) else {})})
     return {"frames": frames, "aggregate": _aggregate([{**f, "metrics": f} for f in frames])["metrics_mean"]}
