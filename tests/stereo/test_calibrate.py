@@ -58,3 +58,67 @@ def test_too_few_detections(boards, tmp_path):
         calibrate_pairs(boards, (7, 4), 0.06)  # wrong pattern: never found
     with pytest.raises(VoxwalkError, match="expected left/ and right/"):
         calibrate_pairs(tmp_path, (9, 6), 0.06)
+
+
+def _touch(*paths):
+    import cv2
+
+    for p in paths:
+        p.parent.mkdir(parents=True, exist_ok=True)
+        cv2.imwrite(str(p), np.zeros((4, 4), np.uint8))
+
+
+def test_find_pairs_by_name_and_by_frame_number(tmp_path):
+    from voxwalk.stereo.calibrate import find_pairs, frame_number
+
+    assert frame_number("left01.jpg") == 1 and frame_number("cam_2_frame0013.png") == 13 and frame_number("a.png") is None
+    a = tmp_path / "a"  # left/ + right/ with identical names
+    _touch(a / "left" / "000000.png", a / "left" / "000001.png", a / "right" / "000000.png", a / "right" / "000001.png",
+           a / "right" / "000007.png")
+    f = find_pairs(a)
+    assert f["pairing"] == "identical names" and [(l.name, r.name) for l, r in f["pairs"]] == [
+        ("000000.png", "000000.png"), ("000001.png", "000001.png")]
+    assert f["unpaired"] == ["000007.png"]
+    b = tmp_path / "b"  # left/ + right/ named after their side
+    _touch(b / "left" / "left1.png", b / "left" / "left2.png", b / "right" / "right01.png", b / "right" / "right02.png")
+    f = find_pairs(b)
+    assert f["pairing"] == "frame number"
+    assert [(l.name, r.name) for l, r in f["pairs"]] == [("left1.png", "right01.png"), ("left2.png", "right02.png")]
+    c = tmp_path / "c"  # OpenCV's samples: one folder, left01.jpg ... right14.jpg
+    _touch(*(c / f"{side}{i:02d}.jpg" for side in ("left", "right") for i in (1, 2, 3, 12)), c / "left05.jpg",
+           c / "stereo_calib.png")
+    f = find_pairs(c)
+    assert f["pairing"] == "frame number" and f["unpaired"] == ["left05.jpg"]
+    assert [(l.name, r.name) for l, r in f["pairs"]] == [(f"left{i:02d}.jpg", f"right{i:02d}.jpg") for i in (1, 2, 3, 12)]
+    d = tmp_path / "d"
+    _touch(d / "left01.png", d / "left1.png", d / "right01.png")
+    with pytest.raises(VoxwalkError, match="two left images with frame number 1"):
+        find_pairs(d)
+    e = tmp_path / "e"
+    _touch(e / "left01.png", e / "right02.png")
+    with pytest.raises(VoxwalkError, match="no left/right image pairs with the same file names or the same frame number"):
+        find_pairs(e)
+    _touch(tmp_path / "f" / "board.png")
+    with pytest.raises(VoxwalkError, match="left01.jpg, right01.jpg"):
+        find_pairs(tmp_path / "f")
+
+
+def test_cli_calibrates_opencv_sample_layout_and_prints_pairs(boards, tmp_path):
+    """The rendered boards renamed as OpenCV's samples (left01.png ... right12.png in one folder)."""
+    import shutil
+
+    flat = tmp_path / "opencv"
+    flat.mkdir()
+    for i, p in enumerate(sorted((boards / "left").glob("*.png"))):
+        shutil.copy(p, flat / f"left{i + 1:02d}.png")
+        shutil.copy(boards / "right" / p.name, flat / f"right{i + 1:02d}.png")
+    r = CliRunner().invoke(cli, ["calibrate", str(flat), "--out", str(tmp_path / "cal.json"), "--quiet"])
+    assert r.exit_code == 0, r.output
+    assert "pairs by frame number:" in r.output
+    assert "left01.png + right01.png: " in r.output and "left12.png + right12.png: " in r.output
+    cal = read_calibration(tmp_path / "cal.json")
+    assert cal["pairing"] == "frame number" and len(cal["pairs"]) == 12
+    used = [p for p in cal["pairs"] if p["status"] == "used"]
+    assert len(used) == cal["views_found"] >= 5 and r.output.count(": used") == len(used)
+    ref = calibrate_pairs(boards, (9, 6), 0.06)  # the same views in the dataset layout give the same result
+    assert cal["baseline_m"] == pytest.approx(ref["baseline_m"], rel=1e-9) and ref["pairing"] == "identical names"

@@ -20,6 +20,7 @@ rectified pinhole pair with focal ``P1[0, 0]`` and baseline ``-P2[0, 3] / P2[0, 
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 
 import numpy as np
@@ -31,16 +32,72 @@ FORMAT = "voxwalk-calibration"
 MIN_VIEWS = 5
 
 
-def _pairs_from_input(path: Path) -> list[tuple[Path, Path]]:
-    """left/NNN.png + right/NNN.png with the same names (a voxwalk dataset or any such folder)."""
+IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg", ".bmp", ".tif", ".tiff")
+
+
+def _images(folder: Path, word: str | None = None) -> list[Path]:
+    return sorted(p for p in folder.iterdir() if p.is_file() and p.suffix.lower() in IMAGE_SUFFIXES
+                  and (word is None or word in p.name.lower()))
+
+
+def frame_number(name: str) -> int | None:
+    """The last run of digits in a file name's stem (``left01.jpg`` -> 1), or None."""
+    digits = re.findall(r"\d+", Path(name).stem)
+    return int(digits[-1]) if digits else None
+
+
+def _by_number(folder: Path, lefts: list[Path], rights: list[Path]) -> tuple[list[tuple[Path, Path]], list[str]]:
+    sides = []
+    for side, files in (("left", lefts), ("right", rights)):
+        m: dict[int, Path] = {}
+        for f in files:
+            n = frame_number(f.name)
+            if n is None:
+                continue
+            if n in m:
+                raise VoxwalkError(f"{folder}: two {side} images with frame number {n} ({m[n].name}, {f.name}); "
+                                   "expected one per frame")
+            m[n] = f
+        sides.append(m)
+    common = sorted(set(sides[0]) & set(sides[1]))
+    unpaired = sorted(f.name for k in (0, 1) for n, f in sides[k].items() if n not in sides[1 - k])
+    return [(sides[0][n], sides[1][n]) for n in common], unpaired
+
+
+def find_pairs(path: str | Path) -> dict:
+    """Left/right image pairs of a calibration input, and how they were paired.
+
+    ``left/`` and ``right/`` folders (a voxwalk dataset or any such folder): pairs by identical
+    file names, else by the frame number in the names (``left/left01.jpg`` + ``right/right01.jpg``).
+    One folder of ``left*`` and ``right*`` files (OpenCV's samples ``left01.jpg`` ...
+    ``right14.jpg``): pairs by the frame number. Returns ``{"pairs": [(left, right)], "pairing":
+    "identical names" | "frame number", "unpaired": [names]}``.
+    """
+    path = Path(path)
     ldir, rdir = path / "left", path / "right"
-    if not ldir.is_dir() or not rdir.is_dir():
-        raise VoxwalkError(f"{path}: expected left/ and right/ image folders (a voxwalk dataset or chessboard pairs)")
-    lefts = sorted(p for p in ldir.iterdir() if p.suffix.lower() in (".png", ".jpg", ".jpeg", ".bmp", ".tif", ".tiff"))
-    pairs = [(p, rdir / p.name) for p in lefts if (rdir / p.name).is_file()]
+    if ldir.is_dir() and rdir.is_dir():
+        lefts, rights = _images(ldir), _images(rdir)
+        rnames = {p.name for p in rights}
+        same = [(p, rdir / p.name) for p in lefts if p.name in rnames]
+        if same:
+            paired = {p.name for p, _ in same}
+            unpaired = sorted({p.name for p in lefts + rights} - paired)
+            return {"pairs": same, "pairing": "identical names", "unpaired": unpaired}
+        pairs, unpaired = _by_number(path, lefts, rights)
+        where = f"{ldir} and {rdir}"
+    elif path.is_dir():
+        lefts, rights = _images(path, "left"), _images(path, "right")
+        if not lefts and not rights:
+            raise VoxwalkError(f"{path}: expected left/ and right/ image folders (a voxwalk dataset or chessboard "
+                               "pairs) or left*/right* images numbered per frame (left01.jpg, right01.jpg, ...)")
+        pairs, unpaired = _by_number(path, lefts, rights)
+        where = str(path)
+    else:
+        raise VoxwalkError(f"{path}: expected a folder of chessboard pairs")
     if not pairs:
-        raise VoxwalkError(f"{path}: no left/right image pairs with the same file names")
-    return pairs
+        raise VoxwalkError(f"{where}: no left/right image pairs with the same file names or the same frame number "
+                           f"in their names (left01.jpg + right01.jpg)")
+    return {"pairs": pairs, "pairing": "frame number", "unpaired": unpaired}
 
 
 def _read_grey(p: Path) -> np.ndarray:
@@ -80,9 +137,11 @@ def calibrate_pairs(input_path: str | Path, pattern: tuple[int, int] = (9, 6), s
         raise VoxwalkError(f"--pattern: expected at least 2x2 inner corners, got {cols}x{rows}")
     obj = np.zeros((cols * rows, 3), np.float32)
     obj[:, :2] = np.mgrid[0:cols, 0:rows].T.reshape(-1, 2) * square_m
-    pairs = _pairs_from_input(src)
+    found = find_pairs(src)
+    pairs = found["pairs"]
     size = None
     objs, lpts, rpts, used = [], [], [], []
+    pair_report = []
     it = pairs
     if progress:
         from tqdm import tqdm
@@ -98,6 +157,10 @@ def calibrate_pairs(input_path: str | Path, pattern: tuple[int, int] = (9, 6), s
         elif left.shape != size:
             raise VoxwalkError(f"{lp}: expected {size[1]}x{size[0]} like the first pair, got {left.shape[1]}x{left.shape[0]}")
         cl, cr = find_corners(left, pattern), find_corners(right, pattern)
+        status = ("used" if cl is not None and cr is not None else "no board in either image"
+                  if cl is None and cr is None else "no board in the left image" if cl is None
+                  else "no board in the right image")
+        pair_report.append({"left": str(lp.relative_to(src)), "right": str(rp.relative_to(src)), "status": status})
         if cl is not None and cr is not None:
             objs.append(obj)
             lpts.append(cl)
@@ -105,7 +168,7 @@ def calibrate_pairs(input_path: str | Path, pattern: tuple[int, int] = (9, 6), s
             used.append(lp.name)
     if len(used) < min_views:
         raise VoxwalkError(f"{src}: the {cols}x{rows} chessboard was found in both images of only {len(used)} of "
-                           f"{len(pairs)} pairs; at least {min_views} are needed")
+                           f"{len(pairs)} pairs (paired by {found['pairing']}); at least {min_views} are needed")
     H, W = size
     flags = cv2.CALIB_FIX_K3
     if fix_distortion:
@@ -120,6 +183,7 @@ def calibrate_pairs(input_path: str | Path, pattern: tuple[int, int] = (9, 6), s
         "format": FORMAT, "version": 1, "input": str(src), "image_size_px": [W, H],
         "pattern_inner_corners": [cols, rows], "square_m": float(square_m),
         "views_found": len(used), "views_total": len(pairs), "views_used": used,
+        "pairing": found["pairing"], "pairs": pair_report, "unpaired": found["unpaired"],
         "left": {"K": K1.tolist(), "distortion": d1.ravel().tolist(), "rms_px": float(rms_l)},
         "right": {"K": K2.tolist(), "distortion": d2.ravel().tolist(), "rms_px": float(rms_r)},
         "R": R.tolist(), "T_m": T.ravel().tolist(), "baseline_m": float(np.linalg.norm(T)), "rms_px": float(rms),

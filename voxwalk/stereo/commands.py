@@ -100,8 +100,10 @@ def eval_stereo(pred, gt, as_json):
 @click.option("--fix-distortion", is_flag=True, help="assume no lens distortion (ideal pinholes)")
 @click.option("--quiet", is_flag=True, help="no progress bar")
 def calibrate(input_path, out_path, pattern, square_m, min_views, fix_distortion, quiet):
-    """Stereo calibration + rectification from chessboard pairs in INPUT (left/ and right/ images,
-    e.g. a dataset from `voxwalk capture --scene chessboard --trajectory random`).
+    """Stereo calibration + rectification from chessboard pairs in INPUT: left/ and right/ images
+    paired by identical names or by the frame number in the names (e.g. a dataset from `voxwalk
+    capture --scene chessboard --trajectory random`), or one folder of left01.jpg ... right01.jpg
+    ... (OpenCV's samples) paired by frame number. Prints which pairs were used.
 
     Prints the RMS reprojection error and the baseline; `voxwalk stereo --calibration FILE` then
     rectifies through lookup tables before matching.
@@ -110,6 +112,11 @@ def calibrate(input_path, out_path, pattern, square_m, min_views, fix_distortion
 
     cal = calibrate_pairs(input_path, tuple(pattern), square_m, out_path, min_views=min_views,
                           fix_distortion=fix_distortion, progress=not quiet)
+    click.echo(f"pairs by {cal['pairing']}:")
+    for pr in cal["pairs"]:
+        click.echo(f"  {pr['left']} + {pr['right']}: {pr['status']}")
+    if cal["unpaired"]:
+        click.echo(f"  without a partner (ignored): {', '.join(cal['unpaired'])}")
     click.echo(f"{cal['views_found']}/{cal['views_total']} pairs used: RMS {cal['rms_px']:.3f} px, "
                f"baseline {cal['baseline_m'] * 1e3:.2f} mm -> {out_path}")
 
