@@ -168,7 +168,7 @@ def calibrate_pairs(input_path: str | Path, pattern: tuple[int, int] = (9, 6), s
             used.append(lp.name)
     if len(used) < min_views:
         raise VoxwalkError(f"{src}: the {cols}x{rows} chessboard was found in both images of only {len(used)} of "
-                           f"{len(pairs)} pairs (paired by {found['pairing']}); at least {min_views} are needed")
+                           f"{len(pairs)} pairs; at least {min_views} are needed (paired by {found['pairing']})")
     H, W = size
     flags = cv2.CALIB_FIX_K3
     if fix_distortion:
