@@ -13,11 +13,12 @@ STATE_BYTES_PER_VOXEL = 4  # one uint32: 4-bit label, 14-bit CNT_o, 14-bit CNT_v
 
 @dataclass(frozen=True)
 class MapConfig:
-    bounds_min_m: tuple[float, float, float] = field(
-        (2.5, -1.0, -0.5), "world position of the first voxel centre [m] (paper Fig. 6: 2.5 m ahead, "
-        "1 m right, 0.5 m under the floor)")
-    bounds_max_m: tuple[float, float, float] = field(
-        (7.5, 1.0, 1.5), "world position of the last voxel centre [m]; both bounds are voxel centres")
+    bounds_min_m: tuple[float, float, float] | None = field(
+        None, "world position of the first voxel centre [m]; null (with bounds_max_m) = derived from the "
+        "dataset's camera poses, covering where the robot stands and walks (configs/map/paper.yaml: the paper's "
+        "Fig. 6 grid, 2.5 m ahead, 1 m right, 0.5 m under the floor)")
+    bounds_max_m: tuple[float, float, float] | None = field(
+        None, "world position of the last voxel centre [m]; both bounds are voxel centres; null = derived")
     resolution_m: float = field(0.02, "voxel edge [m]; also the Occupied tolerance |Z - z| < resolution")
     p_thd: float = field(0.5, "occupancy threshold on p = CNT_o / (CNT_o + CNT_v), eq. (5), in [0, 1]")
     band_min_m: float = field(0.0, "accumulate only voxels at least this far in front of the camera "
@@ -47,7 +48,9 @@ class MapConfig:
         check(self.render_timeout_s > 0, "render_timeout_s", "a positive time in seconds", self.render_timeout_s)
         for name in self.ply_labels:
             check(name in PLY_CLASSES, "ply_labels", f"names among {', '.join(PLY_CLASSES)}", name)
-        for a in range(3):
+        check((self.bounds_min_m is None) == (self.bounds_max_m is None), "bounds_max_m",
+              "given together with bounds_min_m (or both null: derived from the camera poses)", self.bounds_max_m)
+        for a in range(3 if self.bounds_min_m is not None else 0):
             check(self.bounds_max_m[a] > self.bounds_min_m[a], "bounds_max_m",
                   f"bounds_min_m < bounds_max_m on {'xyz'[a]} ({self.bounds_min_m[a]} vs {self.bounds_max_m[a]})",
                   self.bounds_max_m)
@@ -57,6 +60,9 @@ class MapConfig:
         return (self.band_min_m, float("inf") if self.band_max_m is None else self.band_max_m)
 
     def grid_spec(self) -> GridSpec:
+        if self.bounds_min_m is None:
+            raise VoxwalkError("bounds_min_m / bounds_max_m: null derives the grid from a dataset's camera poses "
+                               "(voxwalk.mapping.pipeline.dataset_grid_spec); give both for a grid without a dataset")
         spec = GridSpec.from_bounds(self.bounds_min_m, self.bounds_max_m, self.resolution_m)
         check_memory(spec, self.max_memory_mb)
         return spec

@@ -15,7 +15,9 @@ and in ``summary.json``) onto the nearest OctoMap cells.
 Reading (``voxwalk plan MAP.bt``): the grid spans the tree's known cells (``getMetricMin`` ..
 ``getMetricMax``) at its resolution; occupied cells become OBSERVED with CNT_o = ``observations``,
 CNT_v = 0 (p = 1), free cells OBSERVED with CNT_o = 0, CNT_v = ``observations`` (p = 0), unknown
-cells OUT_OF_VIEW. Pruned (coarser) leaves fill all the cells they cover.
+cells OUT_OF_VIEW. Pruned (coarser) leaves fill all the cells they cover. ``voxwalk plan`` grows
+the grid with OUT_OF_VIEW cells to hold the robot's start when the tree's known cells begin
+ahead of it (:func:`cover_xy`).
 """
 
 from __future__ import annotations
@@ -105,11 +107,31 @@ def read_bt(path: str | Path, observations: int = 1, max_memory_mb: float = 512.
     return gm
 
 
-def load_map(path: str | Path, observations: int = 1) -> GridMap:
-    """``map.npz`` (voxwalk) or ``.bt`` (OctoMap, read by :func:`read_bt`)."""
+def cover_xy(gm: GridMap, xy_m) -> GridMap:
+    """``gm`` grown with OUT_OF_VIEW cells (never observed) until its x/y extent holds the point
+    ``xy_m`` (an OctoMap tree only spans its known cells, which may begin ahead of the robot)."""
+    spec = gm.spec
+    r = spec.resolution_m
+    u = (np.asarray(xy_m, np.float64) - np.asarray(spec.origin_m[:2])) / r  # in cells from the first centre
+    before = np.maximum(-np.floor(u).astype(int), 0)  # the point ends up inside a cell, not on its edge
+    after = np.maximum(np.ceil(u).astype(int) - (np.asarray(spec.shape[:2]) - 1), 0)
+    if not before.any() and not after.any():
+        return gm
+    pad = ((before[0], after[0]), (before[1], after[1]), (0, 0))
+    origin = (spec.origin_m[0] - r * before[0], spec.origin_m[1] - r * before[1], spec.origin_m[2])
+    shape = (spec.shape[0] + before[0] + after[0], spec.shape[1] + before[1] + after[1], spec.shape[2])
+    return GridMap(GridSpec(tuple(float(v) for v in origin), r, tuple(int(v) for v in shape)),
+                   np.pad(gm.labels, pad, constant_values=int(Label.OUT_OF_VIEW)), np.pad(gm.cnt_occupied, pad),
+                   np.pad(gm.cnt_vacant, pad), gm.p_thd)
+
+
+def load_map(path: str | Path, observations: int = 1, cover_xy_m=None) -> GridMap:
+    """``map.npz`` (voxwalk) or ``.bt`` (OctoMap, read by :func:`read_bt`; grown to hold the point
+    ``cover_xy_m``, e.g. the robot's start, when given)."""
     if Path(path).suffix.lower() == ".bt":
-        return read_bt(path, observations=observations)
+        gm = read_bt(path, observations=observations)
+        return gm if cover_xy_m is None else cover_xy(gm, cover_xy_m)
     return GridMap.load(path)
 
 
-__all__ = ["write_bt", "read_bt", "load_map", "bt_offset_m"]
+__all__ = ["write_bt", "read_bt", "load_map", "cover_xy", "bt_offset_m"]

@@ -16,14 +16,14 @@ from typing import Literal
 
 import numpy as np
 
-from ..config import to_dict, write_config
+from ..config import replace, to_dict, write_config
 from ..errors import VoxwalkError
 from ..formats.atomic import atomic_write_json
 from ..formats.dataset import Dataset, frame_name
 from ..formats.pfm import read_pfm
-from .config import MapConfig, state_bytes
+from .config import MapConfig, check_memory, state_bytes
 from .export import class_counts, write_map_points_ply, write_map_voxel_ply
-from .grid import GridMap
+from .grid import GridMap, GridSpec
 from .kernels import MapAccumulator
 
 DepthSource = Literal["gt", "stereo"]
@@ -66,6 +66,39 @@ class DepthReader:
         return d
 
 
+# Grid derived from the camera poses when the config gives no bounds (MapConfig bounds null): the
+# robot stands where its cameras are and walks along +x (the planner's direction), so the grid spans
+DERIVED_BEHIND_M = 0.5      # x: from this far behind the rearmost camera (the feet are behind the head)
+DERIVED_AHEAD_M = 10.0      # ... to this far ahead of the foremost one (band_max_m when set; the stereo
+#                             stage's default max_depth_m otherwise)
+DERIVED_HALF_WIDTH_M = 1.0  # y: the cameras' lateral extent +- this (the paper's 2 m wide walking map)
+DERIVED_ABOVE_M = 0.4       # z: from the second cell above the floor (z = 0; the floor is not mapped as an
+#                             obstacle) to this far above the highest camera
+
+
+def dataset_grid_spec(ds: Dataset, cfg: MapConfig, frames: list[int]) -> GridSpec:
+    """The grid of :data:`DERIVED_BEHIND_M` ... above, from the poses of the frames that are mapped.
+
+    Bounds are rounded outwards onto OctoMap's cell centres ((n + 1/2) * resolution), so map.bt is
+    written cell for cell (no offset)."""
+    cams = [c for c in ("left", "right") if c in ds.cameras]
+    pos = np.array([ds.world_from_cam(i, c)[:3, 3] for i in frames for c in cams])
+    ahead = cfg.band_max_m if cfg.band_max_m is not None else DERIVED_AHEAD_M
+    r = cfg.resolution_m
+    lo = np.array([pos[:, 0].min() - DERIVED_BEHIND_M, pos[:, 1].min() - DERIVED_HALF_WIDTH_M, 2 * r])
+    hi = np.array([pos[:, 0].max() + ahead, pos[:, 1].max() + DERIVED_HALF_WIDTH_M,
+                   max(pos[:, 2].max() + DERIVED_ABOVE_M, 2 * r + r)])
+    lo = (np.floor(lo / r - 0.5 + 1e-9) + 0.5) * r  # the cell centre at or below
+    hi = (np.ceil(hi / r - 0.5 - 1e-9) + 0.5) * r   # ... and at or above
+    try:
+        spec = GridSpec.from_bounds(lo, hi, r)
+        check_memory(spec, cfg.max_memory_mb)
+    except VoxwalkError as e:
+        raise VoxwalkError(f"{ds.root}: the grid derived from the camera poses ({lo.round(3).tolist()} .. "
+                           f"{hi.round(3).tolist()} m): {e}; give bounds_min_m / bounds_max_m") from None
+    return spec
+
+
 def accumulate_dataset(dataset: str | Path, cfg: MapConfig, depth: DepthSource = "gt",
                        stereo_dir: str | Path | None = None, progress: bool = True,
                        accumulator: MapAccumulator | None = None) -> tuple[GridMap, dict]:
@@ -73,11 +106,12 @@ def accumulate_dataset(dataset: str | Path, cfg: MapConfig, depth: DepthSource =
     from tqdm import tqdm
 
     ds = Dataset(dataset)
-    spec = cfg.grid_spec()  # validates bounds and the memory cap before any allocation
-    reader = DepthReader(ds, depth, stereo_dir)
     idx = frame_indices(len(ds), cfg)
     if not idx:
         raise VoxwalkError(f"{dataset}: no frames to map")
+    # validates bounds and the memory cap before any allocation
+    spec = cfg.grid_spec() if cfg.bounds_min_m is not None else dataset_grid_spec(ds, cfg, idx)
+    reader = DepthReader(ds, depth, stereo_dir)
     K = ds.K("left")
     poses = [ds.world_from_cam(i, "left") for i in idx]  # every pose checked before the first update
     acc = accumulator or MapAccumulator(spec, cfg, image_size=ds.image_size("left"))
@@ -96,11 +130,12 @@ def accumulate_dataset(dataset: str | Path, cfg: MapConfig, depth: DepthSource =
     return gm, timing
 
 
-def map_summary(gm: GridMap, cfg: MapConfig) -> dict:
+def map_summary(gm: GridMap, cfg: MapConfig, bounds_from: str = "config") -> dict:
     spec = gm.spec
     return {
         "grid": {"shape": list(spec.shape), "num_voxels": spec.num_voxels, "resolution_m": spec.resolution_m,
-                 "origin_m": list(spec.origin_m), "bounds_max_m": spec.bounds_max_m.tolist()},
+                 "origin_m": list(spec.origin_m), "bounds_max_m": spec.bounds_max_m.tolist(),
+                 "bounds_from": bounds_from},
         "memory": {"bytes_per_voxel": MapAccumulator.bytes_per_voxel, "state_mib": state_bytes(spec) / 2**20},
         "p_thd": gm.p_thd,
         "labels": gm.counts(),
@@ -119,6 +154,10 @@ def build_map(dataset: str | Path, out: str | Path, cfg: MapConfig, depth: Depth
     if out.exists() and not out.is_dir():
         raise VoxwalkError(f"{out}: exists and is not a folder")
     gm, timing = accumulate_dataset(dataset, cfg, depth, stereo_dir, progress)
+    bounds_from = "config" if cfg.bounds_min_m is not None else "camera poses"
+    if cfg.bounds_min_m is None:  # config.yaml records the derived grid, so it reproduces this map
+        cfg = replace(cfg, bounds_min_m=tuple(float(v) for v in gm.spec.origin_m),
+                      bounds_max_m=tuple(float(v) for v in gm.spec.bounds_max_m))
     out.mkdir(parents=True, exist_ok=True)
     gm.save(out / "map.npz")
     n_ply = write_map_voxel_ply(gm, out / "map.ply", cfg.ply_labels)
@@ -126,7 +165,7 @@ def build_map(dataset: str | Path, out: str | Path, cfg: MapConfig, depth: Depth
     bt = write_bt(gm, out / "map.bt")
     write_config(cfg, out / "config.yaml")
     summary = {"dataset": str(dataset), "depth": depth, "stereo": str(stereo_dir) if stereo_dir else None,
-               **map_summary(gm, cfg), "ply_voxels": n_ply, "ply_points": n_pts, "octomap": bt,
+               **map_summary(gm, cfg, bounds_from), "ply_voxels": n_ply, "ply_points": n_pts, "octomap": bt,
                "timing": timing,
                "max_rss_mib": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}
     if cfg.render:

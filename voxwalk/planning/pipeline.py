@@ -79,10 +79,11 @@ def run_plan(map_path: str | Path, robot: str | Path, out_dir: str | Path, cfg: 
     map_path, out_dir = Path(map_path), Path(out_dir)
     if out_dir.exists() and not out_dir.is_dir():
         raise VoxwalkError(f"--out {out_dir}: exists and is not a folder")
-    gm = load_map(map_path, observations=cfg.movable.min_observations)  # map.npz or an OctoMap .bt
     sc = load_scene(scene) if isinstance(scene, (str, Path)) else scene
-    env = robot_envelope(robot, cfg.envelope)
     start = cfg.start_xy_m if cfg.start_xy_m is not None else (sc.start_xy_m if sc is not None else (0.0, 0.0))
+    # map.npz, or an OctoMap .bt (grown to hold the start when its known cells begin ahead of it)
+    gm = load_map(map_path, observations=cfg.movable.min_observations, cover_xy_m=start)
+    env = robot_envelope(robot, cfg.envelope)
     if sc is not None and abs(sc.start_yaw_rad) > 1e-9 and cfg.start_xy_m is None:
         raise VoxwalkError(f"scene {sc.name}: start_yaw_rad = {sc.start_yaw_rad}: the planner walks along +x (yaw 0)")
     if cfg.movable.backend == "taichi":  # compile (or load) the kernel outside the timing
