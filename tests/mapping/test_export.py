@@ -188,3 +188,20 @@ def test_plan_accepts_a_bt_map(tmp_path):
         assert sa["robot_width_m"] == pytest.approx(sb["robot_width_m"], abs=1e-9)
     r = CliRunner().invoke(cli, ["plan", str(tmp_path / "bad.bt"), "--out", str(tmp_path / "o")])
     assert r.exit_code == 2 and "no such OctoMap file" in r.output
+
+
+def test_cover_xy_grows_a_map_with_never_observed_cells():
+    from voxwalk.mapping.octomap_io import cover_xy
+
+    gm = _random_map(origin=(0.17, -0.99, 0.03), shape=(6, 5, 4))
+    assert cover_xy(gm, (0.2, -0.95)) is gm  # already inside
+    big = cover_xy(gm, (0.0, 0.0))
+    xs, ys = big.spec.axis_centers(0), big.spec.axis_centers(1)
+    assert xs[0] <= 0.0 <= xs[-1] and ys[0] <= 0.0 <= ys[-1]  # the start lies inside the grid's cells
+    k = np.rint((np.array(gm.spec.origin_m) - np.array(big.spec.origin_m)) / 0.02).astype(int)
+    sl = tuple(slice(a, a + n) for a, n in zip(k, gm.spec.shape))
+    np.testing.assert_array_equal(big.labels[sl], gm.labels)
+    np.testing.assert_array_equal(big.cnt_occupied[sl], gm.cnt_occupied)
+    outside = np.ones(big.spec.shape, bool)
+    outside[sl] = False
+    assert np.all(big.labels[outside] == Label.OUT_OF_VIEW) and not big.cnt_vacant[outside].any()

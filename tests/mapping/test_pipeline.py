@@ -187,3 +187,36 @@ def test_frame_selection_and_accumulator_reuse(dataset):
     # two frames observe at least what the first alone does, and count it at least as often
     assert np.all(gm2.cnt_occupied + gm2.cnt_vacant >= gm1.cnt_occupied + gm1.cnt_vacant)
     assert np.count_nonzero(gm2.labels == Label.OBSERVED) > np.count_nonzero(gm1.labels == Label.OBSERVED)
+
+
+def test_bounds_derived_from_the_camera_poses(dataset, tmp_path):
+    """No bounds in the config: the grid spans the cameras (x -0.5..0, y -0.6..0.6, z 1.0 m) from 0.5 m
+    behind to 10 m ahead (band_max_m when set), +-1 m aside, from the second cell above the floor
+    to 0.4 m above the cameras, on OctoMap's cell centres."""
+    from voxwalk.config import FieldError
+    from voxwalk.errors import VoxwalkError
+    from voxwalk.mapping.octomap_io import bt_offset_m
+
+    s = build_map(dataset, tmp_path / "m", MapConfig(resolution_m=0.1, render=False), progress=False)
+    g = s["grid"]
+    assert g["bounds_from"] == "camera poses" and s["octomap"]["offset_m"] == [0.0, 0.0, 0.0]
+    np.testing.assert_allclose(g["origin_m"], [-1.05, -1.65, 0.15], atol=1e-9)
+    np.testing.assert_allclose(g["bounds_max_m"], [10.05, 1.65, 1.45], atol=1e-9)
+    gm = GridMap.load(tmp_path / "m" / "map.npz")
+    assert np.allclose(bt_offset_m(gm.spec), 0.0) and gm.occupied().sum() > 0
+    # config.yaml holds the derived grid: re-running from it reproduces the map
+    cfg2 = MapConfig(**{k: tuple(v) if isinstance(v, list) else v
+                        for k, v in yaml.safe_load((tmp_path / "m" / "config.yaml").read_text()).items()})
+    s2 = build_map(dataset, tmp_path / "again", cfg2, progress=False)
+    assert s2["grid"]["bounds_from"] == "config" and s2["grid"]["shape"] == g["shape"]
+    np.testing.assert_array_equal(GridMap.load(tmp_path / "again" / "map.npz").labels, gm.labels)
+    s3 = build_map(dataset, tmp_path / "band", MapConfig(resolution_m=0.1, band_max_m=3.0, render=False),
+                   progress=False)
+    assert s3["grid"]["bounds_max_m"][0] == pytest.approx(3.05)
+    with pytest.raises(FieldError, match="bounds_max_m: expected given together with bounds_min_m"):
+        MapConfig(bounds_min_m=(0.0, 0.0, 0.0))
+    with pytest.raises(VoxwalkError, match="null derives the grid from a dataset's camera poses"):
+        MapConfig().grid_spec()
+    with pytest.raises(VoxwalkError, match="the grid derived from the camera poses .* over max_memory_mb"):
+        build_map(dataset, tmp_path / "big", MapConfig(resolution_m=0.01, max_memory_mb=1.0, render=False),
+                  progress=False)
