@@ -220,3 +220,43 @@ def test_bounds_derived_from_the_camera_poses(dataset, tmp_path):
     with pytest.raises(VoxwalkError, match="the grid derived from the camera poses .* over max_memory_mb"):
         build_map(dataset, tmp_path / "big", MapConfig(resolution_m=0.01, max_memory_mb=1.0, render=False),
                   progress=False)
+
+
+def _rrd_entities(path):
+    """{entity path: (rows on the frame timeline, [values per row of the first component column])}
+    read with rerun's own reader."""
+    from rerun.chunk import RrdReader
+
+    out = {}
+    for ch in RrdReader(path).stream().to_chunks():
+        batch = ch.to_record_batch()
+        rows, counts = out.setdefault(ch.entity_path, [0, {}])
+        out[ch.entity_path][0] = rows + (ch.num_rows if "frame" in ch.timeline_names else 0)
+        for name in batch.schema.names:
+            if ":" in name:
+                col = batch.column(name).to_pylist()
+                counts.setdefault(name, []).extend(len(v) if isinstance(v, list) else 1 for v in col)
+    return out
+
+
+def test_rerun_recording_of_the_views_and_the_map(dataset, tmp_path):
+    s = build_map(dataset, tmp_path / "m", _cfg(), progress=False, rerun_path=tmp_path / "m.rrd")
+    assert s["rerun"] == str(tmp_path / "m.rrd")
+    ent = _rrd_entities(tmp_path / "m.rrd")
+    for e in ("/world/camera/left/image", "/world/camera/left/depth", "/world/map/occupied"):
+        assert ent[e][0] == 4, (e, ent[e])  # one row per view (4 frames) on the frame timeline
+    assert ent["/world/camera/left"][1]["Transform3D:translation"] == [1] * 4
+    assert ent["/world/camera/left"][1]["Pinhole:image_from_camera"] == [1] * 4
+    boxes = ent["/world/map/occupied"][1]["Boxes3D:centers"]
+    assert len(boxes) == 4 and boxes[-1] == s["classes"]["OCCUPIED"] > 0  # the last view's map is the final one
+    assert ent["/world/map/bounds"][1]["Boxes3D:centers"] == [1]
+    assert "/world/camera/left/disparity" not in ent  # exact depth: no disparity
+    # a failed map leaves no recording behind
+    from voxwalk.errors import VoxwalkError
+
+    with pytest.raises(VoxwalkError, match="over max_memory_mb"):
+        build_map(dataset, tmp_path / "bad", _cfg(max_memory_mb=1e-6), progress=False, rerun_path=tmp_path / "b.rrd")
+    assert not (tmp_path / "b.rrd").exists()
+    r = CliRunner().invoke(cli, ["map", str(dataset), "--out", str(tmp_path / "o"), "--no-render", "--quiet",
+                                 "--rerun", str(tmp_path / "x.txt"), *BOUNDS])
+    assert r.exit_code == 2 and "expected a file name ending in .rrd" in r.output

@@ -41,9 +41,11 @@ from .config import MapConfig
 @click.option("--render", "render_path", type=click.Path(path_type=Path),
               help="only re-render an existing MAP.npz (into --out, default its folder)")
 @click.option("--quiet", is_flag=True, help="no progress bar")
+@click.option("--rerun", "rerun_path", type=click.Path(path_type=Path), default=None,
+              help="also record the views and the map per view into FILE.rrd (open with `rerun FILE.rrd`)")
 def map_cmd(dataset, out, depth, stereo_dir, config_file, resolution_m, bounds_min_m, bounds_max_m, p_thd,
             band_min_m, band_max_m, frame_step, max_frames, max_memory_mb, inf_as_free, no_render, render_path,
-            quiet):
+            quiet, rerun_path):
     """Accumulate DATASET's left-camera depth into a 3D grid map (paper III-C, III-D).
 
     \b
@@ -70,7 +72,8 @@ def map_cmd(dataset, out, depth, stereo_dir, config_file, resolution_m, bounds_m
                      band_min_m=band_min_m, band_max_m=band_max_m, frame_step=frame_step, max_frames=max_frames,
                      max_memory_mb=max_memory_mb, inf_as_free=inf_as_free, render=False if no_render else None)
     cfg = resolve(MapConfig, config_file, overrides)
-    summary = pipeline.build_map(dataset, out, cfg, depth=depth, stereo_dir=stereo_dir, progress=not quiet)
+    summary = pipeline.build_map(dataset, out, cfg, depth=depth, stereo_dir=stereo_dir, progress=not quiet,
+                                 rerun_path=rerun_path)
     c = summary["classes"]
     g = summary["grid"]
     t = summary["timing"]
@@ -85,6 +88,8 @@ def map_cmd(dataset, out, depth, stereo_dir, config_file, resolution_m, bounds_m
         click.echo(f"warning: renders skipped: {r.get('error')}", err=True)
     click.echo(f"wrote {out / 'map.npz'}, {out / 'map.ply'} (Open3D voxel grid), {out / 'map_points.ply'} "
                f"(voxel centres), {out / 'map.bt'} (OctoMap), {out / 'summary.json'}")
+    if rerun_path is not None:
+        click.echo(f"wrote {rerun_path} (Rerun recording; open with `rerun {rerun_path}`)")
     off = summary["octomap"]["offset_m"]
     if any(off):
         click.echo(f"note: map.bt is shifted by ({off[0]:+.3f}, {off[1]:+.3f}, {off[2]:+.3f}) m onto OctoMap's "

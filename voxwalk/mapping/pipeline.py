@@ -101,8 +101,10 @@ def dataset_grid_spec(ds: Dataset, cfg: MapConfig, frames: list[int]) -> GridSpe
 
 def accumulate_dataset(dataset: str | Path, cfg: MapConfig, depth: DepthSource = "gt",
                        stereo_dir: str | Path | None = None, progress: bool = True,
-                       accumulator: MapAccumulator | None = None) -> tuple[GridMap, dict]:
-    """Integrate the selected frames; returns the map and timing figures (writes nothing)."""
+                       accumulator: MapAccumulator | None = None, rerun=None) -> tuple[GridMap, dict]:
+    """Integrate the selected frames; returns the map and timing figures (writes nothing but the
+    optional ``rerun`` recording (:class:`voxwalk.rerun_log.RerunLog`): per view the left camera's
+    pose, image, depth (and stereo disparity) and the occupied voxels after its update)."""
     from tqdm import tqdm
 
     ds = Dataset(dataset)
@@ -123,11 +125,25 @@ def accumulate_dataset(dataset: str | Path, cfg: MapConfig, depth: DepthSource =
         acc.integrate(d, K, T, name=str(reader.path(i)))
         acc.sync()
         times.append(time.perf_counter() - t0)
+        if rerun is not None:  # outside the update timing
+            _log_view(rerun, ds, reader, i, d, K, T, acc)
     gm = acc.to_gridmap()
     timing = {"frames": len(idx), "total_s": time.perf_counter() - t_all,
               "first_update_ms": 1e3 * times[0],
               "update_ms_median_after_first": 1e3 * float(np.median(times[1:])) if len(times) > 1 else None}
     return gm, timing
+
+
+def _log_view(log, ds: Dataset, reader: DepthReader, i: int, depth, K, T, acc) -> None:
+    from ..rerun_log import log_gridmap
+
+    log.set_frame(int(ds.frames[i]["index"]))
+    disp = None
+    if reader.source == "stereo":
+        dp = reader.dir.parent / "disparity" / reader.path(i).name
+        disp = read_pfm(dp) if dp.is_file() else None
+    log.camera("left", T, K, ds.image_size("left"), image=ds.image(i, "left"), depth_m=depth, disparity_px=disp)
+    log_gridmap(log, acc.to_gridmap())
 
 
 def map_summary(gm: GridMap, cfg: MapConfig, bounds_from: str = "config") -> dict:
@@ -145,7 +161,8 @@ def map_summary(gm: GridMap, cfg: MapConfig, bounds_from: str = "config") -> dic
 
 
 def build_map(dataset: str | Path, out: str | Path, cfg: MapConfig, depth: DepthSource = "gt",
-              stereo_dir: str | Path | None = None, progress: bool = True) -> dict:
+              stereo_dir: str | Path | None = None, progress: bool = True,
+              rerun_path: str | Path | None = None) -> dict:
     """Map a dataset and write ``OUT/{map.npz, map.ply, map_points.ply, map.bt, config.yaml, summary.json,
     render_*.png}``."""
     from .octomap_io import write_bt
@@ -153,7 +170,21 @@ def build_map(dataset: str | Path, out: str | Path, cfg: MapConfig, depth: Depth
     out = Path(out)
     if out.exists() and not out.is_dir():
         raise VoxwalkError(f"{out}: exists and is not a folder")
-    gm, timing = accumulate_dataset(dataset, cfg, depth, stereo_dir, progress)
+    log = None
+    if rerun_path is not None:
+        from ..rerun_log import RerunLog
+
+        log = RerunLog(rerun_path, application_id="voxwalk map")
+    try:
+        gm, timing = accumulate_dataset(dataset, cfg, depth, stereo_dir, progress, rerun=log)
+    except BaseException:
+        if log is not None:
+            log.close(ok=False)  # no partial recording under the final name
+        raise
+    if log is not None:
+        log.bounds("world/map/bounds", np.asarray(gm.spec.origin_m) - gm.spec.resolution_m / 2,
+                   gm.spec.bounds_max_m + gm.spec.resolution_m / 2)
+        log.close()
     bounds_from = "config" if cfg.bounds_min_m is not None else "camera poses"
     if cfg.bounds_min_m is None:  # config.yaml records the derived grid, so it reproduces this map
         cfg = replace(cfg, bounds_min_m=tuple(float(v) for v in gm.spec.origin_m),
@@ -166,7 +197,7 @@ def build_map(dataset: str | Path, out: str | Path, cfg: MapConfig, depth: Depth
     write_config(cfg, out / "config.yaml")
     summary = {"dataset": str(dataset), "depth": depth, "stereo": str(stereo_dir) if stereo_dir else None,
                **map_summary(gm, cfg, bounds_from), "ply_voxels": n_ply, "ply_points": n_pts, "octomap": bt,
-               "timing": timing,
+               "timing": timing, "rerun": str(rerun_path) if rerun_path is not None else None,
                "max_rss_mib": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}
     if cfg.render:
         from .render import render_map_subprocess
