@@ -251,6 +251,15 @@ def test_rerun_recording_of_the_views_and_the_map(dataset, tmp_path):
     assert len(boxes) == 4 and boxes[-1] == s["classes"]["OCCUPIED"] > 0  # the last view's map is the final one
     assert ent["/world/map/bounds"][1]["Boxes3D:centers"] == [1]
     assert "/world/camera/left/disparity" not in ent  # exact depth: no disparity
+    st = tmp_path / "stereo"  # a `voxwalk stereo` output: its disparity is recorded beside the depth
+    for sub in ("depth", "disparity"):
+        (st / sub).mkdir(parents=True)
+        for i in range(4):
+            write_pfm(st / sub / f"{i:06d}.pfm", np.full((H, W), 2.0, np.float32))
+    build_map(dataset, tmp_path / "ms", _cfg(), depth="stereo", stereo_dir=st, progress=False,
+              rerun_path=tmp_path / "ms.rrd")
+    ent = _rrd_entities(tmp_path / "ms.rrd")
+    assert ent["/world/camera/left/disparity"][0] == 4 and ent["/world/camera/left/depth"][0] == 4
     # a failed map leaves no recording behind
     from voxwalk.errors import VoxwalkError
 
