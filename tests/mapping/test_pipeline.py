@@ -57,7 +57,7 @@ def _cfg(**kw):
 def test_build_map_outputs_roundtrip(dataset, tmp_path):
     out = tmp_path / "map"
     s = build_map(dataset, out, _cfg(), progress=False)
-    for f in ("map.npz", "map.ply", "summary.json", "config.yaml"):
+    for f in ("map.npz", "map.ply", "map_points.ply", "map.bt", "summary.json", "config.yaml"):
         assert (out / f).is_file(), f
     gm = GridMap.load(out / "map.npz")
     assert list(gm.spec.shape) == s["grid"]["shape"] and s["timing"]["frames"] == 4
@@ -67,8 +67,9 @@ def test_build_map_outputs_roundtrip(dataset, tmp_path):
     with np.load(out / "map.npz") as z:
         for key in ("labels", "cnt_occupied", "cnt_vacant", "origin_m", "resolution_m", "shape", "p_thd", "legend"):
             assert key in z.files
-    ply = read_ply(out / "map.ply")
-    assert len(ply) == s["classes"]["OCCUPIED"]
+    ply = read_ply(out / "map_points.ply")
+    assert len(ply) == s["classes"]["OCCUPIED"] == s["ply_points"] == s["ply_voxels"] == len(read_ply(out / "map.ply"))
+    assert s["octomap"]["occupied"] == s["classes"]["OCCUPIED"] and s["octomap"]["free"] == s["classes"]["VACANT"]
     idx = gm.spec.index_of(np.stack([ply["x"], ply["y"], ply["z"]], 1))
     centres = np.asarray(gm.spec.origin_m) + gm.spec.resolution_m * idx
     np.testing.assert_allclose(np.stack([ply["x"], ply["y"], ply["z"]], 1), centres, atol=1e-5)  # metric centres
@@ -102,6 +103,7 @@ def test_cli_map_and_eval(dataset, tmp_path):
     r = CliRunner().invoke(cli, ["map", str(dataset), "--out", str(tmp_path / "o"), "--no-render", "--quiet", *BOUNDS])
     assert r.exit_code == 0, r.output
     assert "voxels" in r.output and (tmp_path / "o" / "map.npz").is_file()
+    assert "map.bt (OctoMap)" in r.output and "shifted by (+0.020, +0.020, +0.000) m" in r.output
     r = CliRunner().invoke(cli, ["eval", "map", str(tmp_path / "o" / "map.npz"), "--scene",
                                  str(dataset / "scene.yaml"), "--out", str(tmp_path / "e.json")])
     assert r.exit_code == 0, r.output
@@ -153,11 +155,11 @@ def test_render_and_open3d_reads_ply_in_metres(dataset, tmp_path):
     code = ("import json, sys, numpy as np, open3d as o3d; pc = o3d.io.read_point_cloud(sys.argv[1]); "
             "print(json.dumps({'n': len(pc.points), 'min': np.asarray(pc.points).min(0).tolist(), "
             "'max': np.asarray(pc.points).max(0).tolist()}))")
-    p = subprocess.run([sys.executable, "-c", code, str(tmp_path / "m" / "map.ply")], capture_output=True,
+    p = subprocess.run([sys.executable, "-c", code, str(tmp_path / "m" / "map_points.ply")], capture_output=True,
                        text=True, timeout=120)
     assert p.returncode == 0, p.stderr
     info = json.loads(p.stdout.strip().splitlines()[-1])
-    ply = read_ply(tmp_path / "m" / "map.ply")
+    ply = read_ply(tmp_path / "m" / "map_points.ply")
     assert info["n"] == len(ply) > 0
     np.testing.assert_allclose(info["min"], [ply["x"].min(), ply["y"].min(), ply["z"].min()], atol=1e-5)
     assert 1.0 <= info["min"][0] and info["max"][0] <= 3.0  # metres, not grid indices
@@ -185,3 +187,85 @@ def test_frame_selection_and_accumulator_reuse(dataset):
     # two frames observe at least what the first alone does, and count it at least as often
     assert np.all(gm2.cnt_occupied + gm2.cnt_vacant >= gm1.cnt_occupied + gm1.cnt_vacant)
     assert np.count_nonzero(gm2.labels == Label.OBSERVED) > np.count_nonzero(gm1.labels == Label.OBSERVED)
+
+
+def test_bounds_derived_from_the_camera_poses(dataset, tmp_path):
+    """No bounds in the config: the grid spans the cameras (x -0.5..0, y -0.6..0.6, z 1.0 m) from 0.5 m
+    behind to 10 m ahead (band_max_m when set), +-1 m aside, from the second cell above the floor
+    to 0.4 m above the cameras, on OctoMap's cell centres."""
+    from voxwalk.config import FieldError
+    from voxwalk.errors import VoxwalkError
+    from voxwalk.mapping.octomap_io import bt_offset_m
+
+    s = build_map(dataset, tmp_path / "m", MapConfig(resolution_m=0.1, render=False), progress=False)
+    g = s["grid"]
+    assert g["bounds_from"] == "camera poses" and s["octomap"]["offset_m"] == [0.0, 0.0, 0.0]
+    np.testing.assert_allclose(g["origin_m"], [-1.05, -1.65, 0.15], atol=1e-9)
+    np.testing.assert_allclose(g["bounds_max_m"], [10.05, 1.65, 1.45], atol=1e-9)
+    gm = GridMap.load(tmp_path / "m" / "map.npz")
+    assert np.allclose(bt_offset_m(gm.spec), 0.0) and gm.occupied().sum() > 0
+    # config.yaml holds the derived grid: re-running from it reproduces the map
+    cfg2 = MapConfig(**{k: tuple(v) if isinstance(v, list) else v
+                        for k, v in yaml.safe_load((tmp_path / "m" / "config.yaml").read_text()).items()})
+    s2 = build_map(dataset, tmp_path / "again", cfg2, progress=False)
+    assert s2["grid"]["bounds_from"] == "config" and s2["grid"]["shape"] == g["shape"]
+    np.testing.assert_array_equal(GridMap.load(tmp_path / "again" / "map.npz").labels, gm.labels)
+    s3 = build_map(dataset, tmp_path / "band", MapConfig(resolution_m=0.1, band_max_m=3.0, render=False),
+                   progress=False)
+    assert s3["grid"]["bounds_max_m"][0] == pytest.approx(3.05)
+    with pytest.raises(FieldError, match="bounds_max_m: expected given together with bounds_min_m"):
+        MapConfig(bounds_min_m=(0.0, 0.0, 0.0))
+    with pytest.raises(VoxwalkError, match="null derives the grid from a dataset's camera poses"):
+        MapConfig().grid_spec()
+    with pytest.raises(VoxwalkError, match="the grid derived from the camera poses .* over max_memory_mb"):
+        build_map(dataset, tmp_path / "big", MapConfig(resolution_m=0.01, max_memory_mb=1.0, render=False),
+                  progress=False)
+
+
+def _rrd_entities(path):
+    """{entity path: (rows on the frame timeline, [values per row of the first component column])}
+    read with rerun's own reader."""
+    from rerun.chunk import RrdReader
+
+    out = {}
+    for ch in RrdReader(path).stream().to_chunks():
+        batch = ch.to_record_batch()
+        rows, counts = out.setdefault(ch.entity_path, [0, {}])
+        out[ch.entity_path][0] = rows + (ch.num_rows if "frame" in ch.timeline_names else 0)
+        for name in batch.schema.names:
+            if ":" in name:
+                col = batch.column(name).to_pylist()
+                counts.setdefault(name, []).extend(len(v) if isinstance(v, list) else 1 for v in col)
+    return out
+
+
+def test_rerun_recording_of_the_views_and_the_map(dataset, tmp_path):
+    s = build_map(dataset, tmp_path / "m", _cfg(), progress=False, rerun_path=tmp_path / "m.rrd")
+    assert s["rerun"] == str(tmp_path / "m.rrd")
+    ent = _rrd_entities(tmp_path / "m.rrd")
+    for e in ("/world/camera/left/image", "/world/camera/left/depth", "/world/map/occupied"):
+        assert ent[e][0] == 4, (e, ent[e])  # one row per view (4 frames) on the frame timeline
+    assert ent["/world/camera/left"][1]["Transform3D:translation"] == [1] * 4
+    assert ent["/world/camera/left"][1]["Pinhole:image_from_camera"] == [1] * 4
+    boxes = ent["/world/map/occupied"][1]["Boxes3D:centers"]
+    assert len(boxes) == 4 and boxes[-1] == s["classes"]["OCCUPIED"] > 0  # the last view's map is the final one
+    assert ent["/world/map/bounds"][1]["Boxes3D:centers"] == [1]
+    assert "/world/camera/left/disparity" not in ent  # exact depth: no disparity
+    st = tmp_path / "stereo"  # a `voxwalk stereo` output: its disparity is recorded beside the depth
+    for sub in ("depth", "disparity"):
+        (st / sub).mkdir(parents=True)
+        for i in range(4):
+            write_pfm(st / sub / f"{i:06d}.pfm", np.full((H, W), 2.0, np.float32))
+    build_map(dataset, tmp_path / "ms", _cfg(), depth="stereo", stereo_dir=st, progress=False,
+              rerun_path=tmp_path / "ms.rrd")
+    ent = _rrd_entities(tmp_path / "ms.rrd")
+    assert ent["/world/camera/left/disparity"][0] == 4 and ent["/world/camera/left/depth"][0] == 4
+    # a failed map leaves no recording behind
+    from voxwalk.errors import VoxwalkError
+
+    with pytest.raises(VoxwalkError, match="over max_memory_mb"):
+        build_map(dataset, tmp_path / "bad", _cfg(max_memory_mb=1e-6), progress=False, rerun_path=tmp_path / "b.rrd")
+    assert not (tmp_path / "b.rrd").exists()
+    r = CliRunner().invoke(cli, ["map", str(dataset), "--out", str(tmp_path / "o"), "--no-render", "--quiet",
+                                 "--rerun", str(tmp_path / "x.txt"), *BOUNDS])
+    assert r.exit_code == 2 and "expected a file name ending in .rrd" in r.output

@@ -33,10 +33,12 @@ def stereo(input_path, out_dir, config_file, matcher, window_half_px, min_depth_
            num_disparities, trinocular, no_filters, write_cloud, calibration, gt, overwrite, quiet):
     """Disparity, depth, masks and colour maps for every frame of INPUT.
 
-    INPUT: a voxwalk dataset, a Middlebury 2014 scene (im0.png, im1.png, calib.txt) or a folder
-    of scenes. Frames already in OUT are skipped unless --overwrite.
+    INPUT: a voxwalk dataset, a Middlebury 2014 or ETH3D two-view scene (im0.png, im1.png,
+    calib.txt) or a folder of scenes, or a KITTI 2012/2015 folder (training/image_2, image_3 or
+    colored_0, colored_1). With --gt: Middlebury's metrics, plus KITTI's D1 or ETH3D's bad-1.0 /
+    bad-2.0, per scene. Frames already in OUT are skipped unless --overwrite.
     """
-    from .pipeline import run_stereo
+    from .pipeline import metrics_table, run_stereo
 
     overrides = dict(matcher=matcher, window_half_px=window_half_px, min_depth_m=min_depth_m, max_depth_m=max_depth_m,
                      min_disparity_px=min_disparity_px, num_disparities=num_disparities, trinocular=trinocular,
@@ -53,7 +55,12 @@ def stereo(input_path, out_dir, config_file, matcher, window_half_px, min_depth_
     if "metrics_mean" in agg:
         m = agg["metrics_mean"]
         line += f", bad-2.0 {m['bad_2_pct']:.2f} %, avgerr {m['avgerr_px']:.3f} px"
+        if "kitti_pooled" in agg:
+            line += f", KITTI D1-all {agg['kitti_pooled']['kitti_d1_all_pct']:.2f} % (pooled)"
     click.echo(line)
+    table = metrics_table(summary)
+    if table:
+        click.echo(table)
 
 
 @click.command("stereo")
@@ -63,8 +70,8 @@ def stereo(input_path, out_dir, config_file, matcher, window_half_px, min_depth_
 def eval_stereo(pred, gt, as_json):
     """Middlebury metrics of PRED (a `voxwalk stereo` output or a PFM) against GT.
 
-    GT: the dataset PRED was made from (exact depth -> disparity), a Middlebury scene or folder
-    of scenes (disp0GT.pfm), or a disparity PFM.
+    GT: the dataset PRED was made from (exact depth -> disparity), a Middlebury or ETH3D scene or
+    folder of scenes (disp0GT.pfm), a KITTI folder (disp_occ_0/), or a disparity PFM.
     """
     from .pipeline import evaluate
 
@@ -73,6 +80,8 @@ def eval_stereo(pred, gt, as_json):
         click.echo(json.dumps(res, indent=2))
         return
     keys = ["density_pct", "invalid_pct", "bad_0.5_pct", "bad_1_pct", "bad_2_pct", "bad_4_pct", "avgerr_px", "rms_px"]
+    keys += [k for k in ("kitti_d1_all_pct", "kitti_d1_noc_pct", "eth3d_bad_1.0_all_pct", "eth3d_bad_2.0_all_pct")
+             if all(k in f for f in res["frames"])]  # each benchmark's own figures beside Middlebury's
     click.echo("frame".ljust(12) + "".join(k.rjust(13) for k in keys))
     for f in res["frames"]:
         click.echo(str(f["name"]).ljust(12) + "".join(f"{f[k]:13.3f}" for k in keys))
@@ -91,8 +100,10 @@ def eval_stereo(pred, gt, as_json):
 @click.option("--fix-distortion", is_flag=True, help="assume no lens distortion (ideal pinholes)")
 @click.option("--quiet", is_flag=True, help="no progress bar")
 def calibrate(input_path, out_path, pattern, square_m, min_views, fix_distortion, quiet):
-    """Stereo calibration + rectification from chessboard pairs in INPUT (left/ and right/ images,
-    e.g. a dataset from `voxwalk capture --scene chessboard --trajectory random`).
+    """Stereo calibration + rectification from chessboard pairs in INPUT: left/ and right/ images
+    paired by identical names or by the frame number in the names (e.g. a dataset from `voxwalk
+    capture --scene chessboard --trajectory random`), or one folder of left01.jpg ... right01.jpg
+    ... (OpenCV's samples) paired by frame number. Prints which pairs were used.
 
     Prints the RMS reprojection error and the baseline; `voxwalk stereo --calibration FILE` then
     rectifies through lookup tables before matching.
@@ -101,6 +112,11 @@ def calibrate(input_path, out_path, pattern, square_m, min_views, fix_distortion
 
     cal = calibrate_pairs(input_path, tuple(pattern), square_m, out_path, min_views=min_views,
                           fix_distortion=fix_distortion, progress=not quiet)
+    click.echo(f"pairs by {cal['pairing']}:")
+    for pr in cal["pairs"]:
+        click.echo(f"  {pr['left']} + {pr['right']}: {pr['status']}")
+    if cal["unpaired"]:
+        click.echo(f"  without a partner (ignored): {', '.join(cal['unpaired'])}")
     click.echo(f"{cal['views_found']}/{cal['views_total']} pairs used: RMS {cal['rms_px']:.3f} px, "
                f"baseline {cal['baseline_m'] * 1e3:.2f} mm -> {out_path}")
 
