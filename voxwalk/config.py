@@ -15,6 +15,7 @@ Validation lives in each dataclass's ``__post_init__`` through :func:`check`, wh
 from __future__ import annotations
 
 import dataclasses
+import math
 import types
 import typing
 from pathlib import Path
@@ -29,6 +30,8 @@ T = TypeVar("T")
 __all__ = [
     "FieldError",
     "check",
+    "check_number",
+    "is_finite_number",
     "field",
     "from_dict",
     "to_dict",
@@ -56,6 +59,33 @@ def check(condition: bool, key: str, expected: str, got: Any = dataclasses.MISSI
     """Raise :class:`FieldError` for ``key`` unless ``condition`` holds."""
     if not condition:
         raise FieldError(key, expected, got)
+
+
+def is_finite_number(value: Any) -> bool:
+    """True for an int or float (not a bool) that is neither NaN nor infinite."""
+    return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
+
+
+def check_number(value: Any, key: str, lo: float | None = None, hi: float | None = None, *,
+                 lo_open: bool = False, hi_open: bool = False, unit: str = "") -> float:
+    """``float(value)`` if it is a finite number within [lo, hi] (open ends with ``*_open``);
+    else :class:`FieldError` naming ``key``. The one range check of configs, scenes, plan.json
+    and walk specs."""
+    u = f" {unit}" if unit else ""
+    if lo is not None and hi is not None:
+        rng = f" in {'(' if lo_open else '['}{lo:g}, {hi:g}{')' if hi_open else ']'}{u}"
+    elif lo is not None:
+        rng = f" {'>' if lo_open else '>='} {lo:g}{u}"
+    elif hi is not None:
+        rng = f" {'<' if hi_open else '<='} {hi:g}{u}"
+    else:
+        rng = ""
+    expected = f"a finite number{rng}"
+    check(is_finite_number(value), key, expected, value)
+    v = float(value)
+    ok = (lo is None or (v > lo if lo_open else v >= lo)) and (hi is None or (v < hi if hi_open else v <= hi))
+    check(ok, key, expected, value)
+    return v
 
 
 def field(default: Any = dataclasses.MISSING, help: str = "", **kwargs: Any) -> Any:
@@ -118,6 +148,8 @@ def _convert(value: Any, tp: Any, key: str, source: str) -> Any:
         return value
     if origin in (typing.Union, types.UnionType):
         args = get_args(tp)
+        if float in args and isinstance(value, float) and not math.isfinite(value):
+            raise ConfigError(f"{source}: {key}: expected a finite number, got {value!r}")
         if value is None:
             if type(None) in args:
                 return None
@@ -163,6 +195,8 @@ def _convert(value: Any, tp: Any, key: str, source: str) -> Any:
     if tp is float:
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             fail()
+        if not math.isfinite(value):  # NaN and inf are refused everywhere, naming the key
+            raise ConfigError(f"{source}: {key}: expected a finite number, got {value!r}")
         return float(value)
     if tp is str:
         if not isinstance(value, str):
@@ -216,11 +250,18 @@ def load_yaml(path: str | Path) -> dict:
     if not path.is_file():
         raise ConfigError(f"{path}: no such config file")
     try:
-        data = yaml.safe_load(path.read_text())
+        data = yaml.safe_load(path.read_bytes().decode("utf-8"))
+    except UnicodeDecodeError as e:
+        raise ConfigError(f"{path}: not a YAML text file (not UTF-8 at byte {e.start})") from None
+    except OSError as e:
+        raise ConfigError(f"{path}: cannot read ({e.strerror})") from None
     except yaml.YAMLError as e:
         mark = getattr(e, "problem_mark", None)
         where = f" (line {mark.line + 1})" if mark is not None else ""
-        raise ConfigError(f"{path}: not valid YAML{where}: {getattr(e, 'problem', e)}") from None
+        problem = " ".join(str(getattr(e, "problem", None) or e).split())
+        raise ConfigError(f"{path}: not valid YAML{where}: {problem}") from None
+    except RecursionError:
+        raise ConfigError(f"{path}: not valid YAML: nested too deeply") from None
     if data is None:
         data = {}
     if not isinstance(data, dict):

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import contextlib
 import json
+import math
 import os
 import tempfile
 from pathlib import Path
@@ -67,19 +68,49 @@ def _json_default(o: Any) -> Any:
     raise TypeError(f"not JSON serialisable: {type(o).__name__}")
 
 
+def _strict(obj: Any) -> Any:
+    """NaN/inf floats -> None, so that every JSON we write is strict JSON (RFC 8259)."""
+    if isinstance(obj, float):
+        return obj if math.isfinite(obj) else None
+    if isinstance(obj, dict):
+        return {k: _strict(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_strict(v) for v in obj]
+    if isinstance(obj, np.ndarray):
+        return _strict(obj.tolist())
+    if isinstance(obj, np.floating):
+        return _strict(float(obj))
+    return obj
+
+
 def atomic_write_json(path: str | Path, obj: Any) -> Path:
-    return atomic_write_text(path, json.dumps(obj, indent=2, default=_json_default) + "\n")
+    """Strict JSON: a non-finite float is written as null (``json.dumps`` would write NaN)."""
+    return atomic_write_text(path, json.dumps(_strict(obj), indent=2, default=_json_default, allow_nan=False) + "\n")
 
 
 def read_json(path: str | Path, what: str = "file") -> Any:
     """Parse a JSON file; one-line errors naming the file: ``no such <what>`` / not valid JSON."""
     path = Path(path)
+
+    def refuse_constant(name: str) -> Any:  # NaN, Infinity: not JSON (RFC 8259)
+        raise ValueError(f"{name} is not a JSON number")
+
     try:
-        return json.loads(path.read_text())
+        return json.loads(path.read_bytes().decode("utf-8"), parse_constant=refuse_constant)
     except FileNotFoundError:
         raise VoxwalkError(f"{path}: no such {what}") from None
+    except IsADirectoryError:
+        raise VoxwalkError(f"{path}: expected a {what}, got a folder") from None
+    except OSError as e:
+        raise VoxwalkError(f"{path}: cannot read {what} ({e.strerror})") from None
+    except UnicodeDecodeError as e:
+        raise VoxwalkError(f"{path}: not valid JSON (not UTF-8 text at byte {e.start})") from None
     except json.JSONDecodeError as e:
         raise VoxwalkError(f"{path}: not valid JSON (line {e.lineno}: {e.msg})") from None
+    except ValueError as e:
+        raise VoxwalkError(f"{path}: not valid JSON ({e})") from None
+    except RecursionError:
+        raise VoxwalkError(f"{path}: not valid JSON (nested too deeply)") from None
 
 
 def atomic_write_npz(path: str | Path, **arrays: Any) -> Path:

@@ -33,15 +33,18 @@ The step list ends with a closing step that brings the feet together.
 
 from __future__ import annotations
 
+import math
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any, Literal
 
+from ..config import FieldError, check_number
 from ..errors import VoxwalkError
 from .atomic import atomic_write_json, read_json
 
 PLAN_FORMAT = "voxwalk-plan"
 PLAN_VERSION = 1
+_MISSING = object()
 
 
 @dataclass(frozen=True)
@@ -98,63 +101,133 @@ class Plan:
 
 _STEP_REQUIRED = ("index", "swing_foot", "foot", "single_support_s", "double_support_s", "waist_height_m")
 
+# Bounds on work shared by plan.json and walk specs (voxwalk.walking.spec): both become the same
+# Plan, so both are refused the same way before the pattern generator runs.
+MAX_STEPS = 2000                 # steps in one plan (a 0.2 m step: 400 m)
+MAX_SINGLE_SUPPORT_S = 10.0      # one single-support phase [s]
+MAX_DOUBLE_SUPPORT_S = 10.0      # one double-support phase [s]
+MAX_WALK_DURATION_S = 3600.0     # sum of all phases [s]
+MAX_COORDINATE_M = 1.0e4         # |x|, |y| of poses [m]
+MAX_ANGLE_RAD = 2 * math.pi      # |yaw|, |twist|, |pitch| [rad]
+MAX_WAIST_HEIGHT_M = 5.0         # waist (base) height above the floor [m]
+MAX_STEP_LENGTH_M = 2.0          # step_length_m of one step [m]
+
+
+def read_number(d: dict, key: str, where: str, lo: float | None = None, hi: float | None = None, *,
+                default: Any = _MISSING, lo_open: bool = False, hi_open: bool = False, unit: str = "") -> float:
+    """``d[key]`` as a finite float in [lo, hi]; a one-line VoxwalkError ``where.key: expected ...``.
+
+    ``default`` is used when the key is absent (a present ``null`` is refused unless the default
+    is None, in which case None is returned)."""
+    if key not in d:
+        if default is _MISSING:
+            raise VoxwalkError(f"{where}: missing {key!r}")
+        return default
+    value = d[key]
+    if value is None and default is None:
+        return None
+    try:
+        return check_number(value, key, lo, hi, lo_open=lo_open, hi_open=hi_open, unit=unit)
+    except FieldError as e:
+        label = f"{where} {key}" if where.endswith(":") else f"{where}.{key}"
+        raise VoxwalkError(f"{label}: expected {e.expected}, got {value!r}") from None
+
+
+def check_phase_durations(single_support_s: Any, double_support_s: Any, where: str) -> tuple[float, float]:
+    """The one validator of a step's timing, for plan.json steps and walk specs alike."""
+    d = {"single_support_s": single_support_s, "double_support_s": double_support_s}
+    ss = read_number(d, "single_support_s", where, 0.0, MAX_SINGLE_SUPPORT_S, lo_open=True, unit="s")
+    ds = read_number(d, "double_support_s", where, 0.0, MAX_DOUBLE_SUPPORT_S, unit="s")
+    return ss, ds
+
+
+def check_plan_bounds(steps: Any, source: str) -> None:
+    """Step count and total duration within MAX_STEPS and MAX_WALK_DURATION_S."""
+    if len(steps) > MAX_STEPS:
+        raise VoxwalkError(f"{source}: steps: expected at most {MAX_STEPS} steps, got {len(steps)}")
+    total = sum(st.single_support_s + st.double_support_s for st in steps)
+    if total > MAX_WALK_DURATION_S:
+        raise VoxwalkError(f"{source}: steps: expected a walk of at most {MAX_WALK_DURATION_S:g} s, got {total:g} s")
+
 
 def _pose(d: Any, where: str) -> Pose2D:
     if not isinstance(d, dict) or "x_m" not in d or "y_m" not in d:
         raise VoxwalkError(f"{where}: expected an object with x_m, y_m (and yaw_rad)")
-    try:
-        return Pose2D(float(d["x_m"]), float(d["y_m"]), float(d.get("yaw_rad", 0.0)))
-    except (TypeError, ValueError):
-        raise VoxwalkError(f"{where}: x_m, y_m, yaw_rad must be numbers") from None
+    unknown = [k for k in d if k not in ("x_m", "y_m", "yaw_rad")]
+    if unknown:
+        raise VoxwalkError(f"{where}: unknown key {unknown[0]!r}; expected x_m, y_m, yaw_rad")
+    c = MAX_COORDINATE_M
+    return Pose2D(read_number(d, "x_m", where, -c, c, unit="m"), read_number(d, "y_m", where, -c, c, unit="m"),
+                  read_number(d, "yaw_rad", where, -MAX_ANGLE_RAD, MAX_ANGLE_RAD, default=0.0, unit="rad"))
+
+
+def _step(s: Any, k: int, source: str, names: set) -> Step:
+    where = f"{source}: steps[{k}]"
+    if not isinstance(s, dict):
+        raise VoxwalkError(f"{where}: expected an object, got {type(s).__name__}")
+    missing = [f for f in _STEP_REQUIRED if f not in s]
+    if missing:
+        raise VoxwalkError(f"{where}: missing {missing[0]!r}")
+    unknown = [f for f in s if f not in names]
+    if unknown:
+        raise VoxwalkError(f"{where}: unknown key {unknown[0]!r}")
+    idx = s["index"]
+    if isinstance(idx, bool) or not isinstance(idx, int) or not 0 <= idx <= 10 * MAX_STEPS:
+        raise VoxwalkError(f"{where}.index: expected an integer in [0, {10 * MAX_STEPS}], got {idx!r}")
+    if s["swing_foot"] not in ("left", "right"):
+        raise VoxwalkError(f"{where}.swing_foot: expected 'left' or 'right', got {s['swing_foot']!r}")
+    if s.get("arms", "standard") not in ("standard", "folded"):
+        raise VoxwalkError(f"{where}.arms: expected 'standard' or 'folded', got {s['arms']!r}")
+    ss, ds = check_phase_durations(s["single_support_s"], s["double_support_s"], where)
+    a, c = MAX_ANGLE_RAD, MAX_COORDINATE_M
+    kw = dict(index=idx, swing_foot=s["swing_foot"], arms=s.get("arms", "standard"),
+              foot=_pose(s["foot"], f"{where}.foot"), single_support_s=ss, double_support_s=ds,
+              waist_height_m=read_number(s, "waist_height_m", where, 0.0, MAX_WAIST_HEIGHT_M, lo_open=True, unit="m"),
+              torso_yaw_rad=read_number(s, "torso_yaw_rad", where, -a, a, default=0.0, unit="rad"),
+              torso_pitch_rad=read_number(s, "torso_pitch_rad", where, -a, a, default=0.0, unit="rad"),
+              neck_pitch_rad=read_number(s, "neck_pitch_rad", where, -a, a, default=0.0, unit="rad"),
+              step_length_m=read_number(s, "step_length_m", where, -MAX_STEP_LENGTH_M, MAX_STEP_LENGTH_M,
+                                        default=0.0, unit="m"))
+    for f in ("free_height_m", "free_width_m", "robot_height_m", "robot_width_m"):
+        kw[f] = read_number(s, f, where, -c, c, default=None, unit="m")
+    return Step(**kw)
 
 
 def plan_from_json(data: Any, source: str = "plan.json") -> Plan:
-    """Validate and convert a plan.json object; errors name the file and the step."""
-    if not isinstance(data, dict) or data.get("format") != PLAN_FORMAT:
-        raise VoxwalkError(f"{source}: format: expected {PLAN_FORMAT!r}")
-    if data.get("version") != PLAN_VERSION:
+    """Validate and convert a plan.json object; errors name the file, the step and the key.
+
+    Every number must be finite and in range (see the ``MAX_*`` bounds above), the step count and
+    the total duration are bounded; nothing is silently converted."""
+    if not isinstance(data, dict):
+        raise VoxwalkError(f"{source}: expected a JSON object at the top level, got {type(data).__name__}")
+    if data.get("format") != PLAN_FORMAT:
+        raise VoxwalkError(f"{source}: format: expected {PLAN_FORMAT!r}, got {data.get('format')!r}")
+    if data.get("version") != PLAN_VERSION or isinstance(data.get("version"), bool):
         raise VoxwalkError(f"{source}: version: expected {PLAN_VERSION}, got {data.get('version')!r}")
     steps_in = data.get("steps")
     if not isinstance(steps_in, list):
-        raise VoxwalkError(f"{source}: steps: expected a list")
-    names = {f for f in Step.__dataclass_fields__}
-    steps = []
-    for k, s in enumerate(steps_in):
-        where = f"{source}: steps[{k}]"
-        if not isinstance(s, dict):
-            raise VoxwalkError(f"{where}: expected an object")
-        missing = [f for f in _STEP_REQUIRED if f not in s]
-        if missing:
-            raise VoxwalkError(f"{where}: missing {missing[0]!r}")
-        unknown = [f for f in s if f not in names]
-        if unknown:
-            raise VoxwalkError(f"{where}: unknown key {unknown[0]!r}")
-        if s["swing_foot"] not in ("left", "right"):
-            raise VoxwalkError(f"{where}.swing_foot: expected 'left' or 'right', got {s['swing_foot']!r}")
-        if s.get("arms", "standard") not in ("standard", "folded"):
-            raise VoxwalkError(f"{where}.arms: expected 'standard' or 'folded', got {s['arms']!r}")
-        kw = dict(s)
-        kw["foot"] = _pose(s["foot"], f"{where}.foot")
-        try:
-            for f in ("single_support_s", "double_support_s", "waist_height_m", "torso_yaw_rad",
-                      "torso_pitch_rad", "neck_pitch_rad", "step_length_m"):
-                if f in kw:
-                    kw[f] = float(kw[f])
-        except (TypeError, ValueError):
-            raise VoxwalkError(f"{where}: {f}: expected a number, got {kw[f]!r}") from None
-        if kw["single_support_s"] <= 0 or kw["double_support_s"] < 0:
-            raise VoxwalkError(f"{where}: expected single_support_s > 0 and double_support_s >= 0")
-        if kw["waist_height_m"] <= 0:
-            raise VoxwalkError(f"{where}.waist_height_m: expected a positive height, got {kw['waist_height_m']}")
-        steps.append(Step(**kw))
+        raise VoxwalkError(f"{source}: steps: expected a list, got {type(steps_in).__name__}")
+    if len(steps_in) > MAX_STEPS:
+        raise VoxwalkError(f"{source}: steps: expected at most {MAX_STEPS} steps, got {len(steps_in)}")
+    names = set(Step.__dataclass_fields__)
+    steps = tuple(_step(s, k, source, names) for k, s in enumerate(steps_in))
+    check_plan_bounds(steps, source)
     stop = data.get("stop")
     if stop is not None:
         if not isinstance(stop, dict) or "x_m" not in stop or "reason" not in stop:
             raise VoxwalkError(f"{source}: stop: expected null or an object with x_m and reason")
-        stop = Stop(float(stop["x_m"]), str(stop["reason"]))
+        if not isinstance(stop["reason"], str):
+            raise VoxwalkError(f"{source}: stop.reason: expected a string, got {stop['reason']!r}")
+        stop = Stop(read_number(stop, "x_m", f"{source}: stop", -MAX_COORDINATE_M, MAX_COORDINATE_M, unit="m"),
+                    stop["reason"])
+    robot = data.get("robot", "")
+    if not isinstance(robot, str):
+        raise VoxwalkError(f"{source}: robot: expected a robot name (string), got {robot!r}")
+    start = data.get("start", {"x_m": 0.0, "y_m": 0.0})
+    # absent or 0: the robot's standard waist height (voxwalk.walking.wholebody)
+    z0 = read_number(data, "initial_waist_height_m", f"{source}:", 0.0, MAX_WAIST_HEIGHT_M, default=0.0, unit="m")
     known = {"format", "version", "robot", "start", "initial_waist_height_m", "steps", "stop"}
-    return Plan(robot=str(data.get("robot", "")), start=_pose(data.get("start", {"x_m": 0, "y_m": 0}), f"{source}: start"),
-                initial_waist_height_m=float(data.get("initial_waist_height_m", 0.0)), steps=tuple(steps),
+    return Plan(robot=robot, start=_pose(start, f"{source}: start"), initial_waist_height_m=z0, steps=steps,
                 stop=stop, extra={k: v for k, v in data.items() if k not in known})
 
 
