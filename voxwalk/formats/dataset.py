@@ -20,6 +20,7 @@ a failed capture never leaves a half-written dataset under the final name.
 from __future__ import annotations
 
 import os
+import re
 import shutil
 import tempfile
 from pathlib import Path
@@ -29,7 +30,7 @@ import numpy as np
 
 from ..errors import VoxwalkError
 from .atomic import _umask, atomic_write_image, atomic_write_json, read_json
-from .pfm import read_pfm, write_pfm
+from .pfm import pfm_info, read_pfm, write_pfm
 
 FORMAT = "voxwalk-dataset"
 VERSION = 1
@@ -44,8 +45,53 @@ def is_dataset(path: str | Path) -> bool:
     return (Path(path) / "dataset.json").is_file()
 
 
+MAX_FRAMES = 100_000      # frames in one dataset (six-digit frame names)
+MAX_IMAGE_SIDE_PX = 20_000
+_CAMERA_NAME = re.compile(r"^[a-z][a-z0-9_]{0,31}$")  # a folder name: no path can leave the dataset
+
+
+def _matrix(value: Any, shape: tuple[int, int], where: str) -> np.ndarray:
+    """A finite float matrix of ``shape`` or a one-line VoxwalkError naming ``where``."""
+    rows, cols = shape
+    ok = (isinstance(value, list) and len(value) == rows
+          and all(isinstance(r, list) and len(r) == cols for r in value)
+          and all(isinstance(v, (int, float)) and not isinstance(v, bool) for r in value for v in r))
+    if ok:
+        m = np.asarray(value, dtype=np.float64)
+        ok = bool(np.all(np.isfinite(m)))
+    if not ok:
+        raise VoxwalkError(f"{where}: expected a finite {rows}x{cols} matrix of numbers")
+    return m
+
+
+def _transform(value: Any, where: str) -> np.ndarray:
+    T = _matrix(value, (4, 4), where)
+    if not np.allclose(T[3], (0, 0, 0, 1)) or abs(abs(np.linalg.det(T[:3, :3])) - 1) > 1e-3:
+        raise VoxwalkError(f"{where}: expected a rigid 4x4 transform (rotation, translation, last row 0 0 0 1)")
+    return T
+
+
+def png_size(path: Path) -> tuple[int, int]:
+    """(width, height) from a PNG's IHDR chunk, without decoding the image."""
+    try:
+        with open(path, "rb") as f:
+            head = f.read(24)
+    except FileNotFoundError:
+        raise VoxwalkError(f"{path}: missing image") from None
+    except OSError as e:
+        raise VoxwalkError(f"{path}: cannot read image ({e.strerror})") from None
+    if len(head) < 24 or head[:8] != b"\x89PNG\r\n\x1a\n" or head[12:16] != b"IHDR":
+        raise VoxwalkError(f"{path}: not a PNG image")
+    return int.from_bytes(head[16:20], "big"), int.from_bytes(head[20:24], "big")
+
+
 class Dataset:
-    """Read access to a dataset folder; every accessor checks what it returns."""
+    """Read access to a dataset folder, validated up front (before any stage writes anything):
+    dataset.json, every camera of rig.json (finite K with positive focal lengths, image size,
+    rigid rig_from_cam; the stereo stage adds a non-zero baseline) and every frame of frames.json (unique integer
+    indices, finite rigid poses of every camera). :meth:`check_files` checks the images' and
+    depth maps' sizes against the rig without decoding them; every accessor checks what it
+    returns."""
 
     def __init__(self, root: str | Path):
         self.root = Path(root)
@@ -53,15 +99,107 @@ class Dataset:
         if not meta_path.is_file():
             raise VoxwalkError(f"{self.root}: not a voxwalk dataset (no dataset.json)")
         self.meta = self._json(meta_path)
+        if not isinstance(self.meta, dict):
+            raise VoxwalkError(f"{meta_path}: expected a JSON object, got {type(self.meta).__name__}")
         if self.meta.get("format") != FORMAT:
             raise VoxwalkError(f"{meta_path}: format: expected {FORMAT!r}, got {self.meta.get('format')!r}")
-        if self.meta.get("version") != VERSION:
+        if self.meta.get("version") != VERSION or isinstance(self.meta.get("version"), bool):
             raise VoxwalkError(f"{meta_path}: version: expected {VERSION}, got {self.meta.get('version')!r}")
+        n = self.meta.get("num_frames")
+        if isinstance(n, bool) or not isinstance(n, int) or not 1 <= n <= MAX_FRAMES:
+            raise VoxwalkError(f"{meta_path}: num_frames: expected an integer in [1, {MAX_FRAMES}], got {n!r}")
+        cams = self.meta.get("cameras", list(CAMERAS))
+        if (not isinstance(cams, list) or not cams or len(set(map(str, cams))) != len(cams)
+                or not all(isinstance(c, str) and _CAMERA_NAME.match(c) for c in cams)
+                or "left" not in cams or "right" not in cams):
+            raise VoxwalkError(f"{meta_path}: cameras: expected a list of unique camera names (lower-case folder "
+                               f"names) with 'left' and 'right', got {cams!r}")
+        self.cameras = tuple(cams)
         self.rig = self._json(self.root / "rig.json")
+        self._check_rig()
         self.frames = self._json(self.root / "frames.json")
-        if not isinstance(self.frames, list) or len(self.frames) != self.meta.get("num_frames"):
-            raise VoxwalkError(f"{self.root / 'frames.json'}: expected a list of {self.meta.get('num_frames')} frames")
-        self.cameras = tuple(self.meta.get("cameras", CAMERAS))
+        self._check_frames(n)
+
+    def _check_rig(self) -> None:
+        where = self.root / "rig.json"
+        if not isinstance(self.rig, dict) or not isinstance(self.rig.get("cameras"), dict):
+            raise VoxwalkError(f"{where}: expected an object with a 'cameras' mapping")
+        for cam in self.cameras:
+            c = self.rig["cameras"].get(cam)
+            w = f"{where}: cameras.{cam}"
+            if not isinstance(c, dict):
+                raise VoxwalkError(f"{w}: missing (dataset.json lists camera {cam!r})")
+            K = _matrix(c.get("K"), (3, 3), f"{w}.K")
+            if not (K[0, 0] > 0 and K[1, 1] > 0):
+                raise VoxwalkError(f"{w}.K: expected positive focal lengths fx, fy [px], got {K[0, 0]:g}, {K[1, 1]:g}")
+            if not np.allclose(K[2], (0, 0, 1)) or K[1, 0] != 0:
+                raise VoxwalkError(f"{w}.K: expected a camera matrix [[fx,s,cx],[0,fy,cy],[0,0,1]]")
+            for key in ("width_px", "height_px"):
+                v = c.get(key)
+                if isinstance(v, bool) or not isinstance(v, int) or not 1 <= v <= MAX_IMAGE_SIDE_PX:
+                    raise VoxwalkError(f"{w}.{key}: expected an integer in [1, {MAX_IMAGE_SIDE_PX}], got {v!r}")
+            d = c.get("distortion", [0.0] * 5)
+            if (not isinstance(d, list) or len(d) not in (4, 5, 8, 12, 14)
+                    or not all(isinstance(x, (int, float)) and not isinstance(x, bool) and np.isfinite(x) for x in d)):
+                raise VoxwalkError(f"{w}.distortion: expected 4, 5, 8, 12 or 14 finite numbers (OpenCV), got {d!r}")
+            _transform(c.get("rig_from_cam"), f"{w}.rig_from_cam")
+        # the baseline is checked by the stereo stage (voxwalk.stereo.pipeline.rig_geometry): a depth-only
+        # dataset for mapping may have all cameras at one place
+
+    def _check_frames(self, n: int) -> None:
+        where = self.root / "frames.json"
+        if not isinstance(self.frames, list) or len(self.frames) != n:
+            got = f"{len(self.frames)} entries" if isinstance(self.frames, list) else type(self.frames).__name__
+            raise VoxwalkError(f"{where}: expected a list of {n} frames (dataset.json num_frames), got {got}")
+        seen: dict[int, int] = {}
+        for k, f in enumerate(self.frames):
+            w = f"{where}: frames[{k}]"
+            if not isinstance(f, dict):
+                raise VoxwalkError(f"{w}: expected an object, got {type(f).__name__}")
+            idx = f.get("index")
+            if isinstance(idx, bool) or not isinstance(idx, int) or not 0 <= idx <= 999_999:
+                raise VoxwalkError(f"{w}.index: expected an integer in [0, 999999], got {idx!r}")
+            if idx in seen:
+                raise VoxwalkError(f"{w}.index: expected unique frame indices, {idx} is also frames[{seen[idx]}]")
+            seen[idx] = k
+            stamp = f.get("stamp_s", 0.0)
+            if isinstance(stamp, bool) or not isinstance(stamp, (int, float)) or not np.isfinite(stamp):
+                raise VoxwalkError(f"{w}.stamp_s: expected a finite number [s], got {stamp!r}")
+            if "world_from_rig" in f:
+                _transform(f["world_from_rig"], f"{w}.world_from_rig")
+            poses = f.get("world_from_cam")
+            if not isinstance(poses, dict):
+                raise VoxwalkError(f"{w}.world_from_cam: expected a mapping camera -> 4x4")
+            for cam in self.cameras:
+                if cam not in poses:
+                    raise VoxwalkError(f"{where}: frame {k} has no world_from_cam.{cam} pose")
+                _transform(poses[cam], f"{w}.world_from_cam.{cam}")
+
+    def check_files(self, cameras: tuple[str, ...] | list[str] = ("left", "right"), depth: bool = False,
+                    frames: list[int] | None = None) -> None:
+        """Every image of ``cameras`` (and the left depth) exists and has the rig's size."""
+        for i in range(len(self)) if frames is None else frames:
+            for cam in cameras:
+                if cam not in self.cameras:
+                    raise VoxwalkError(f"{self.root / 'dataset.json'}: cameras: no {cam!r} camera")
+                p = self.image_path(i, cam)
+                size = png_size(p)
+                if size != self.image_size(cam):
+                    raise VoxwalkError(f"{p}: expected the {self.image_size(cam)[0]}x{self.image_size(cam)[1]} px "
+                                       f"of rig.json's {cam} camera, got {size[0]}x{size[1]}")
+            if depth:
+                self.check_depth_file(self.depth_path(i))
+
+    def check_depth_file(self, p: Path) -> None:
+        """A left-camera depth PFM: present, complete, of the rig's left image size."""
+        if not p.is_file():
+            raise VoxwalkError(f"{p}: missing depth image")
+        w, h, ch, complete = pfm_info(p)
+        if ch != 1 or (w, h) != self.image_size("left"):
+            raise VoxwalkError(f"{p}: expected a {self.image_size('left')[0]}x{self.image_size('left')[1]} grey "
+                               f"depth image (the left camera), got {w}x{h}x{ch}")
+        if not complete:
+            raise VoxwalkError(f"{p}: truncated PFM")
 
     @staticmethod
     def _json(path: Path) -> Any:
@@ -106,6 +244,10 @@ class Dataset:
         img = cv2.imread(str(path), cv2.IMREAD_GRAYSCALE if grey else cv2.IMREAD_COLOR)
         if img is None:
             raise VoxwalkError(f"{path}: missing or unreadable image")
+        w, h = self.image_size(camera)
+        if img.shape[:2] != (h, w):
+            raise VoxwalkError(f"{path}: expected the {w}x{h} px of rig.json's {camera} camera, "
+                               f"got {img.shape[1]}x{img.shape[0]}")
         return img if grey else img[:, :, ::-1].copy()
 
     def depth_path(self, i: int) -> Path:
