@@ -166,12 +166,62 @@ class GridMap:
             raise VoxwalkError(f"{path}: no such map file") from None
         except Exception as e:
             raise VoxwalkError(f"{path}: not a voxwalk map.npz ({type(e).__name__})") from None
+        if not isinstance(z, np.lib.npyio.NpzFile):
+            raise VoxwalkError(f"{path}: not a voxwalk map.npz (a single .npy array, not an .npz archive)")
         with z:
-            if "format" not in z or str(z["format"]) != MAP_FORMAT:
-                raise VoxwalkError(f"{path}: format: expected {MAP_FORMAT!r}")
-            if int(z["version"]) != MAP_VERSION:
-                raise VoxwalkError(f"{path}: version: expected {MAP_VERSION}, got {int(z['version'])}")
-            spec = GridSpec(tuple(float(v) for v in z["origin_m"]), float(z["resolution_m"]),
-                            tuple(int(v) for v in z["shape"]))
-            return cls(spec, z["labels"].astype(np.uint8), z["cnt_occupied"].astype(np.uint16),
-                       z["cnt_vacant"].astype(np.uint16), float(z["p_thd"]))
+            return cls._from_npz(z, path)
+
+    MAX_VOXELS = 2**31  # a map.npz claiming more is refused before anything is allocated
+
+    @classmethod
+    def _from_npz(cls, z, path: Path) -> "GridMap":
+        """Keys, dtypes, shapes, finite numbers and the label range checked before use."""
+        keys = set(z.files)
+        need = ("format", "version", "labels", "cnt_occupied", "cnt_vacant", "origin_m", "resolution_m", "shape",
+                "p_thd")
+        if "format" not in keys or z["format"].dtype.kind not in "US" or str(z["format"]) != MAP_FORMAT:
+            raise VoxwalkError(f"{path}: format: expected {MAP_FORMAT!r}")
+        missing = [k for k in need if k not in keys]
+        if missing:
+            raise VoxwalkError(f"{path}: missing key {missing[0]!r} (expected {', '.join(need)})")
+
+        def arr(key, kinds, shape=None):
+            try:
+                a = z[key]
+            except Exception as e:  # a corrupt member of the zip
+                raise VoxwalkError(f"{path}: {key}: unreadable ({type(e).__name__})") from None
+            if a.dtype.kind not in kinds or (shape is not None and a.shape != shape):
+                raise VoxwalkError(f"{path}: {key}: expected {'an integer' if kinds == 'iu' else 'a number'} "
+                                   f"array of shape {shape}, got {a.dtype} {a.shape}")
+            if a.dtype.kind == "f" and not np.all(np.isfinite(a)):
+                raise VoxwalkError(f"{path}: {key}: expected finite numbers")
+            return a
+
+        version = arr("version", "iu", ())
+        if int(version) != MAP_VERSION:
+            raise VoxwalkError(f"{path}: version: expected {MAP_VERSION}, got {int(version)}")
+        shape = tuple(int(v) for v in arr("shape", "iu", (3,)))
+        if min(shape) < 1 or int(np.prod(np.asarray(shape, dtype=np.float64))) > cls.MAX_VOXELS:
+            raise VoxwalkError(f"{path}: shape: expected three positive sizes of at most {cls.MAX_VOXELS} voxels "
+                               f"in all, got {shape}")
+        origin = tuple(float(v) for v in arr("origin_m", "iuf", (3,)))
+        res = float(arr("resolution_m", "iuf", ()))
+        if not res > 0:
+            raise VoxwalkError(f"{path}: resolution_m: expected a positive voxel edge [m], got {res}")
+        p_thd = float(arr("p_thd", "iuf", ()))
+        if not 0.0 <= p_thd <= 1.0:
+            raise VoxwalkError(f"{path}: p_thd: expected a probability in [0, 1], got {p_thd}")
+        labels = arr("labels", "u", shape)
+        if labels.dtype != np.uint8:
+            raise VoxwalkError(f"{path}: labels: expected uint8, got {labels.dtype}")
+        top = int(labels.max()) if labels.size else 0
+        if top > max(Label):
+            raise VoxwalkError(f"{path}: labels: expected values 0..{int(max(Label))} ({', '.join(Label.legend())}), "
+                               f"got {top}")
+        cnt = []
+        for key in ("cnt_occupied", "cnt_vacant"):
+            c = arr(key, "u", shape)
+            if c.dtype.itemsize > 2:
+                raise VoxwalkError(f"{path}: {key}: expected uint16 counters, got {c.dtype}")
+            cnt.append(c.astype(np.uint16))
+        return cls(GridSpec(origin, res, shape), labels, cnt[0], cnt[1], p_thd)
