@@ -15,7 +15,7 @@ $VW run --scene gates --out "$OUT/run" --closed-loop --overwrite
 
 echo "== 2. the loop's views, stage by stage through files"
 $VW stereo "$OUT/run/capture" --out "$OUT/stereo" --overwrite
-$VW map "$OUT/run/capture" --stereo "$OUT/stereo" --config configs/run/map.yaml --out "$OUT/map"
-$VW plan "$OUT/map/map.npz" --robot talos --scene gates --config configs/run/plan.yaml --out "$OUT/plan"
+$VW map "$OUT/run/capture" --stereo "$OUT/stereo" --config configs/run/map.yaml --out "$OUT/map" --overwrite
+$VW plan "$OUT/map/map.npz" --robot talos --scene gates --config configs/run/plan.yaml --out "$OUT/plan" --overwrite
 echo "demo: wrote $OUT/ (see $OUT/run/plan.png, $OUT/run/walk/{snapshots.png,video.mp4,result.json}," \
      "$OUT/map/*.png, $OUT/plan/plan.png)"

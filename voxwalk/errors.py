@@ -11,3 +11,15 @@ class VoxwalkError(Exception):
 
 class ConfigError(VoxwalkError):
     """A configuration value is missing, unknown, of the wrong type or impossible."""
+
+
+class Interrupted(BaseException):
+    """SIGINT or SIGTERM arrived: raised from the signal handler of the CLI (a BaseException, like
+    KeyboardInterrupt, so that ``except Exception`` does not swallow it) so that every ``finally``
+    and context manager removes its temporary outputs before the process exits with
+    128 + the signal number (130 for SIGINT, 143 for SIGTERM)."""
+
+    def __init__(self, signame: str, exit_code: int):
+        super().__init__(signame)
+        self.signame = signame
+        self.exit_code = exit_code

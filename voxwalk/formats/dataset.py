@@ -14,22 +14,23 @@ Layout (documented in ``datasets/README.md``)::
       config.yaml        the resolved capture config
 
 A dataset is written into a temporary sibling folder and renamed into place when complete, so
-a failed capture never leaves a half-written dataset under the final name.
+a failed capture never leaves a half-written dataset under the final name; a lock beside the
+folder refuses a second writer (:mod:`voxwalk.formats.outdir`).
 """
 
 from __future__ import annotations
 
-import os
+import contextlib
 import re
 import shutil
-import tempfile
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from ..errors import VoxwalkError
-from .atomic import _umask, atomic_write_image, atomic_write_json, read_json
+from .atomic import atomic_write_image, atomic_write_json, read_json
+from .outdir import check_out, commit_folder, make_partial, output_lock
 from .pfm import pfm_info, read_pfm, write_pfm
 
 FORMAT = "voxwalk-dataset"
@@ -195,9 +196,11 @@ class Dataset:
         if not p.is_file():
             raise VoxwalkError(f"{p}: missing depth image")
         w, h, ch, complete = pfm_info(p)
-        if ch != 1 or (w, h) != self.image_size("left"):
-            raise VoxwalkError(f"{p}: expected a {self.image_size('left')[0]}x{self.image_size('left')[1]} grey "
-                               f"depth image (the left camera), got {w}x{h}x{ch}")
+        W, H = self.image_size("left")
+        if (w, h) != (W, H):
+            raise VoxwalkError(f"{p}: expected a {W}x{H} depth image (the dataset's left camera), got {w}x{h}")
+        if ch != 1:
+            raise VoxwalkError(f"{p}: expected a one-channel (Pf) depth image, got {ch} channels")
         if not complete:
             raise VoxwalkError(f"{p}: truncated PFM")
 
@@ -286,22 +289,32 @@ class DatasetWriter:
             if any(self.root.iterdir()) and not overwrite:
                 what = "another dataset" if is_dataset(self.root) else "files"
                 raise VoxwalkError(f"{self.root}: already holds {what}; pass --overwrite to replace it")
-        self.root.parent.mkdir(parents=True, exist_ok=True)
-        self.tmp = Path(tempfile.mkdtemp(prefix=f".{self.root.name}.partial-", dir=self.root.parent))
-        os.chmod(self.tmp, 0o777 & ~_umask())
-        self.rig_json = rig_json
-        self.meta = dict(meta or {})
-        self.frames: list[dict] = []
-        for cam in CAMERAS:
-            (self.tmp / cam).mkdir()
-        (self.tmp / "depth").mkdir()
+        check_out(self.root, overwrite=True)  # writable parent
+        self._lock = contextlib.ExitStack()
+        self._lock.enter_context(output_lock(self.root))  # a second capture into the same folder is refused
+        try:
+            self.tmp = make_partial(self.root)
+            self.rig_json = rig_json
+            self.meta = dict(meta or {})
+            self.frames: list[dict] = []
+            for cam in CAMERAS:
+                (self.tmp / cam).mkdir()
+            (self.tmp / "depth").mkdir()
+        except BaseException:
+            self._cleanup()
+            raise
+
+    def _cleanup(self) -> None:
+        tmp = getattr(self, "tmp", None)
+        if tmp is not None and tmp.exists():
+            shutil.rmtree(tmp, ignore_errors=True)
+        self._lock.close()
 
     def __enter__(self) -> "DatasetWriter":
         return self
 
     def __exit__(self, exc_type, exc, tb) -> None:
-        if exc_type is not None or self.tmp.exists():
-            shutil.rmtree(self.tmp, ignore_errors=True)
+        self._cleanup()
 
     def path(self, rel: str) -> Path:
         return self.tmp / rel
@@ -328,12 +341,5 @@ class DatasetWriter:
                 "world_frame": "x forward, y left, z up [m]", "camera_frame": "OpenCV: x right, y down, z forward"}
         meta.update(self.meta)
         atomic_write_json(self.tmp / "dataset.json", meta)
-        if self.root.exists():
-            old = Path(tempfile.mkdtemp(prefix=f".{self.root.name}.old-", dir=self.root.parent))
-            old.rmdir()
-            self.root.rename(old)
-            self.tmp.rename(self.root)
-            shutil.rmtree(old, ignore_errors=True)
-        else:
-            self.tmp.rename(self.root)
+        commit_folder(self.tmp, self.root)
         return self.root

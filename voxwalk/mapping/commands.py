@@ -39,10 +39,12 @@ from .config import MapConfig
 @click.option("--no-render", is_flag=True, help="skip the Open3D PNG renders")
 @click.option("--render", "render_path", type=click.Path(path_type=Path),
               help="only re-render an existing MAP.npz (into --out, default its folder)")
+@click.option("--overwrite", is_flag=True, help="replace a non-empty --out (written as a set: the old folder goes "
+                                              "only once the new one is complete)")
 @click.option("--quiet", is_flag=True, help="no progress bar")
 def map_cmd(dataset, out, depth, stereo_dir, config_file, resolution_m, bounds_min_m, bounds_max_m, p_thd,
             band_min_m, band_max_m, frame_step, max_frames, max_memory_mb, inf_as_free, no_render, render_path,
-            quiet):
+            overwrite, quiet):
     """Accumulate DATASET's left-camera depth into a 3D grid map (paper III-C, III-D).
 
     \b
@@ -69,7 +71,8 @@ def map_cmd(dataset, out, depth, stereo_dir, config_file, resolution_m, bounds_m
                      band_min_m=band_min_m, band_max_m=band_max_m, frame_step=frame_step, max_frames=max_frames,
                      max_memory_mb=max_memory_mb, inf_as_free=inf_as_free, render=False if no_render else None)
     cfg = resolve(MapConfig, config_file, overrides)
-    summary = pipeline.build_map(dataset, out, cfg, depth=depth, stereo_dir=stereo_dir, progress=not quiet)
+    summary = pipeline.build_map(dataset, out, cfg, depth=depth, stereo_dir=stereo_dir, progress=not quiet,
+                                 overwrite=overwrite)
     c = summary["classes"]
     g = summary["grid"]
     t = summary["timing"]

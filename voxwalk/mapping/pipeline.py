@@ -3,7 +3,8 @@
 Outputs in ``OUT/``: ``map.npz`` (:mod:`voxwalk.mapping.grid`), ``map.ply``
 (:mod:`voxwalk.mapping.export`), ``render_*.png`` (:mod:`voxwalk.mapping.render`, optional),
 ``config.yaml`` (the resolved :class:`MapConfig`) and ``summary.json``. Nothing is written until
-every frame has been integrated, so a bad frame leaves no partial map behind.
+every frame has been integrated, and then into a temporary sibling folder renamed onto ``OUT`` at
+the end, so a bad frame or an interruption leaves no partial map behind.
 """
 
 from __future__ import annotations
@@ -53,6 +54,12 @@ class DepthReader:
             return self.ds.depth_path(i)
         return self.dir / f"{frame_name(self.ds.frames[i]['index'])}.pfm"
 
+    def check(self, frames: list[int]) -> None:
+        """Every selected frame's depth file present, complete and of the left camera's size, before
+        the first update (headers only)."""
+        for i in frames:
+            self.ds.check_depth_file(self.path(i))
+
     def __call__(self, i: int) -> np.ndarray:
         path = self.path(i)
         if not path.is_file():
@@ -79,6 +86,7 @@ def accumulate_dataset(dataset: str | Path, cfg: MapConfig, depth: DepthSource =
         raise VoxwalkError(f"{dataset}: no frames to map")
     K = ds.K("left")
     poses = [ds.world_from_cam(i, "left") for i in idx]  # every pose checked before the first update
+    reader.check(idx)
     acc = accumulator or MapAccumulator(spec, cfg, image_size=ds.image_size("left"))
     times = []
     t_all = time.perf_counter()
@@ -109,24 +117,33 @@ def map_summary(gm: GridMap, cfg: MapConfig) -> dict:
 
 
 def build_map(dataset: str | Path, out: str | Path, cfg: MapConfig, depth: DepthSource = "gt",
-              stereo_dir: str | Path | None = None, progress: bool = True) -> dict:
-    """Map a dataset and write ``OUT/{map.npz, map.ply, config.yaml, summary.json, render_*.png}``."""
-    out = Path(out)
-    if out.exists() and not out.is_dir():
-        raise VoxwalkError(f"{out}: exists and is not a folder")
-    gm, timing = accumulate_dataset(dataset, cfg, depth, stereo_dir, progress)
-    out.mkdir(parents=True, exist_ok=True)
-    gm.save(out / "map.npz")
-    n_ply = write_map_ply(gm, out / "map.ply", cfg.ply_labels)
-    write_config(cfg, out / "config.yaml")
-    summary = {"dataset": str(dataset), "depth": depth, "stereo": str(stereo_dir) if stereo_dir else None,
-               **map_summary(gm, cfg), "ply_points": n_ply, "timing": timing,
-               "max_rss_mib": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}
-    if cfg.render:
-        from .render import render_map_subprocess
+              stereo_dir: str | Path | None = None, progress: bool = True, overwrite: bool = False) -> dict:
+    """Map a dataset and write ``OUT/{map.npz, map.ply, config.yaml, summary.json, render_*.png}``.
 
-        summary["render"] = render_map_subprocess(out / "map.npz", out, timeout_s=cfg.render_timeout_s)
-    atomic_write_json(out / "summary.json", summary)
+    Atomic as a set: ``out`` is checked first (not an input, not inside one, empty unless
+    ``overwrite``), everything is written into a temporary sibling folder that is renamed onto
+    ``out`` at the end (:func:`voxwalk.formats.outdir.staged_output`)."""
+    from ..formats.outdir import check_out, staged_output
+
+    out = Path(out)
+    inputs = [dataset, stereo_dir]
+    check_out(out, inputs, overwrite)
+    gm, timing = accumulate_dataset(dataset, cfg, depth, stereo_dir, progress)
+    with staged_output(out, overwrite=overwrite, inputs=inputs) as tmp:
+        gm.save(tmp / "map.npz")
+        n_ply = write_map_ply(gm, tmp / "map.ply", cfg.ply_labels)
+        write_config(cfg, tmp / "config.yaml")
+        summary = {"dataset": str(dataset), "depth": depth, "stereo": str(stereo_dir) if stereo_dir else None,
+                   **map_summary(gm, cfg), "ply_points": n_ply, "timing": timing,
+                   "max_rss_mib": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}
+        if cfg.render:
+            from .render import render_map_subprocess
+
+            r = render_map_subprocess(tmp / "map.npz", tmp, timeout_s=cfg.render_timeout_s)
+            if isinstance(r.get("files"), list):  # name the files where they will be, not the temporary folder
+                r["files"] = [str(out / Path(f).name) for f in r["files"]]
+            summary["render"] = r
+        atomic_write_json(tmp / "summary.json", summary)
     return summary
 
 
