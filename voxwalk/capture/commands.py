@@ -5,6 +5,8 @@ from __future__ import annotations
 import click
 
 from ..config import resolve
+from ..options import NON_NEGATIVE
+from .limits import MAX_CAPTURE_FRAMES
 
 
 @click.command("capture")
@@ -13,9 +15,10 @@ from ..config import resolve
 @click.option("--robot", "robot_name", default="talos", show_default=True, help="Robot config name or YAML path.")
 @click.option("--trajectory", type=click.Choice(["scene", "straight", "circle", "random"]), default=None,
               help="Camera path (default: the scene's).")
-@click.option("--frames", type=int, default=None, help="Number of frames (straight/random).")
-@click.option("--noise-std", type=float, default=None, help="Gaussian image noise [grey levels].")
-@click.option("--seed", type=int, default=None, help="Seed of the noise and random views.")
+@click.option("--frames", type=click.IntRange(1, MAX_CAPTURE_FRAMES), default=None,
+              help="Number of frames (straight/random).")
+@click.option("--noise-std", type=NON_NEGATIVE, default=None, help="Gaussian image noise [grey levels].")
+@click.option("--seed", type=click.IntRange(0, 2**32 - 1), default=None, help="Seed of the noise and random views.")
 @click.option("--config", "config_file", type=click.Path(dir_okay=False), default=None, help="Capture config YAML.")
 @click.option("--overwrite", is_flag=True, help="Replace an existing dataset in --out.")
 @click.option("--quiet", is_flag=True, help="No progress bar.")
@@ -25,10 +28,12 @@ def capture_cmd(scene_name, out_dir, robot_name, trajectory, frames, noise_std, 
     Writes left/right/top PNGs, the left camera's exact depth (PFM, metres), poses
     (world_from_cam) and the rig calibration; see datasets/README.md.
     """
+    from ..formats.outdir import check_out
     from ..robot.config import load_robot
     from ..scene import load_scene
     from .pipeline import CaptureConfig, capture_dataset
 
+    check_out(out_dir, overwrite=True)  # a file, an unwritable parent: refused before any work
     scene = load_scene(scene_name)
     robot = load_robot(robot_name)
     cfg = resolve(CaptureConfig, config_file, {"trajectory": trajectory, "frames": frames,

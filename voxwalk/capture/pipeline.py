@@ -30,6 +30,7 @@ from ..formats.dataset import CAMERAS, DatasetWriter
 from ..geometry import invert, look_at, make_transform, rot_x, rot_z, view_pitch_rad
 from ..robot.config import RobotConfig
 from ..scene import SceneConfig, Trajectory, circle_views
+from .limits import MAX_CAPTURE_FRAMES
 
 NOISE_SEED_STRIDE = 1000  # separates per-frame noise streams
 
@@ -52,9 +53,20 @@ class CaptureConfig:
     random_distance_jitter: float = field(0.25, "random: relative spread of the distance")
 
     def __post_init__(self):
-        check(self.frames is None or self.frames >= 1, "frames", "at least 1 frame", self.frames)
-        check(self.noise_std >= 0, "noise_std", "a non-negative noise level", self.noise_std)
+        check(self.frames is None or 1 <= self.frames <= MAX_CAPTURE_FRAMES, "frames",
+              f"1 to {MAX_CAPTURE_FRAMES} frames", self.frames)
+        check(0 <= self.noise_std <= 255, "noise_std", "a noise level in [0, 255] grey levels", self.noise_std)
+        check(0 <= self.seed < 2**32, "seed", "a seed in [0, 2^32)", self.seed)
         check(0 < self.near_m < self.far_m, "near_m", "0 < near_m < far_m", (self.near_m, self.far_m))
+        check(self.far_m <= 1e4, "far_m", "a far plane of at most 10 km", self.far_m)
+        check(self.neck_pitch_deg is None or abs(self.neck_pitch_deg) <= 90, "neck_pitch_deg",
+              "a pitch in [-90, 90] degrees", self.neck_pitch_deg)
+        check(self.view_height_m is None or 0 < self.view_height_m <= 100, "view_height_m",
+              "a height in (0, 100] m", self.view_height_m)
+        for k in ("random_yaw_jitter_deg", "random_elevation_jitter_deg", "random_roll_jitter_deg"):
+            check(0 <= getattr(self, k) <= 180, k, "an angle in [0, 180] degrees", getattr(self, k))
+        check(0 <= self.random_distance_jitter < 1, "random_distance_jitter", "a fraction in [0, 1)",
+              self.random_distance_jitter)
 
 
 def _trajectory(scene: SceneConfig, cfg: CaptureConfig) -> Trajectory:

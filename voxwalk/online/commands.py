@@ -14,8 +14,8 @@ from ..config import resolve
 @click.option("--robot", "robot_name", default="talos", show_default=True, help="Robot config name or YAML path.")
 @click.option("--out", "out_dir", required=True, type=click.Path(file_okay=False), help="Output folder.")
 @click.option("--depth", type=click.Choice(["stereo", "gt"]), default=None, help="Range data (default stereo).")
-@click.option("--steps-per-cycle", type=int, default=None, help="Steps executed between two views.")
-@click.option("--max-cycles", type=int, default=None, help="Give up after this many views.")
+@click.option("--steps-per-cycle", type=click.IntRange(1, 100), default=None, help="Steps executed between two views.")
+@click.option("--max-cycles", type=click.IntRange(1, 10_000), default=None, help="Give up after this many views.")
 @click.option("--walk/--no-walk", default=None, help="Simulate the executed steps in PyBullet at the end.")
 @click.option("--closed-loop", is_flag=True, default=None,
               help="Walk in PyBullet while perceiving: views from the simulated robot's head.")
@@ -30,15 +30,18 @@ def run_cmd(scene_name, robot_name, out_dir, depth, steps_per_cycle, max_cycles,
     (plan.json, a Fig. 13 plot plan.png), config.yaml and summary.json; with --walk also the
     PyBullet walk of those steps (OUT/walk).
     """
+    from ..formats.outdir import check_out, staged_output
     from ..robot.config import load_robot
     from ..scene import load_scene
     from .pipeline import RunConfig, run_online
 
+    check_out(out_dir, overwrite=overwrite)
     cfg = resolve(RunConfig, config_file, {"depth": depth, "steps_per_cycle": steps_per_cycle,
                                            "max_cycles": max_cycles, "walk": walk,
                                            "closed_loop": closed_loop or None})
-    summary = run_online(load_scene(scene_name), load_robot(robot_name), cfg, out_dir, overwrite=overwrite,
-                         progress=not quiet)
+    scene, robot = load_scene(scene_name), load_robot(robot_name)
+    with staged_output(out_dir, overwrite=overwrite) as tmp:  # written as a set, renamed at the end
+        summary = run_online(scene, robot, cfg, tmp, overwrite=True, progress=not quiet)
     stop = summary["stop"]
     click.echo(f"{summary['steps']} steps to x = {summary['end_x_m']:.2f} m in {summary['views']} views"
                + (f"; stopped: {stop['reason']}" if stop else ""))

@@ -7,6 +7,7 @@ from pathlib import Path
 import click
 
 from ..config import resolve
+from ..options import FINITE, POSITIVE, PROBABILITY
 from .planner import PlanConfig
 
 
@@ -21,12 +22,16 @@ from .planner import PlanConfig
               help="PlanConfig YAML (e.g. configs/plan/paper.yaml); flags override it")
 @click.option("--scene", default=None, help="scene name or YAML the map was made in: start pose and true "
                                             "obstacle extents for the plot and summary")
-@click.option("--start", "start_xy_m", type=(float, float), default=None, help="start feet centre X Y [m]")
-@click.option("--goal-x", "goal_x_m", type=float, help="stop normally once the feet centre reaches this x [m]")
-@click.option("--lookahead", "lookahead_m", type=float, help="walking planning space ahead of the body [m]")
-@click.option("--p-thd", "p_thd", type=float, help="occupancy threshold instead of the map's own")
-@click.option("--min-observations", type=int, help="observations for a voxel to count (walking planning space)")
-def plan_cmd(map_path, robot, out, config_file, scene, start_xy_m, goal_x_m, lookahead_m, p_thd, min_observations):
+@click.option("--start", "start_xy_m", type=(FINITE, FINITE), default=None, help="start feet centre X Y [m]")
+@click.option("--goal-x", "goal_x_m", type=FINITE, help="stop normally once the feet centre reaches this x [m]")
+@click.option("--lookahead", "lookahead_m", type=POSITIVE, help="walking planning space ahead of the body [m]")
+@click.option("--p-thd", "p_thd", type=PROBABILITY, help="occupancy threshold instead of the map's own")
+@click.option("--min-observations", type=click.IntRange(0, 65535),
+              help="observations for a voxel to count (walking planning space)")
+@click.option("--overwrite", is_flag=True, help="replace a non-empty --out (the old folder goes once the new one is "
+                                              "complete)")
+def plan_cmd(map_path, robot, out, config_file, scene, start_xy_m, goal_x_m, lookahead_m, p_thd, min_observations,
+             overwrite):
     """Plan steps through MAP.npz's movable space: waist height, step length, walking width, upper-body
     posture and view direction per step (paper IV-B), until the space ends or no posture fits.
 
@@ -34,12 +39,16 @@ def plan_cmd(map_path, robot, out, config_file, scene, start_xy_m, goal_x_m, loo
     voxwalk plan runs/map/map.npz --robot talos --out runs/plan --scene gates
     voxwalk plan MAP --robot hrp2_envelope --out OUT --config configs/plan/paper.yaml
     """
+    from ..formats.outdir import check_out, staged_output
     from .pipeline import run_plan
 
+    check_out(out, [map_path], overwrite)
     overrides = {"start_xy_m": start_xy_m, "goal_x_m": goal_x_m, "lookahead_m": lookahead_m,
                  "movable.p_thd": p_thd, "movable.min_observations": min_observations}
     cfg = resolve(PlanConfig, config_file, overrides)
-    s = run_plan(map_path, robot, out, cfg, scene=scene)
+    with staged_output(out, overwrite=overwrite, inputs=[map_path]) as tmp:  # written as a set
+        s = run_plan(map_path, robot, tmp, cfg, scene=scene)
+    s["files"] = [str(out / Path(f).name) for f in s["files"]]
     e = s["envelope"]
     click.echo(f"{s['robot']}: standard {e['standard_width_m']:.3f} x {e['standard_height_m']:.3f} m (w x h), "
                f"narrowest {e['narrowest_width_m']:.3f} m, lowest waist {e['lowest_waist_height_m']:.3f} m")

@@ -8,6 +8,7 @@ from pathlib import Path
 import click
 
 from ..config import resolve
+from ..options import POSITIVE
 from .config import StereoConfig
 
 
@@ -16,11 +17,14 @@ from .config import StereoConfig
 @click.option("--out", "out_dir", required=True, type=click.Path(path_type=Path), help="output folder")
 @click.option("--config", "config_file", type=click.Path(path_type=Path), default=None, help="YAML config (StereoConfig keys)")
 @click.option("--matcher", type=click.Choice(["paper", "opencv-bm", "opencv-sgbm"]), default=None, help="matcher (default paper)")
-@click.option("--window-half", "window_half_px", type=int, default=None, help="half window size w [px] (default 15)")
-@click.option("--min-depth", "min_depth_m", type=float, default=None, help="nearest depth searched [m] (default 1)")
-@click.option("--max-depth", "max_depth_m", type=float, default=None, help="farthest depth searched [m] (default 10)")
-@click.option("--min-disparity", "min_disparity_px", type=int, default=None, help="smallest disparity [px] (overrides --max-depth)")
-@click.option("--num-disparities", type=int, default=None, help="number of disparities (overrides --min-depth)")
+@click.option("--window-half", "window_half_px", type=click.IntRange(0, 64), default=None,
+              help="half window size w [px] (default 15)")
+@click.option("--min-depth", "min_depth_m", type=POSITIVE, default=None, help="nearest depth searched [m] (default 1)")
+@click.option("--max-depth", "max_depth_m", type=POSITIVE, default=None, help="farthest depth searched [m] (default 10)")
+@click.option("--min-disparity", "min_disparity_px", type=click.IntRange(0, 4096), default=None,
+              help="smallest disparity [px] (overrides --max-depth)")
+@click.option("--num-disparities", type=click.IntRange(1, 4096), default=None,
+              help="number of disparities (overrides --min-depth)")
 @click.option("--trinocular/--binocular", default=None, help="use the top camera too (default binocular)")
 @click.option("--no-filters", is_flag=True, help="turn the seven filters off (raw winner-take-all + sub-pixel)")
 @click.option("--cloud", "write_cloud", is_flag=True, default=None, help="also write PLY point clouds")
@@ -84,10 +88,11 @@ def eval_stereo(pred, gt, as_json):
 @click.command("calibrate")
 @click.argument("input_path", metavar="INPUT", type=click.Path(path_type=Path))
 @click.option("--out", "out_path", required=True, type=click.Path(path_type=Path), help="calibration file to write (JSON)")
-@click.option("--pattern", nargs=2, type=int, default=(9, 6), show_default=True,
+@click.option("--pattern", nargs=2, type=click.IntRange(2, 100), default=(9, 6), show_default=True,
               help="inner corners of the chessboard: columns rows")
-@click.option("--square", "square_m", type=float, default=0.06, show_default=True, help="square size [m]")
-@click.option("--min-views", type=int, default=5, show_default=True, help="pairs with the board found in both images needed")
+@click.option("--square", "square_m", type=POSITIVE, default=0.06, show_default=True, help="square size [m]")
+@click.option("--min-views", type=click.IntRange(3, 10_000), default=5, show_default=True,
+              help="pairs with the board found in both images needed (at least 3)")
 @click.option("--fix-distortion", is_flag=True, help="assume no lens distortion (ideal pinholes)")
 @click.option("--quiet", is_flag=True, help="no progress bar")
 def calibrate(input_path, out_path, pattern, square_m, min_views, fix_distortion, quiet):

@@ -75,11 +75,16 @@ class StereoMatcher:
         self._post = None
         self._shape = None
 
-    def _ensure(self, shape: tuple[int, int]) -> None:
-        H, W = shape
+    def check_shape(self, shape: tuple[int, int], where: str = "disparity range") -> None:
+        """Refuse an image size that the disparity range and the window do not fit (before any work)."""
+        H, W = shape[:2]
         if self.dmin + 2 * self.cfg.window_half_px + 1 > W or 2 * self.cfg.window_half_px + 1 > H:
-            raise VoxwalkError(f"disparity range: d_min {self.dmin} px with window {2 * self.cfg.window_half_px + 1} px "
+            raise VoxwalkError(f"{where}: d_min {self.dmin} px with window {2 * self.cfg.window_half_px + 1} px "
                                f"does not fit a {W}x{H} image")
+
+    def _ensure(self, shape: tuple[int, int]) -> None:
+        self.check_shape(shape)
+        H, W = shape
         if self._shape == shape:
             return
         from .sad import SadMatcher
@@ -245,13 +250,78 @@ def write_cloud(path: Path, depth_m: np.ndarray, K: np.ndarray, image: np.ndarra
     return path
 
 
+def _sha256(paths, extra: str = "") -> str:
+    """Fingerprint of files' bytes (and a text); names in order so that swapped files differ."""
+    import hashlib
+
+    h = hashlib.sha256(extra.encode())
+    for p in paths:
+        p = Path(p)
+        h.update(p.name.encode() + b"\0")
+        try:
+            h.update(p.read_bytes())
+        except OSError as e:
+            raise VoxwalkError(f"{p}: cannot read ({e.strerror})") from None
+    return h.hexdigest()
+
+
+def _config_text(cfg: StereoConfig) -> str:
+    return json.dumps({k: v for k, v in to_dict(cfg).items() if k != "bands"}, sort_keys=True)
+
+
+_PNG_END = b"\x00\x00\x00\x00IEND\xaeB`\x82"
+
+
+def _complete(path: Path) -> bool:
+    """A finished output file: PFM with all its pixels, PNG with its IEND chunk, other files non-empty."""
+    try:
+        if path.suffix == ".pfm":
+            from ..formats.pfm import pfm_info
+
+            return pfm_info(path)[3]
+        with open(path, "rb") as f:
+            size = f.seek(0, 2)
+            if path.suffix == ".png":
+                f.seek(max(size - 12, 0))
+                return f.read(12) == _PNG_END
+            return size > 0
+    except (OSError, VoxwalkError):
+        return False
+
+
+def _prepare_out(out: Path, inputs: list, cfg: StereoConfig, overwrite: bool, fingerprint: str) -> None:
+    """--out not an input (nor inside one); a non-empty folder must be a stereo output of the same
+    inputs and config (checked by fingerprint) unless --overwrite."""
+    from ..formats.outdir import check_out
+
+    check_out(out, inputs, overwrite, resumable=True)
+    if overwrite or not out.is_dir() or not any(out.iterdir()):
+        return
+    meta_p = out / "stereo.json"
+    if not meta_p.is_file():
+        raise VoxwalkError(f"--out {out}: not empty and not a voxwalk stereo output; pass --overwrite or another --out")
+    _check_out(out, cfg, overwrite)
+    try:
+        old = json.loads(meta_p.read_text()).get("fingerprint")
+    except (OSError, ValueError, AttributeError):
+        old = None
+    if old != fingerprint:
+        raise VoxwalkError(f"--out {out}: holds results made from other inputs or another stereo config "
+                           f"(fingerprint in stereo.json differs); pass --overwrite or another --out")
+
+
 def _check_out(out: Path, cfg: StereoConfig, overwrite: bool) -> None:
     """Refuse to mix results of two configs in one output folder (unless --overwrite)."""
     import yaml
 
     old = out / "config.yaml"
     if old.is_file() and not overwrite:
-        prev = yaml.safe_load(old.read_text()) or {}
+        try:
+            prev = yaml.safe_load(old.read_text()) or {}
+        except (OSError, UnicodeDecodeError, yaml.YAMLError):
+            prev = {}
+        if not isinstance(prev, dict):
+            prev = {}
         now = to_dict(cfg)
         keep = {k: v for k, v in now.items() if k not in ("bands",)}
         if {k: prev.get(k) for k in keep} != keep:
@@ -300,11 +370,11 @@ def run_stereo(input_path: str | Path, out_dir: str | Path, cfg: StereoConfig | 
     if is_dataset(src):
         return _run_dataset(src, out, cfg, overwrite, gt, calibration, progress)
     if mb.is_scene(src):
-        return _run_middlebury([src], out, cfg, overwrite, gt, progress)
+        return _run_middlebury([src], out, cfg, overwrite, gt, progress, src)
     if src.is_dir():
         scenes = sorted(p for p in src.iterdir() if mb.is_scene(p))
         if scenes:
-            return _run_middlebury(scenes, out, cfg, overwrite, gt, progress)
+            return _run_middlebury(scenes, out, cfg, overwrite, gt, progress, src)
     raise VoxwalkError(f"{src}: expected a voxwalk dataset (dataset.json), a Middlebury scene "
                        f"(im0.png, im1.png, calib.txt) or a folder of Middlebury scenes")
 
@@ -328,11 +398,47 @@ def _run_dataset(src, out, cfg, overwrite, gt, calibration, progress) -> dict:
         cal = read_calibration(calibration)
         rectifier = Rectifier(cal)
         focal, baseline, K = rectifier.focal_px, rectifier.baseline_m, rectifier.K
+        if gt:
+            raise VoxwalkError("--gt with --calibration: the dataset's depth is in the unrectified camera")
+        if rectifier.size != ds.image_size("left"):
+            raise VoxwalkError(f"{calibration}: image_size_px {rectifier.size[0]}x{rectifier.size[1]}: expected the "
+                               f"dataset's {ds.image_size('left')[0]}x{ds.image_size('left')[1]} px")
     if cfg.trinocular and (top_off is None or rectifier is not None):
         raise VoxwalkError(f"{src}: trinocular matching needs a top camera above the left one in rig.json "
                            f"(and no --calibration)")
+    cams = ("left", "right", "top") if cfg.trinocular else ("left", "right")
+    for cam in cams[1:]:
+        if ds.image_size(cam) != ds.image_size("left"):
+            raise VoxwalkError(f"{ds.root / 'rig.json'}: cameras.{cam}: expected the left camera's size "
+                               f"{ds.image_size('left')[0]}x{ds.image_size('left')[1]} px (a rectified rig)")
     matcher = StereoMatcher(cfg, focal, baseline, top_off)
-    _check_out(out, cfg, overwrite)
+    W, H = ds.image_size("left")
+    matcher.check_shape((H, W), f"{ds.root / 'rig.json'}: disparity range")
+    ds.check_files(cams, depth=gt)  # every image's size against the rig, before anything is written
+    meta_files = [ds.root / f for f in ("dataset.json", "rig.json", "frames.json")]
+    fingerprint = _sha256(meta_files + ([Path(calibration)] if calibration else []), _config_text(cfg))
+    _prepare_out(out, [src, calibration], cfg, overwrite, fingerprint)
+    from ..formats.outdir import output_lock
+
+    with output_lock(out):
+        created = not out.exists()
+        state = {"done": 0}
+        try:
+            summary = _dataset_frames(ds, src, out, cfg, overwrite, gt, calibration, progress, matcher, rectifier,
+                                      focal, baseline, top_off, K, cams, fingerprint, state)
+        except BaseException:
+            if created and state["done"] == 0 and out.is_dir():
+                import shutil
+
+                shutil.rmtree(out, ignore_errors=True)  # nothing finished: leave nothing behind
+            raise
+    return summary
+
+
+def _dataset_frames(ds, src, out, cfg, overwrite, gt, calibration, progress, matcher, rectifier, focal, baseline,
+                    top_off, K, cams, fingerprint, state):
+    """The resumable part: each frame's files written atomically, its inputs' fingerprint recorded
+    in summary.json; a frame is reused only when its files are complete and its inputs unchanged."""
     out.mkdir(parents=True, exist_ok=True)
     for sub in ("disparity", "depth", "mask", "color") + (("cloud",) if cfg.write_cloud else ()):
         (out / sub).mkdir(exist_ok=True)
@@ -341,6 +447,7 @@ def _run_dataset(src, out, cfg, overwrite, gt, calibration, progress) -> dict:
             "num_frames": len(ds), "min_disparity_px": matcher.dmin, "num_disparities": matcher.nd,
             "focal_px": focal, "baseline_m": baseline, "top_offset_m": top_off, "trinocular": cfg.trinocular,
             "rectified_with": str(calibration) if calibration else None,
+            "fingerprint": fingerprint,
             "disparity": "float32 PFM [px] of the left camera, inf = invalid",
             "depth": "float32 PFM z-depth [m] in the left camera (dataset's left K), inf = invalid",
             "mask": "PNG 255 = valid disparity", "color": "PNG colour-mapped disparity (near red, far blue)"}
@@ -351,35 +458,36 @@ def _run_dataset(src, out, cfg, overwrite, gt, calibration, progress) -> dict:
         name = frame_name(ds.frames[i]["index"])
         files = [out / "disparity" / f"{name}.pfm", out / "depth" / f"{name}.pfm", out / "mask" / f"{name}.png",
                  out / "color" / f"{name}.png"] + ([out / "cloud" / f"{name}.ply"] if cfg.write_cloud else [])
-        if not overwrite and all(f.is_file() for f in files) and name in old and (not gt or "metrics" in old[name]):
-            records.append(old[name])
+        inputs = [ds.image_path(i, c) for c in cams] + ([ds.depth_path(i)] if gt else [])
+        in_sha = _sha256(inputs)
+        prev = old.get(name)
+        if (not overwrite and prev is not None and prev.get("input_sha256") == in_sha
+                and all(_complete(f) for f in files) and (not gt or "metrics" in prev)):
+            records.append(prev)
             continue
         left, right = ds.image(i, "left"), ds.image(i, "right")
         top = ds.image(i, "top") if cfg.trinocular else None
-        if left.shape != right.shape:
-            raise VoxwalkError(f"{ds.image_path(i, 'right')}: expected the left image's size "
-                               f"{left.shape[1]}x{left.shape[0]}, got {right.shape[1]}x{right.shape[0]}")
         if rectifier is not None:
             left, right = rectifier.rectify(left, right)
         res = matcher.match(left, right, top)
         depth = res.depth_m(focal, baseline)
         if cfg.max_range_m is not None:
             depth[depth > cfg.max_range_m] = np.inf
+        rec = {"name": name, "index": int(ds.frames[i]["index"]), "valid_pixels": int(res.valid.sum()),
+               "density_pct": res.density_pct, "removed": res.removed, "time_s": res.timing_s,
+               "input_sha256": in_sha}
+        if gt:
+            gt_disp = depth_to_disparity(ds.depth(i), focal, baseline)
+            rec["metrics"] = disparity_metrics(res.disparity_px, gt_disp, str(files[0]))
         write_pfm(files[0], res.disparity_px)
         write_pfm(files[1], depth)
         atomic_write_image(files[2], res.valid.astype(np.uint8) * 255)
         atomic_write_image(files[3], colorize(res.disparity_px, matcher.dmin, matcher.dmin + matcher.nd - 1))
         if cfg.write_cloud:
             write_cloud(files[4], depth, K, left)
-        rec = {"name": name, "index": int(ds.frames[i]["index"]), "valid_pixels": int(res.valid.sum()),
-               "density_pct": res.density_pct, "removed": res.removed, "time_s": res.timing_s}
-        if gt:
-            if rectifier is not None:
-                raise VoxwalkError("--gt with --calibration: the dataset's depth is in the unrectified camera")
-            gt_disp = depth_to_disparity(ds.depth(i), focal, baseline)
-            rec["metrics"] = disparity_metrics(res.disparity_px, gt_disp, str(files[0]))
         records.append(rec)
         old[name] = rec
+        state["done"] += 1
         atomic_write_json(out / "summary.json", {"format": "voxwalk-stereo-summary", "matcher": cfg.matcher,
                                                   "frames": sorted(old.values(), key=lambda r: r["name"])})
     summary = {"format": "voxwalk-stereo-summary", "matcher": cfg.matcher, "input": str(src),
@@ -389,18 +497,45 @@ def _run_dataset(src, out, cfg, overwrite, gt, calibration, progress) -> dict:
     return summary
 
 
-def _run_middlebury(scenes, out, cfg, overwrite, gt, progress) -> dict:
-    _check_out(out, cfg, overwrite)
+def _run_middlebury(scenes, out, cfg, overwrite, gt, progress, src=None) -> dict:
+    for sc in scenes:  # every calib.txt (and the ground truth asked for) checked before anything is written
+        mb.read_calib(sc / "calib.txt")
+        if gt and not (sc / "disp0GT.pfm").is_file():
+            raise VoxwalkError(f"{sc}: --gt given but there is no disp0GT.pfm")
+    fingerprint = _sha256([], _config_text(cfg))
+    _prepare_out(out, [src, *scenes], cfg, overwrite, fingerprint)
+    from ..formats.outdir import output_lock
+
+    with output_lock(out):
+        created = not out.exists()
+        state = {"done": 0}
+        try:
+            return _middlebury_frames(scenes, out, cfg, overwrite, gt, progress, fingerprint, state)
+        except BaseException:
+            if created and state["done"] == 0 and out.is_dir():
+                import shutil
+
+                shutil.rmtree(out, ignore_errors=True)
+            raise
+
+
+def _middlebury_frames(scenes, out, cfg, overwrite, gt, progress, fingerprint, state) -> dict:
     out.mkdir(parents=True, exist_ok=True)
     write_config(cfg, out / "config.yaml")
+    atomic_write_json(out / "stereo.json", {"format": OUTPUT_FORMAT, "version": OUTPUT_VERSION, "input": "middlebury",
+                                            "scenes": [str(s) for s in scenes], "matcher": cfg.matcher,
+                                            "fingerprint": fingerprint})
     old = {} if overwrite else _load_summary(out)
     records = []
     for scene in _progress(scenes, len(scenes), "stereo", progress):
         name = scene.name
         dst = out / name
         files = [dst / "disp0.pfm", dst / "mask.png", dst / "color.png", dst / "time.txt"]
-        if not overwrite and all(f.is_file() for f in files) and name in old and (not gt or "metrics" in old[name]):
-            records.append(old[name])
+        in_sha = _sha256([scene / "im0.png", scene / "im1.png", scene / "calib.txt"])
+        prev = old.get(name)
+        if (not overwrite and prev is not None and prev.get("input_sha256") == in_sha
+                and all(_complete(f) for f in files) and (not gt or "metrics" in prev)):
+            records.append(prev)
             continue
         im0, im1, calib = mb.read_scene(scene)
         c = cfg
@@ -418,7 +553,7 @@ def _run_middlebury(scenes, out, cfg, overwrite, gt, progress) -> dict:
         atomic_write_text(files[3], f"{res.timing_s['match_s']:.4f}\n")
         rec = {"name": name, "valid_pixels": int(res.valid.sum()), "density_pct": res.density_pct,
                "removed": res.removed, "time_s": res.timing_s, "min_disparity_px": res.min_disparity_px,
-               "num_disparities": res.num_disparities}
+               "num_disparities": res.num_disparities, "input_sha256": in_sha}
         if gt:
             g = mb.read_gt(scene)
             if g is None:
@@ -426,6 +561,7 @@ def _run_middlebury(scenes, out, cfg, overwrite, gt, progress) -> dict:
             rec["metrics"] = disparity_metrics(res.disparity_px, g, str(files[0]))
         records.append(rec)
         old[name] = rec
+        state["done"] += 1
         atomic_write_json(out / "summary.json", {"format": "voxwalk-stereo-summary", "matcher": cfg.matcher,
                                                   "frames": sorted(old.values(), key=lambda r: r["name"])})
     summary = {"format": "voxwalk-stereo-summary", "matcher": cfg.matcher, "input": [str(s) for s in scenes],

@@ -22,8 +22,10 @@ from ..errors import VoxwalkError
 @click.option("--no-video", is_flag=True, help="skip video.mp4")
 @click.option("--compensation/--no-compensation", default=None, help="upper-body CoM compensation (c_err)")
 @click.option("--stabilizer/--no-stabilizer", default=None, help="ZMP/CoM feedback stabiliser")
+@click.option("--overwrite", is_flag=True, help="replace a non-empty --out (the old folder goes once the new one is "
+                                              "complete)")
 @click.option("--quiet", is_flag=True, help="no progress bar")
-def walk_cmd(steps, out, robot, scene, config_file, gui, no_video, compensation, stabilizer, quiet):
+def walk_cmd(steps, out, robot, scene, config_file, gui, no_video, compensation, stabilizer, overwrite, quiet):
     """Walk STEPS (plan.json, or a walk spec YAML such as configs/walk/straight_3m.yaml) with the
     ZMP preview-control pattern generator, in PyBullet.
 
@@ -34,12 +36,14 @@ def walk_cmd(steps, out, robot, scene, config_file, gui, no_video, compensation,
 
     Exit status 0 also when the robot falls: result.json reports it (fell, fall_time_s, fall_cause).
     """
+    from ..formats.outdir import check_out, staged_output
     from ..robot.config import load_robot
     from ..scene import load_scene
     from .config import load_walk_config
     from .pipeline import walk
     from .spec import load_walk_input, peek_robot
 
+    check_out(out, [steps], overwrite)
     robot_name = robot or peek_robot(steps) or "talos"
     from ..config import load_yaml
     from ..robot.config import robot_config_path
@@ -54,7 +58,8 @@ def walk_cmd(steps, out, robot, scene, config_file, gui, no_video, compensation,
     flags = {"video": False if no_video else None, "compensation": compensation, "stabilizer": stabilizer}
     cfg = load_walk_config(robot_cfg.name, config_file, flags, spec_over)
     scene_cfg = load_scene(scene) if scene else None
-    res = walk(plan, robot_cfg, cfg, out, scene=scene_cfg, gui=gui, progress=not quiet)
+    with staged_output(out, overwrite=overwrite, inputs=[steps]) as tmp:  # written as a set
+        res = walk(plan, robot_cfg, cfg, tmp, scene=scene_cfg, gui=gui, progress=not quiet)
     keys = ("fell", "fall_time_s", "fall_cause", "distance_m", "zmp_inside_share", "com_error_rms_m",
             "zmp_error_rms_m", "max_abs_roll_rad", "max_abs_pitch_rad", "min_clearance_m", "real_time_factor")
     click.echo(json.dumps({k: res[k] for k in keys}, indent=1))
