@@ -20,6 +20,7 @@ rectified pinhole pair with focal ``P1[0, 0]`` and baseline ``-P2[0, 3] / P2[0, 
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 import numpy as np
@@ -73,11 +74,24 @@ def calibrate_pairs(input_path: str | Path, pattern: tuple[int, int] = (9, 6), s
     src = Path(input_path)
     if not src.exists():
         raise VoxwalkError(f"{src}: no such folder")
-    if square_m <= 0:
-        raise VoxwalkError(f"--square: expected a square size > 0 [m], got {square_m}")
+    if not (isinstance(square_m, (int, float)) and math.isfinite(square_m) and square_m > 0):
+        raise VoxwalkError(f"--square: expected a finite square size > 0 [m], got {square_m}")
     cols, rows = pattern
     if cols < 2 or rows < 2:
         raise VoxwalkError(f"--pattern: expected at least 2x2 inner corners, got {cols}x{rows}")
+    if isinstance(min_views, bool) or not isinstance(min_views, int) or min_views < 3:
+        raise VoxwalkError(f"--min-views: expected an integer >= 3 (OpenCV needs several views), got {min_views!r}")
+    if out_path is not None:
+        import os
+
+        out_path = Path(out_path)
+        if out_path.is_dir():
+            raise VoxwalkError(f"--out {out_path}: is a folder; expected a calibration file name (JSON)")
+        if Path(os.path.realpath(src)) in Path(os.path.realpath(out_path)).parents:
+            raise VoxwalkError(f"--out {out_path}: inside the input {src}; write the calibration elsewhere")
+        parent = out_path.parent
+        if not parent.is_dir() or not os.access(parent, os.W_OK | os.X_OK):
+            raise VoxwalkError(f"--out {out_path}: cannot write in {parent} (no such folder or permission denied)")
     obj = np.zeros((cols * rows, 3), np.float32)
     obj[:, :2] = np.mgrid[0:cols, 0:rows].T.reshape(-1, 2) * square_m
     pairs = _pairs_from_input(src)
@@ -107,6 +121,17 @@ def calibrate_pairs(input_path: str | Path, pattern: tuple[int, int] = (9, 6), s
         raise VoxwalkError(f"{src}: the {cols}x{rows} chessboard was found in both images of only {len(used)} of "
                            f"{len(pairs)} pairs; at least {min_views} are needed")
     H, W = size
+    try:
+        cal = _calibrate(cv2, objs, lpts, rpts, used, pairs, W, H, src, cols, rows, square_m, fix_distortion)
+    except cv2.error as e:
+        msg = " ".join(str(getattr(e, "err", None) or e).split())
+        raise VoxwalkError(f"{src}: OpenCV calibration failed on {len(used)} views: {msg}") from None
+    if out_path is not None:
+        atomic_write_json(out_path, cal)
+    return cal
+
+
+def _calibrate(cv2, objs, lpts, rpts, used, pairs, W, H, src, cols, rows, square_m, fix_distortion) -> dict:
     flags = cv2.CALIB_FIX_K3
     if fix_distortion:
         flags |= cv2.CALIB_FIX_K1 | cv2.CALIB_FIX_K2 | cv2.CALIB_ZERO_TANGENT_DIST
@@ -126,12 +151,16 @@ def calibrate_pairs(input_path: str | Path, pattern: tuple[int, int] = (9, 6), s
         "rectification": {"R1": R1.tolist(), "R2": R2.tolist(), "P1": P1.tolist(), "P2": P2.tolist(), "Q": Q.tolist()},
         "conventions": "OpenCV: x right, y down, z forward; R, T map left-camera points into the right camera",
     }
-    if out_path is not None:
-        atomic_write_json(out_path, cal)
+    if not np.isfinite(rms) or not all(np.all(np.isfinite(a)) for a in (K1, d1, K2, d2, R, T, P1, P2)):
+        raise VoxwalkError(f"{src}: calibration did not converge (non-finite result from {len(used)} views)")
     return cal
 
 
 def read_calibration(path: str | Path) -> dict:
+    """A calibration file from ``voxwalk calibrate``, every matrix checked (finite, shapes, positive
+    focal lengths, a non-zero rectified baseline) before it is used."""
+    from ..formats.dataset import _matrix
+
     path = Path(path)
     cal = read_json(path, "calibration file")
     if not isinstance(cal, dict) or cal.get("format") != FORMAT:
@@ -139,6 +168,31 @@ def read_calibration(path: str | Path) -> dict:
     for key in ("image_size_px", "left", "right", "R", "T_m", "rectification"):
         if key not in cal:
             raise VoxwalkError(f"{path}: missing field '{key}'")
+    size = cal["image_size_px"]
+    if (not isinstance(size, list) or len(size) != 2
+            or not all(isinstance(v, int) and not isinstance(v, bool) and 1 <= v <= 20000 for v in size)):
+        raise VoxwalkError(f"{path}: image_size_px: expected [width, height] in pixels, got {size!r}")
+    for cam in ("left", "right"):
+        c = cal[cam]
+        if not isinstance(c, dict):
+            raise VoxwalkError(f"{path}: {cam}: expected an object with K and distortion")
+        K = _matrix(c.get("K"), (3, 3), f"{path}: {cam}.K")
+        if not (K[0, 0] > 0 and K[1, 1] > 0):
+            raise VoxwalkError(f"{path}: {cam}.K: expected positive focal lengths")
+        d = c.get("distortion")
+        if not isinstance(d, list) or len(d) not in (4, 5, 8, 12, 14):
+            raise VoxwalkError(f"{path}: {cam}.distortion: expected 4, 5, 8, 12 or 14 numbers (OpenCV)")
+        _matrix([d], (1, len(d)), f"{path}: {cam}.distortion")
+    _matrix(cal["R"], (3, 3), f"{path}: R")
+    rect = cal["rectification"]
+    if not isinstance(rect, dict):
+        raise VoxwalkError(f"{path}: rectification: expected an object with R1, R2, P1, P2")
+    for key, shape in (("R1", (3, 3)), ("R2", (3, 3)), ("P1", (3, 4)), ("P2", (3, 4))):
+        m = _matrix(rect.get(key), shape, f"{path}: rectification.{key}")
+        if key[0] == "P" and not m[0, 0] > 0:
+            raise VoxwalkError(f"{path}: rectification.{key}: expected a positive focal length")
+        if key == "P2" and not abs(m[0, 3]) > 0:
+            raise VoxwalkError(f"{path}: rectification.P2: expected a non-zero baseline term P2[0, 3]")
     return cal
 
 
