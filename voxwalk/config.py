@@ -154,6 +154,9 @@ def _convert(value: Any, tp: Any, key: str, source: str) -> Any:
             if type(None) in args:
                 return None
             fail()
+        real = [a for a in args if a is not type(None)]
+        if len(real) == 1:  # "X or null": X's own error names the inner key
+            return _convert(value, real[0], key, source)
         for a in args:
             if a is type(None):
                 continue

@@ -10,6 +10,7 @@ import click
 
 from ..config import resolve
 from ..errors import VoxwalkError
+from ..options import FINITE
 from .config import MapConfig
 
 
@@ -23,17 +24,17 @@ from .config import MapConfig
               help="output folder of `voxwalk stereo` (reads DIR/depth/NNNNNN.pfm)")
 @click.option("--config", "config_file", type=click.Path(path_type=Path),
               help="MapConfig YAML (e.g. configs/map/paper.yaml); flags override it")
-@click.option("--resolution", "resolution_m", type=float, help="voxel edge [m]")
-@click.option("--bounds-min", "bounds_min_m", type=(float, float, float), default=None,
+@click.option("--resolution", "resolution_m", type=FINITE, help="voxel edge [m]")
+@click.option("--bounds-min", "bounds_min_m", type=(FINITE, FINITE, FINITE), default=None,
               help="first voxel centre X Y Z [m], world frame")
-@click.option("--bounds-max", "bounds_max_m", type=(float, float, float), default=None,
+@click.option("--bounds-max", "bounds_max_m", type=(FINITE, FINITE, FINITE), default=None,
               help="last voxel centre X Y Z [m], world frame")
-@click.option("--p-thd", "p_thd", type=float, help="occupancy threshold on p = CNT_o/(CNT_o+CNT_v), in [0, 1]")
-@click.option("--band-min", "band_min_m", type=float, help="accumulate only from this camera depth [m]")
-@click.option("--band-max", "band_max_m", type=float, help="accumulate only up to this camera depth [m]")
+@click.option("--p-thd", "p_thd", type=FINITE, help="occupancy threshold on p = CNT_o/(CNT_o+CNT_v), in [0, 1]")
+@click.option("--band-min", "band_min_m", type=FINITE, help="accumulate only from this camera depth [m]")
+@click.option("--band-max", "band_max_m", type=FINITE, help="accumulate only up to this camera depth [m]")
 @click.option("--frame-step", type=int, help="use every n-th frame")
 @click.option("--max-frames", type=int, help="use at most this many frames")
-@click.option("--max-memory-mb", type=float, help="refuse grids needing more than this [MiB] (4 B/voxel)")
+@click.option("--max-memory-mb", type=FINITE, help="refuse grids needing more than this [MiB] (4 B/voxel)")
 @click.option("--inf-as-free/--inf-as-unknown", default=None,
               help="depth inf = ray that hit nothing (Vacant) / no range (Unknown, the paper's rule)")
 @click.option("--no-render", is_flag=True, help="skip the Open3D PNG renders")
@@ -91,8 +92,8 @@ def map_cmd(dataset, out, depth, stereo_dir, config_file, resolution_m, bounds_m
 @click.command("map")
 @click.argument("map_path", type=click.Path(path_type=Path))
 @click.option("--scene", required=True, help="scene name (configs/scenes) or YAML path the map was made in")
-@click.option("--p-thd", "p_thd", type=float, help="evaluate at this threshold instead of the map's")
-@click.option("--tolerance-vox", type=int, default=1, show_default=True,
+@click.option("--p-thd", "p_thd", type=FINITE, help="evaluate at this threshold instead of the map's")
+@click.option("--tolerance-vox", type=click.IntRange(0, 100), default=1, show_default=True,
               help="occupied voxels within this many voxels of a solid count as correct (tolerant scores)")
 @click.option("--out", "out_json", type=click.Path(path_type=Path), help="also write the figures as JSON")
 def eval_map_cmd(map_path, scene, p_thd, tolerance_vox, out_json):

@@ -299,7 +299,8 @@ def _prepare_out(out: Path, inputs: list, cfg: StereoConfig, overwrite: bool, fi
         return
     meta_p = out / "stereo.json"
     if not meta_p.is_file():
-        raise VoxwalkError(f"--out {out}: not empty and not a voxwalk stereo output; pass --overwrite or another --out")
+        raise VoxwalkError(f"--out {out}: not empty; pass --overwrite or another --out (it holds no stereo.json: "
+                           f"not a voxwalk stereo output)")
     _check_out(out, cfg, overwrite)
     try:
         old = json.loads(meta_p.read_text()).get("fingerprint")
