@@ -221,7 +221,7 @@ def from_dict(cls: type[T], data: dict, *, source: str = "<config>", prefix: str
     unknown = [k for k in data if k not in fields]
     if unknown:
         raise ConfigError(
-            f"{source}: unknown key '{prefix}{unknown[0]}' in {cls.__name__}; "
+            f"{source}: unknown key {prefix + str(unknown[0])!r} in {cls.__name__}; "
             f"expected one of: {', '.join(sorted(fields))}"
         )
     kwargs = {k: _convert(v, hints[k], f"{prefix}{k}", source) for k, v in data.items()}

@@ -6,7 +6,13 @@ CLI can print it as ``error: <message>`` and exit non-zero.
 
 
 class VoxwalkError(Exception):
-    """A user-facing error: bad input, bad config, impossible request."""
+    """A user-facing error: bad input, bad config, impossible request. The message is kept on one
+    line (a line break inside it, e.g. from a file name, becomes a space)."""
+
+    def __init__(self, *args):
+        if len(args) == 1 and isinstance(args[0], str):
+            args = (" ".join(args[0].splitlines()),)
+        super().__init__(*args)
 
 
 class ConfigError(VoxwalkError):
