@@ -15,8 +15,8 @@ from .limits import MAX_CAPTURE_FRAMES
 @click.option("--robot", "robot_name", default="talos", show_default=True, help="Robot config name or YAML path.")
 @click.option("--trajectory", type=click.Choice(["scene", "straight", "circle", "random"]), default=None,
               help="Camera path (default: the scene's).")
-@click.option("--frames", type=click.IntRange(1, MAX_CAPTURE_FRAMES), default=None,
-              help="Number of frames (straight/random).")
+@click.option("--frames", type=int, default=None,
+              help=f"Number of frames (straight/random), 1 to {MAX_CAPTURE_FRAMES}.")
 @click.option("--noise-std", type=NON_NEGATIVE, default=None, help="Gaussian image noise [grey levels].")
 @click.option("--seed", type=click.IntRange(0, 2**32 - 1), default=None, help="Seed of the noise and random views.")
 @click.option("--config", "config_file", type=click.Path(dir_okay=False), default=None, help="Capture config YAML.")

@@ -53,8 +53,9 @@ class CaptureConfig:
     random_distance_jitter: float = field(0.25, "random: relative spread of the distance")
 
     def __post_init__(self):
-        check(self.frames is None or 1 <= self.frames <= MAX_CAPTURE_FRAMES, "frames",
-              f"1 to {MAX_CAPTURE_FRAMES} frames", self.frames)
+        check(self.frames is None or self.frames >= 1, "frames", "at least 1 frame", self.frames)
+        check(self.frames is None or self.frames <= MAX_CAPTURE_FRAMES, "frames", f"at most {MAX_CAPTURE_FRAMES} frames",
+              self.frames)
         check(0 <= self.noise_std <= 255, "noise_std", "a noise level in [0, 255] grey levels", self.noise_std)
         check(0 <= self.seed < 2**32, "seed", "a seed in [0, 2^32)", self.seed)
         check(0 < self.near_m < self.far_m, "near_m", "0 < near_m < far_m", (self.near_m, self.far_m))
