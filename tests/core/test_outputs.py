@@ -235,3 +235,26 @@ def test_written_json_is_strict(tmp_path):
     p = atomic_write_json(tmp_path / "r.json", {"a": float("nan"), "b": [1.0, float("inf")], "c": np.float32(2)})
     assert json.loads(p.read_text(), parse_constant=lambda c: pytest.fail(c)) == {"a": None, "b": [1.0, None], "c": 2.0}
     assert read_json(p) == {"a": None, "b": [1.0, None], "c": 2.0}
+
+
+def test_os_error_is_one_line_and_leaves_nothing(ds, tmp_path, monkeypatch):
+    from voxwalk.mapping import pipeline
+
+    def full(*a, **kw):
+        raise OSError(28, "No space left on device", str(tmp_path / "x" / "map.ply"))
+
+    monkeypatch.setattr(pipeline, "write_map_ply", full)
+    out = tmp_path / "out"
+    r = invoke("map", ds, "--out", out, *MAP_OPTS)
+    assert r.exit_code == 2 and r.stderr.strip() == f"error: {tmp_path / 'x' / 'map.ply'}: No space left on device"
+    assert not out.exists() and _hidden(tmp_path) == []
+
+
+def test_two_dataset_writers_on_one_folder(tmp_path):
+    from voxwalk.formats.dataset import DatasetWriter
+
+    out = tmp_path / "cap"
+    with DatasetWriter(out, {"cameras": {}}):
+        with pytest.raises(VoxwalkError, match="another voxwalk run"):
+            DatasetWriter(out, {"cameras": {}})
+    assert not out.exists() and _hidden(tmp_path) == []
