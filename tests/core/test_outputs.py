@@ -258,3 +258,34 @@ def test_two_dataset_writers_on_one_folder(tmp_path):
         with pytest.raises(VoxwalkError, match="another voxwalk run"):
             DatasetWriter(out, {"cameras": {}})
     assert not out.exists() and _hidden(tmp_path) == []
+
+
+def test_capture_sigterm_removes_dataset_and_texture_folders(tmp_path, monkeypatch):
+    import tempfile
+
+    import yaml
+
+    from voxwalk.sim import camera
+
+    systmp = tmp_path / "systmp"
+    systmp.mkdir()
+    monkeypatch.setattr(tempfile, "tempdir", str(systmp))  # where build_world puts voxwalk-tex-*
+    scene = {"name": "tiny", "floor": {"size_m": [4.0, 4.0]},
+             "boxes": [{"center_m": [2.0, 0.0, 0.25], "size_m": [0.5, 0.5, 0.5]}],
+             "trajectory": {"kind": "straight", "start_xy_m": [0.0, 0.0], "end_xy_m": [0.2, 0.0], "frames": 2}}
+    (tmp_path / "scene.yaml").write_text(yaml.safe_dump(scene))
+    orig, calls = camera.render_view, {"n": 0}
+
+    def render_view(*a, **kw):
+        calls["n"] += 1
+        assert any(systmp.glob("voxwalk-tex-*"))
+        if calls["n"] == 4:  # second frame
+            os.kill(os.getpid(), signal.SIGTERM)
+        return orig(*a, **kw)
+
+    monkeypatch.setattr(camera, "render_view", render_view)
+    out = tmp_path / "cap"
+    r = invoke("capture", "--scene", tmp_path / "scene.yaml", "--out", out, "--quiet")
+    _one_error(r, 143)
+    assert calls["n"] >= 4
+    assert not out.exists() and _hidden(tmp_path) == [] and list(systmp.iterdir()) == []
