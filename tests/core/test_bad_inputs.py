@@ -522,6 +522,10 @@ def plan_table():
         ("plan-scene-missing", lambda e: ["plan", e.base["map"], "--out", "{out}", "--scene", e.tmp / "s.yaml"],
          "s.yaml: no such scene file"),
         ("plan-no-out", lambda e: ["plan", e.base["map"]], "Missing option '--out'"),
+        ("plan-map-folder", lambda e: ["plan", e.write("d.npz/x", "").parent, "--out", "{out}"], "d.npz"),
+        ("plan-config-unknown", lambda e: ["plan", e.base["map"], "--out", "{out}", "--config",
+                                           e.write("p.yaml", "movable: {p_thd: 0.5, colour: red}\n")],
+         "unknown key 'movable.colour'"),
     ]
     return t
 
@@ -610,6 +614,11 @@ def walk_table():
                                                                                "offsets_rad": {"j": INF}})),
                                             "--out", "{out}"], "arm_motion.offsets_rad.j"),
         ("walk-spec-walk-list", lambda e: ["walk", e.spec(_set("walk", [1])), "--out", "{out}"], "walk: expected"),
+        ("walk-config-nan", lambda e: ["walk", e.plan(), "--out", "{out}", "--config",
+                                       e.write("w.yaml", "dt_s: .nan\n")], "w.yaml: dt_s: expected a finite"),
+        ("walk-config-unknown", lambda e: ["walk", e.plan(), "--out", "{out}", "--config",
+                                           e.write("w.yaml", "speed: 1\n")], "unknown key 'speed'"),
+        ("walk-spec-walk-nan", lambda e: ["walk", e.spec(_set("walk", {"dt_s": NAN})), "--out", "{out}"], "dt_s"),
         ("walk-envelope-robot", lambda e: ["walk", e.plan(), "--out", "{out}", "--robot", "hrp2_envelope"],
          "size envelope"),
         ("walk-scene-missing", lambda e: ["walk", e.plan(), "--out", "{out}", "--scene", "nowhere"],

@@ -186,3 +186,46 @@ def test_pfm_headers(tmp_path, text):
     p.write_bytes(text.encode() + bytes(8))
     with pytest.raises(VoxwalkError):
         read_pfm(p)
+
+
+@pytest.fixture(scope="module")
+def dataset_files(tmp_path_factory):
+    import json
+
+    from .test_bad_inputs import make_dataset
+
+    root = make_dataset(tmp_path_factory.mktemp("prop") / "ds")
+    return root, {f: json.loads((root / f).read_text()) for f in ("dataset.json", "rig.json", "frames.json")}
+
+
+@SETTINGS
+@given(st.sampled_from(["dataset.json", "rig.json", "frames.json"]), st.data())
+def test_dataset_reader(dataset_files, name, data):
+    import json
+
+    from voxwalk.formats.dataset import Dataset
+
+    root, docs = dataset_files
+    doc = data.draw(mutated(docs[name]))
+    text = json.dumps(doc)
+    original = (root / name).read_text()
+    try:
+        (root / name).write_text(text)
+        try:
+            ds = Dataset(root)
+        except VoxwalkError as e:
+            _one_line(e)
+            assert str(e).startswith(str(root))
+            return
+        idx = [f["index"] for f in ds.frames]
+        assert len(set(idx)) == len(idx) and all(isinstance(i, int) and i >= 0 for i in idx)
+        for cam in ds.cameras:
+            K = ds.K(cam)
+            assert K.shape == (3, 3) and np.all(np.isfinite(K)) and K[0, 0] > 0 and K[1, 1] > 0
+            w, h = ds.image_size(cam)
+            assert w >= 1 and h >= 1
+            for i in range(len(ds)):
+                T = ds.world_from_cam(i, cam)
+                assert T.shape == (4, 4) and np.all(np.isfinite(T))
+    finally:
+        (root / name).write_text(original)
