@@ -9,6 +9,7 @@ import os
 import signal
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -151,6 +152,9 @@ def test_check_out_refuses_input_relations(tmp_path):
                      (tmp_path, "holds the input")):
         with pytest.raises(VoxwalkError, match=msg):
             check_out(out, [tmp_path / "in"], overwrite=True)
+    for out in (Path.cwd(), Path.cwd().parent, Path("/")):
+        with pytest.raises(VoxwalkError, match="dedicated output folder"):
+            check_out(out, [], overwrite=True)
     link = tmp_path / "link"
     link.symlink_to(tmp_path / "in")
     with pytest.raises(VoxwalkError, match="is the input"):  # through a symlink too

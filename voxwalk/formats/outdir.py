@@ -60,6 +60,10 @@ def check_out(out: str | Path, inputs: Iterable[str | Path | None] = (), overwri
     if out.exists() and not out.is_dir():
         raise VoxwalkError(f"--out {out}: exists and is not a folder")
     r_out = _resolved(out)
+    cwd, home = _resolved(Path.cwd()), _resolved(Path.home())
+    if r_out == cwd or r_out in cwd.parents or r_out == home or r_out == Path(r_out.anchor):
+        raise VoxwalkError(f"--out {out}: is the current folder, one above it, the home folder or the root; "
+                           f"choose a dedicated output folder (it would be replaced as a whole)")
     for inp in inputs:
         if inp is None:
             continue
