@@ -19,6 +19,7 @@ resumable stereo stage, :func:`check_out` + :func:`output_lock`)::
 from __future__ import annotations
 
 import contextlib
+import glob
 import os
 import shutil
 import socket
@@ -45,7 +46,8 @@ def leftovers(out: Path) -> list[Path]:
     """Temporary folders of earlier runs on ``out`` (``.OUT.partial-*``, ``.OUT.old-*``)."""
     if not out.parent.is_dir():
         return []
-    return sorted(p for pat in (f".{out.name}.partial-*", f".{out.name}.old-*") for p in out.parent.glob(pat))
+    name = glob.escape(out.name)
+    return sorted(p for pat in (f".{name}.partial-*", f".{name}.old-*") for p in out.parent.glob(pat))
 
 
 def _resolved(p: Path) -> Path:
