@@ -293,3 +293,79 @@ def test_capture_sigterm_removes_dataset_and_texture_folders(tmp_path, monkeypat
     _one_error(r, 143)
     assert calls["n"] >= 4
     assert not out.exists() and _hidden(tmp_path) == [] and list(systmp.iterdir()) == []
+
+
+_SLOW_CHILD = """
+import importlib, sys, time
+from voxwalk.cli import main
+obj = importlib.import_module(sys.argv[1])
+*owners, name = sys.argv[2].split(".")
+for o in owners:
+    obj = getattr(obj, o)
+orig, sleep_s = getattr(obj, name), float(sys.argv[3])
+def slow(*a, **kw):
+    time.sleep(sleep_s)
+    return orig(*a, **kw)
+setattr(obj, name, slow)
+sys.argv = ["voxwalk"] + sys.argv[4:]
+main()
+"""
+
+
+def _start_slow(args, module, target, sleep_s):
+    """``voxwalk ARGS`` in a child process whose ``module.target`` sleeps first (so that it can be
+    killed at a known stage)."""
+    return subprocess.Popen([sys.executable, "-c", _SLOW_CHILD, module, target, str(sleep_s), *map(str, args)],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+
+
+def _wait_for(cond, proc, timeout_s=120.0):
+    import time
+
+    t0 = time.monotonic()
+    while not cond():
+        assert proc.poll() is None, "the child ended before it could be killed"
+        assert time.monotonic() - t0 < timeout_s, "timed out waiting for the child"
+        time.sleep(0.05)
+
+
+def test_sigkill_of_map_while_writing_then_rerun(ds, tmp_path):
+    ref = tmp_path / "ref"
+    assert invoke("map", ds, "--out", ref, *MAP_OPTS).exit_code == 0
+    out = tmp_path / "out"
+    proc = _start_slow(["map", ds, "--out", out, *MAP_OPTS], "voxwalk.mapping.pipeline", "write_map_ply", 30)
+    try:
+        _wait_for(lambda: any(tmp_path.glob(".out.partial-*/map.npz")), proc)
+        proc.send_signal(signal.SIGKILL)
+        proc.wait(30)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert not out.exists() and lock_path(out).is_file() and leftovers(out)  # what a SIGKILL leaves
+    r = invoke("map", ds, "--out", out, *MAP_OPTS)
+    assert r.exit_code == 0, r.stderr
+    assert _hidden(tmp_path) == []
+    _map_equal(out, ref)
+
+
+def test_sigkill_of_stereo_then_resume(ds, tmp_path):
+    ref = tmp_path / "ref"
+    assert invoke("stereo", ds, "--out", ref, *STEREO_OPTS).exit_code == 0
+    out = tmp_path / "out"
+    proc = _start_slow(["stereo", ds, "--out", out, *STEREO_OPTS], "voxwalk.stereo.pipeline",
+                       "StereoMatcher.match", 1.0)
+    try:
+        _wait_for(lambda: (out / "color" / "000000.png").is_file(), proc)
+        proc.send_signal(signal.SIGKILL)
+        proc.wait(30)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert lock_path(out).is_file() and not (out / "disparity" / "000002.pfm").exists()
+    r = invoke("stereo", ds, "--out", out, *STEREO_OPTS)
+    assert r.exit_code == 0, r.stderr
+    assert not lock_path(out).exists()
+    got, want = _files(out), _files(ref)
+    for sub in ("disparity", "depth", "mask", "color"):
+        for name in (k for k in want if k.startswith(sub + "/")):
+            assert got[name] == want[name], name
