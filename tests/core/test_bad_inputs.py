@@ -10,11 +10,8 @@ must contain (the input it names).
 from __future__ import annotations
 
 import json
-import math
 import os
 import shutil
-import subprocess
-import sys
 from dataclasses import dataclass
 from pathlib import Path
 
