@@ -51,7 +51,8 @@ def _map_equal(a, b):
     assert sorted(za.files) == sorted(zb.files)
     for k in za.files:
         np.testing.assert_array_equal(za[k], zb[k])
-    assert (a / "map.ply").read_bytes() == (b / "map.ply").read_bytes()
+    for f in ("map.npz", "map.ply"):
+        assert (a / f).read_bytes() == (b / f).read_bytes(), f
     assert (a / "config.yaml").read_bytes() == (b / "config.yaml").read_bytes()
 
 
