@@ -15,6 +15,7 @@ Validation lives in each dataclass's ``__post_init__`` through :func:`check`, wh
 from __future__ import annotations
 
 import dataclasses
+import math
 import types
 import typing
 from pathlib import Path
@@ -29,6 +30,8 @@ T = TypeVar("T")
 __all__ = [
     "FieldError",
     "check",
+    "check_number",
+    "is_finite_number",
     "field",
     "from_dict",
     "to_dict",
@@ -56,6 +59,33 @@ def check(condition: bool, key: str, expected: str, got: Any = dataclasses.MISSI
     """Raise :class:`FieldError` for ``key`` unless ``condition`` holds."""
     if not condition:
         raise FieldError(key, expected, got)
+
+
+def is_finite_number(value: Any) -> bool:
+    """True for an int or float (not a bool) that is neither NaN nor infinite."""
+    return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
+
+
+def check_number(value: Any, key: str, lo: float | None = None, hi: float | None = None, *,
+                 lo_open: bool = False, hi_open: bool = False, unit: str = "") -> float:
+    """``float(value)`` if it is a finite number within [lo, hi] (open ends with ``*_open``);
+    else :class:`FieldError` naming ``key``. The one range check of configs, scenes, plan.json
+    and walk specs."""
+    u = f" {unit}" if unit else ""
+    if lo is not None and hi is not None:
+        rng = f" in {'(' if lo_open else '['}{lo:g}, {hi:g}{')' if hi_open else ']'}{u}"
+    elif lo is not None:
+        rng = f" {'>' if lo_open else '>='} {lo:g}{u}"
+    elif hi is not None:
+        rng = f" {'<' if hi_open else '<='} {hi:g}{u}"
+    else:
+        rng = ""
+    expected = f"a finite number{rng}"
+    check(is_finite_number(value), key, expected, value)
+    v = float(value)
+    ok = (lo is None or (v > lo if lo_open else v >= lo)) and (hi is None or (v < hi if hi_open else v <= hi))
+    check(ok, key, expected, value)
+    return v
 
 
 def field(default: Any = dataclasses.MISSING, help: str = "", **kwargs: Any) -> Any:
@@ -118,10 +148,15 @@ def _convert(value: Any, tp: Any, key: str, source: str) -> Any:
         return value
     if origin in (typing.Union, types.UnionType):
         args = get_args(tp)
+        if float in args and isinstance(value, float) and not math.isfinite(value):
+            raise ConfigError(f"{source}: {key}: expected a finite number, got {value!r}")
         if value is None:
             if type(None) in args:
                 return None
             fail()
+        real = [a for a in args if a is not type(None)]
+        if len(real) == 1:  # "X or null": X's own error names the inner key
+            return _convert(value, real[0], key, source)
         for a in args:
             if a is type(None):
                 continue
@@ -163,6 +198,8 @@ def _convert(value: Any, tp: Any, key: str, source: str) -> Any:
     if tp is float:
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             fail()
+        if not math.isfinite(value):  # NaN and inf are refused everywhere, naming the key
+            raise ConfigError(f"{source}: {key}: expected a finite number, got {value!r}")
         return float(value)
     if tp is str:
         if not isinstance(value, str):
@@ -184,7 +221,7 @@ def from_dict(cls: type[T], data: dict, *, source: str = "<config>", prefix: str
     unknown = [k for k in data if k not in fields]
     if unknown:
         raise ConfigError(
-            f"{source}: unknown key '{prefix}{unknown[0]}' in {cls.__name__}; "
+            f"{source}: unknown key {prefix + str(unknown[0])!r} in {cls.__name__}; "
             f"expected one of: {', '.join(sorted(fields))}"
         )
     kwargs = {k: _convert(v, hints[k], f"{prefix}{k}", source) for k, v in data.items()}
@@ -216,11 +253,18 @@ def load_yaml(path: str | Path) -> dict:
     if not path.is_file():
         raise ConfigError(f"{path}: no such config file")
     try:
-        data = yaml.safe_load(path.read_text())
+        data = yaml.safe_load(path.read_bytes().decode("utf-8"))
+    except UnicodeDecodeError as e:
+        raise ConfigError(f"{path}: not a YAML text file (not UTF-8 at byte {e.start})") from None
+    except OSError as e:
+        raise ConfigError(f"{path}: cannot read ({e.strerror})") from None
     except yaml.YAMLError as e:
         mark = getattr(e, "problem_mark", None)
         where = f" (line {mark.line + 1})" if mark is not None else ""
-        raise ConfigError(f"{path}: not valid YAML{where}: {getattr(e, 'problem', e)}") from None
+        problem = " ".join(str(getattr(e, "problem", None) or e).split())
+        raise ConfigError(f"{path}: not valid YAML{where}: {problem}") from None
+    except RecursionError:
+        raise ConfigError(f"{path}: not valid YAML: nested too deeply") from None
     if data is None:
         data = {}
     if not isinstance(data, dict):

@@ -157,7 +157,7 @@ def test_old_scenes_have_no_navigation_and_roundtrip(tmp_path):
 
 
 @pytest.mark.parametrize("nav, match", [
-    ("{goal_xy_m: [.nan, 0.0], expect: goal_reached, tests: x}", "navigation.goal_xy_m: expected two finite"),
+    ("{goal_xy_m: [.nan, 0.0], expect: goal_reached, tests: x}", r"navigation.goal_xy_m(\[0\])?: expected (two finite|a finite number)"),
     ("{goal_xy_m: [1.0, 0.0], goal_yaw_rad: .inf, expect: goal_reached, tests: x}", "navigation.goal_yaw_rad"),
     ("{goal_xy_m: [1.0, 0.0], expect: arrive, tests: x}", "navigation.expect: expected one of"),
     ("{goal_xy_m: [1.0, 0.0], expect: no_path}", "navigation.tests: expected one sentence"),

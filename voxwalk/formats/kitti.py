@@ -145,8 +145,8 @@ def read_calib(path: str | Path, left_dir: str) -> tuple[float, float]:
             vals = [float(v) for v in kv[k]]
         except ValueError:
             vals = []
-        if len(vals) != 12:
-            raise VoxwalkError(f"{path}: {k}: expected 12 numbers (a 3x4 projection matrix)")
+        if len(vals) != 12 or not all(np.isfinite(vals)):
+            raise VoxwalkError(f"{path}: {k}: expected 12 finite numbers (a 3x4 projection matrix)")
         mats.append(np.array(vals).reshape(3, 4))
     f = float(mats[0][0, 0])
     if not f > 0:

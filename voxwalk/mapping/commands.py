@@ -10,6 +10,7 @@ import click
 
 from ..config import resolve
 from ..errors import VoxwalkError
+from ..options import FINITE
 from .config import MapConfig
 
 
@@ -24,28 +25,30 @@ from .config import MapConfig
               help="output folder of `voxwalk stereo` (reads DIR/depth/NNNNNN.pfm)")
 @click.option("--config", "config_file", type=click.Path(path_type=Path),
               help="MapConfig YAML (e.g. configs/map/paper.yaml); flags override it")
-@click.option("--resolution", "resolution_m", type=float, help="voxel edge [m]")
-@click.option("--bounds-min", "bounds_min_m", type=(float, float, float), default=None,
+@click.option("--resolution", "resolution_m", type=FINITE, help="voxel edge [m]")
+@click.option("--bounds-min", "bounds_min_m", type=(FINITE, FINITE, FINITE), default=None,
               help="first voxel centre X Y Z [m], world frame")
-@click.option("--bounds-max", "bounds_max_m", type=(float, float, float), default=None,
+@click.option("--bounds-max", "bounds_max_m", type=(FINITE, FINITE, FINITE), default=None,
               help="last voxel centre X Y Z [m], world frame")
-@click.option("--p-thd", "p_thd", type=float, help="occupancy threshold on p = CNT_o/(CNT_o+CNT_v), in [0, 1]")
-@click.option("--band-min", "band_min_m", type=float, help="accumulate only from this camera depth [m]")
-@click.option("--band-max", "band_max_m", type=float, help="accumulate only up to this camera depth [m]")
+@click.option("--p-thd", "p_thd", type=FINITE, help="occupancy threshold on p = CNT_o/(CNT_o+CNT_v), in [0, 1]")
+@click.option("--band-min", "band_min_m", type=FINITE, help="accumulate only from this camera depth [m]")
+@click.option("--band-max", "band_max_m", type=FINITE, help="accumulate only up to this camera depth [m]")
 @click.option("--frame-step", type=int, help="use every n-th frame")
 @click.option("--max-frames", type=int, help="use at most this many frames")
-@click.option("--max-memory-mb", type=float, help="refuse grids needing more than this [MiB] (4 B/voxel)")
+@click.option("--max-memory-mb", type=FINITE, help="refuse grids needing more than this [MiB] (4 B/voxel)")
 @click.option("--inf-as-free/--inf-as-unknown", default=None,
               help="depth inf = ray that hit nothing (Vacant) / no range (Unknown, the paper's rule)")
 @click.option("--no-render", is_flag=True, help="skip the Open3D PNG renders")
 @click.option("--render", "render_path", type=click.Path(path_type=Path),
               help="only re-render an existing MAP.npz (into --out, default its folder)")
+@click.option("--overwrite", is_flag=True, help="replace a non-empty --out (written as a set: the old folder goes "
+                                              "only once the new one is complete)")
 @click.option("--quiet", is_flag=True, help="no progress bar")
 @click.option("--rerun", "rerun_path", type=click.Path(path_type=Path), default=None,
               help="also record the views and the map per view into FILE.rrd (open with `rerun FILE.rrd`)")
 def map_cmd(dataset, out, depth, stereo_dir, config_file, resolution_m, bounds_min_m, bounds_max_m, p_thd,
             band_min_m, band_max_m, frame_step, max_frames, max_memory_mb, inf_as_free, no_render, render_path,
-            quiet, rerun_path):
+            overwrite, quiet, rerun_path):
     """Accumulate DATASET's left-camera depth into a 3D grid map (paper III-C, III-D).
 
     \b
@@ -73,7 +76,7 @@ def map_cmd(dataset, out, depth, stereo_dir, config_file, resolution_m, bounds_m
                      max_memory_mb=max_memory_mb, inf_as_free=inf_as_free, render=False if no_render else None)
     cfg = resolve(MapConfig, config_file, overrides)
     summary = pipeline.build_map(dataset, out, cfg, depth=depth, stereo_dir=stereo_dir, progress=not quiet,
-                                 rerun_path=rerun_path)
+                                 overwrite=overwrite, rerun_path=rerun_path)
     c = summary["classes"]
     g = summary["grid"]
     t = summary["timing"]
@@ -99,8 +102,8 @@ def map_cmd(dataset, out, depth, stereo_dir, config_file, resolution_m, bounds_m
 @click.command("map")
 @click.argument("map_path", type=click.Path(path_type=Path))
 @click.option("--scene", required=True, help="scene name (configs/scenes) or YAML path the map was made in")
-@click.option("--p-thd", "p_thd", type=float, help="evaluate at this threshold instead of the map's")
-@click.option("--tolerance-vox", type=int, default=1, show_default=True,
+@click.option("--p-thd", "p_thd", type=FINITE, help="evaluate at this threshold instead of the map's")
+@click.option("--tolerance-vox", type=click.IntRange(0, 100), default=1, show_default=True,
               help="occupied voxels within this many voxels of a solid count as correct (tolerant scores)")
 @click.option("--out", "out_json", type=click.Path(path_type=Path), help="also write the figures as JSON")
 def eval_map_cmd(map_path, scene, p_thd, tolerance_vox, out_json):

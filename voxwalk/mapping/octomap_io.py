@@ -87,6 +87,9 @@ def read_bt(path: str | Path, observations: int = 1, max_memory_mb: float = 512.
         raise VoxwalkError(f"{path}: the OctoMap tree holds no known cells")
     lo = np.asarray(tree.getMetricMin(), np.float64)
     hi = np.asarray(tree.getMetricMax(), np.float64)
+    if not (np.isfinite(r) and r > 0 and np.isfinite(lo).all() and np.isfinite(hi).all()):
+        raise VoxwalkError(f"{path}: expected a positive finite resolution and finite bounds, got resolution {r}, "
+                           f"bounds {lo.tolist()} .. {hi.tolist()}")
     n0 = np.round(lo / r).astype(np.int64)            # first cell index per axis
     shape = tuple(int(v) for v in np.maximum(np.round(hi / r).astype(np.int64) - n0, 1))
     spec = GridSpec(tuple(float(v) for v in (n0 + 0.5) * r), r, shape)

@@ -4,11 +4,13 @@ Outputs in ``OUT/``: ``map.npz`` (:mod:`voxwalk.mapping.grid`), ``map.ply`` (Ope
 ``map_points.ply`` (voxel centres) (:mod:`voxwalk.mapping.export`), ``map.bt`` (OctoMap,
 :mod:`voxwalk.mapping.octomap_io`), ``render_*.png`` (:mod:`voxwalk.mapping.render`, optional),
 ``config.yaml`` (the resolved :class:`MapConfig`) and ``summary.json``. Nothing is written until
-every frame has been integrated, so a bad frame leaves no partial map behind.
+every frame has been integrated, and then into a temporary sibling folder renamed onto ``OUT`` at
+the end, so a bad frame or an interruption leaves no partial map behind.
 """
 
 from __future__ import annotations
 
+import os
 import resource
 import time
 from pathlib import Path
@@ -53,6 +55,12 @@ class DepthReader:
         if self.source == "gt":
             return self.ds.depth_path(i)
         return self.dir / f"{frame_name(self.ds.frames[i]['index'])}.pfm"
+
+    def check(self, frames: list[int]) -> None:
+        """Every selected frame's depth file present, complete and of the left camera's size, before
+        the first update (headers only)."""
+        for i in frames:
+            self.ds.check_depth_file(self.path(i))
 
     def __call__(self, i: int) -> np.ndarray:
         path = self.path(i)
@@ -116,6 +124,7 @@ def accumulate_dataset(dataset: str | Path, cfg: MapConfig, depth: DepthSource =
     reader = DepthReader(ds, depth, stereo_dir)
     K = ds.K("left")
     poses = [ds.world_from_cam(i, "left") for i in idx]  # every pose checked before the first update
+    reader.check(idx)
     acc = accumulator or MapAccumulator(spec, cfg, image_size=ds.image_size("left"))
     times = []
     t_all = time.perf_counter()
@@ -160,20 +169,48 @@ def map_summary(gm: GridMap, cfg: MapConfig, bounds_from: str = "config") -> dic
     }
 
 
+def check_rerun_path(rerun_path: str | Path, out: Path, inputs) -> Path:
+    """``--rerun FILE.rrd``: a file name ending in .rrd, not a folder, outside ``--out`` (that
+    folder is replaced as a whole) and outside the inputs."""
+    p = Path(rerun_path)
+    if p.suffix != ".rrd":
+        raise VoxwalkError(f"--rerun {p}: expected a file name ending in .rrd")
+    if p.is_dir():
+        raise VoxwalkError(f"--rerun {p}: is a folder; expected a file name ending in .rrd")
+    r = Path(os.path.realpath(p))
+    r_out = Path(os.path.realpath(out))
+    if r_out in r.parents:
+        raise VoxwalkError(f"--rerun {p}: inside --out {out}, which is replaced as a whole; "
+                           f"write the recording beside it")
+    for inp in inputs:
+        if inp is not None:
+            r_in = Path(os.path.realpath(inp))
+            if r == r_in or r_in in r.parents:
+                raise VoxwalkError(f"--rerun {p}: inside the input {inp}; write the recording outside it")
+    return p
+
+
 def build_map(dataset: str | Path, out: str | Path, cfg: MapConfig, depth: DepthSource = "gt",
-              stereo_dir: str | Path | None = None, progress: bool = True,
+              stereo_dir: str | Path | None = None, progress: bool = True, overwrite: bool = False,
               rerun_path: str | Path | None = None) -> dict:
     """Map a dataset and write ``OUT/{map.npz, map.ply, map_points.ply, map.bt, config.yaml, summary.json,
-    render_*.png}``."""
+    render_*.png}`` (and the ``rerun_path`` recording, outside ``OUT``).
+
+    Atomic as a set: ``out`` is checked first (not an input, not inside one, empty unless
+    ``overwrite``), everything is written into a temporary sibling folder that is renamed onto
+    ``out`` at the end (:func:`voxwalk.formats.outdir.staged_output`); the recording is written
+    under a temporary name and dropped on any error."""
+    from ..formats.outdir import check_out, staged_output
     from .octomap_io import write_bt
 
     out = Path(out)
-    if out.exists() and not out.is_dir():
-        raise VoxwalkError(f"{out}: exists and is not a folder")
+    inputs = [dataset, stereo_dir]
+    check_out(out, inputs, overwrite)
     log = None
     if rerun_path is not None:
         from ..rerun_log import RerunLog
 
+        check_rerun_path(rerun_path, out, inputs)
         log = RerunLog(rerun_path, application_id="voxwalk map")
     try:
         gm, timing = accumulate_dataset(dataset, cfg, depth, stereo_dir, progress, rerun=log)
@@ -189,21 +226,24 @@ def build_map(dataset: str | Path, out: str | Path, cfg: MapConfig, depth: Depth
     if cfg.bounds_min_m is None:  # config.yaml records the derived grid, so it reproduces this map
         cfg = replace(cfg, bounds_min_m=tuple(float(v) for v in gm.spec.origin_m),
                       bounds_max_m=tuple(float(v) for v in gm.spec.bounds_max_m))
-    out.mkdir(parents=True, exist_ok=True)
-    gm.save(out / "map.npz")
-    n_ply = write_map_voxel_ply(gm, out / "map.ply", cfg.ply_labels)
-    n_pts = write_map_points_ply(gm, out / "map_points.ply", cfg.ply_labels)
-    bt = write_bt(gm, out / "map.bt")
-    write_config(cfg, out / "config.yaml")
-    summary = {"dataset": str(dataset), "depth": depth, "stereo": str(stereo_dir) if stereo_dir else None,
-               **map_summary(gm, cfg, bounds_from), "ply_voxels": n_ply, "ply_points": n_pts, "octomap": bt,
-               "timing": timing, "rerun": str(rerun_path) if rerun_path is not None else None,
-               "max_rss_mib": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}
-    if cfg.render:
-        from .render import render_map_subprocess
+    with staged_output(out, overwrite=overwrite, inputs=inputs) as tmp:
+        gm.save(tmp / "map.npz")
+        n_ply = write_map_voxel_ply(gm, tmp / "map.ply", cfg.ply_labels)
+        n_pts = write_map_points_ply(gm, tmp / "map_points.ply", cfg.ply_labels)
+        bt = write_bt(gm, tmp / "map.bt")
+        write_config(cfg, tmp / "config.yaml")
+        summary = {"dataset": str(dataset), "depth": depth, "stereo": str(stereo_dir) if stereo_dir else None,
+                   **map_summary(gm, cfg, bounds_from), "ply_voxels": n_ply, "ply_points": n_pts, "octomap": bt,
+                   "timing": timing, "rerun": str(rerun_path) if rerun_path is not None else None,
+                   "max_rss_mib": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}
+        if cfg.render:
+            from .render import render_map_subprocess
 
-        summary["render"] = render_map_subprocess(out / "map.npz", out, timeout_s=cfg.render_timeout_s)
-    atomic_write_json(out / "summary.json", summary)
+            r = render_map_subprocess(tmp / "map.npz", tmp, timeout_s=cfg.render_timeout_s)
+            if isinstance(r.get("files"), list):  # name the files where they will be, not the temporary folder
+                r["files"] = [str(out / Path(f).name) for f in r["files"]]
+            summary["render"] = r
+        atomic_write_json(tmp / "summary.json", summary)
     return summary
 
 
@@ -220,4 +260,4 @@ def rerender(map_path: str | Path, out: str | Path | None = None, timeout_s: flo
     return res
 
 
-__all__ = ["build_map", "accumulate_dataset", "rerender", "map_summary", "frame_indices", "DepthReader", "to_dict"]
+__all__ = ["build_map", "check_rerun_path", "accumulate_dataset", "rerender", "map_summary", "frame_indices", "DepthReader", "to_dict"]

@@ -8,6 +8,7 @@ import math
 import click
 
 from ..config import resolve
+from ..options import FINITE
 
 
 @click.command("run")
@@ -15,15 +16,15 @@ from ..config import resolve
 @click.option("--robot", "robot_name", default="talos", show_default=True, help="Robot config name or YAML path.")
 @click.option("--out", "out_dir", required=True, type=click.Path(file_okay=False), help="Output folder.")
 @click.option("--depth", type=click.Choice(["stereo", "gt"]), default=None, help="Range data (default stereo).")
-@click.option("--steps-per-cycle", type=int, default=None, help="Steps executed between two views.")
-@click.option("--max-cycles", type=int, default=None, help="Give up after this many views.")
+@click.option("--steps-per-cycle", type=click.IntRange(1, 100), default=None, help="Steps executed between two views.")
+@click.option("--max-cycles", type=click.IntRange(1, 10_000), default=None, help="Give up after this many views.")
 @click.option("--walk/--no-walk", default=None, help="Simulate the executed steps in PyBullet at the end.")
 @click.option("--closed-loop", is_flag=True, default=None,
               help="Walk in PyBullet while perceiving: views from the simulated robot's head.")
-@click.option("--goal", nargs=2, type=float, default=None, metavar="X Y",
+@click.option("--goal", nargs=2, type=FINITE, default=None, metavar="X Y",
               help="Navigate to this feet-centre position [m] (default: the scene's navigation goal when "
                    "--goal-from-scene, else the paper's run along +x).")
-@click.option("--goal-yaw", type=float, default=None, metavar="RAD", help="Heading to arrive with [rad].")
+@click.option("--goal-yaw", type=FINITE, default=None, metavar="RAD", help="Heading to arrive with [rad].")
 @click.option("--goal-from-scene", is_flag=True, help="Use the scene's navigation goal (nav/... scenes).")
 @click.option("--config", "config_file", type=click.Path(dir_okay=False), default=None, help="Run config YAML.")
 @click.option("--overwrite", is_flag=True, help="Replace a previous run in --out.")
@@ -36,12 +37,13 @@ def run_cmd(scene_name, robot_name, out_dir, depth, steps_per_cycle, max_cycles,
     (plan.json, a Fig. 13 plot plan.png), config.yaml and summary.json; with --walk also the
     PyBullet walk of those steps (OUT/walk).
     """
+    from ..formats.outdir import check_out, staged_output
+    from ..errors import VoxwalkError
     from ..robot.config import load_robot
     from ..scene import load_scene
     from .pipeline import RunConfig, run_online
 
-    from ..errors import VoxwalkError
-
+    check_out(out_dir, overwrite=overwrite)
     scene = load_scene(scene_name)
     if goal_from_scene:
         if scene.navigation is None:
@@ -57,7 +59,9 @@ def run_cmd(scene_name, robot_name, out_dir, depth, steps_per_cycle, max_cycles,
                                            "max_cycles": max_cycles, "walk": walk,
                                            "closed_loop": closed_loop or None,
                                            "goal_xy_m": list(goal) if goal else None, "goal_yaw_rad": goal_yaw})
-    summary = run_online(scene, load_robot(robot_name), cfg, out_dir, overwrite=overwrite, progress=not quiet)
+    robot = load_robot(robot_name)
+    with staged_output(out_dir, overwrite=overwrite) as tmp:  # written as a set, renamed at the end
+        summary = run_online(scene, robot, cfg, tmp, overwrite=True, progress=not quiet)
     stop = summary["stop"]
     if summary.get("mode") == "navigate":
         click.echo(f"{summary['steps']} steps, {summary['path_length_m']:.2f} m in {summary['views']} views; "

@@ -65,11 +65,16 @@ class StereoMatcher:
         self._post = None
         self._shape = None
 
-    def _ensure(self, shape: tuple[int, int]) -> None:
-        H, W = shape
+    def check_shape(self, shape: tuple[int, int], where: str = "disparity range") -> None:
+        """Refuse an image size that the disparity range and the window do not fit (before any work)."""
+        H, W = shape[:2]
         if self.dmin + 2 * self.cfg.window_half_px + 1 > W or 2 * self.cfg.window_half_px + 1 > H:
-            raise VoxwalkError(f"disparity range: d_min {self.dmin} px with window {2 * self.cfg.window_half_px + 1} px "
+            raise VoxwalkError(f"{where}: d_min {self.dmin} px with window {2 * self.cfg.window_half_px + 1} px "
                                f"does not fit a {W}x{H} image")
+
+    def _ensure(self, shape: tuple[int, int]) -> None:
+        self.check_shape(shape)
+        H, W = shape
         if self._shape == shape:
             return
         from .sad import SadMatcher

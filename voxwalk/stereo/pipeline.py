@@ -88,13 +88,79 @@ def write_cloud(path: Path, depth_m: np.ndarray, K: np.ndarray, image: np.ndarra
     return path
 
 
+def _sha256(paths, extra: str = "") -> str:
+    """Fingerprint of files' bytes (and a text); names in order so that swapped files differ."""
+    import hashlib
+
+    h = hashlib.sha256(extra.encode())
+    for p in paths:
+        p = Path(p)
+        h.update(p.name.encode() + b"\0")
+        try:
+            h.update(p.read_bytes())
+        except OSError as e:
+            raise VoxwalkError(f"{p}: cannot read ({e.strerror})") from None
+    return h.hexdigest()
+
+
+def _config_text(cfg: StereoConfig) -> str:
+    return json.dumps({k: v for k, v in to_dict(cfg).items() if k != "bands"}, sort_keys=True)
+
+
+_PNG_END = b"\x00\x00\x00\x00IEND\xaeB`\x82"
+
+
+def _complete(path: Path) -> bool:
+    """A finished output file: PFM with all its pixels, PNG with its IEND chunk, other files non-empty."""
+    try:
+        if path.suffix == ".pfm":
+            from ..formats.pfm import pfm_info
+
+            return pfm_info(path)[3]
+        with open(path, "rb") as f:
+            size = f.seek(0, 2)
+            if path.suffix == ".png":
+                f.seek(max(size - 12, 0))
+                return f.read(12) == _PNG_END
+            return size > 0
+    except (OSError, VoxwalkError):
+        return False
+
+
+def _prepare_out(out: Path, inputs: list, cfg: StereoConfig, overwrite: bool, fingerprint: str) -> None:
+    """--out not an input (nor inside one); a non-empty folder must be a stereo output of the same
+    inputs and config (checked by fingerprint) unless --overwrite."""
+    from ..formats.outdir import check_out
+
+    check_out(out, inputs, overwrite, resumable=True)
+    if overwrite or not out.is_dir() or not any(out.iterdir()):
+        return
+    meta_p = out / "stereo.json"
+    if not meta_p.is_file():
+        raise VoxwalkError(f"--out {out}: not empty; pass --overwrite or another --out (it holds no stereo.json: "
+                           f"not a voxwalk stereo output)")
+    _check_out(out, cfg, overwrite)
+    try:
+        old = json.loads(meta_p.read_text()).get("fingerprint")
+    except (OSError, ValueError, AttributeError):
+        old = None
+    if old != fingerprint:
+        raise VoxwalkError(f"--out {out}: holds results made from other inputs or another stereo config "
+                           f"(fingerprint in stereo.json differs); pass --overwrite or another --out")
+
+
 def _check_out(out: Path, cfg: StereoConfig, overwrite: bool) -> None:
     """Refuse to mix results of two configs in one output folder (unless --overwrite)."""
     import yaml
 
     old = out / "config.yaml"
     if old.is_file() and not overwrite:
-        prev = yaml.safe_load(old.read_text()) or {}
+        try:
+            prev = yaml.safe_load(old.read_text()) or {}
+        except (OSError, UnicodeDecodeError, yaml.YAMLError):
+            prev = {}
+        if not isinstance(prev, dict):
+            prev = {}
         now = to_dict(cfg)
         keep = {k: v for k, v in now.items() if k not in ("bands",)}
         if {k: prev.get(k) for k in keep} != keep:
@@ -145,13 +211,13 @@ def run_stereo(input_path: str | Path, out_dir: str | Path, cfg: StereoConfig | 
     if is_dataset(src):
         return _run_dataset(src, out, cfg, overwrite, gt, calibration, progress)
     if kitti.is_kitti(src):
-        return _run_kitti(kitti.read_layout(src), out, cfg, overwrite, gt, progress)
+        return _run_kitti(kitti.read_layout(src), out, cfg, overwrite, gt, progress, src)
     if mb.is_scene(src):
-        return _run_middlebury([src], out, cfg, overwrite, gt, progress)
+        return _run_middlebury([src], out, cfg, overwrite, gt, progress, src)
     if src.is_dir():
         scenes = sorted(p for p in src.iterdir() if mb.is_scene(p))
         if scenes:
-            return _run_middlebury(scenes, out, cfg, overwrite, gt, progress)
+            return _run_middlebury(scenes, out, cfg, overwrite, gt, progress, src)
     raise VoxwalkError(f"{src}: expected a voxwalk dataset (dataset.json), a Middlebury or ETH3D scene "
                        f"(im0.png, im1.png, calib.txt), a folder of them, or a KITTI folder "
                        f"(training/image_2 and image_3)")
@@ -176,11 +242,47 @@ def _run_dataset(src, out, cfg, overwrite, gt, calibration, progress) -> dict:
         cal = read_calibration(calibration)
         rectifier = Rectifier(cal)
         focal, baseline, K = rectifier.focal_px, rectifier.baseline_m, rectifier.K
+        if gt:
+            raise VoxwalkError("--gt with --calibration: the dataset's depth is in the unrectified camera")
+        if rectifier.size != ds.image_size("left"):
+            raise VoxwalkError(f"{calibration}: image_size_px {rectifier.size[0]}x{rectifier.size[1]}: expected the "
+                               f"dataset's {ds.image_size('left')[0]}x{ds.image_size('left')[1]} px")
     if cfg.trinocular and (top_off is None or rectifier is not None):
         raise VoxwalkError(f"{src}: trinocular matching needs a top camera above the left one in rig.json "
                            f"(and no --calibration)")
+    cams = ("left", "right", "top") if cfg.trinocular else ("left", "right")
+    for cam in cams[1:]:
+        if ds.image_size(cam) != ds.image_size("left"):
+            raise VoxwalkError(f"{ds.root / 'rig.json'}: cameras.{cam}: expected the left camera's size "
+                               f"{ds.image_size('left')[0]}x{ds.image_size('left')[1]} px (a rectified rig)")
     matcher = StereoMatcher(cfg, focal, baseline, top_off)
-    _check_out(out, cfg, overwrite)
+    W, H = ds.image_size("left")
+    matcher.check_shape((H, W), f"{ds.root / 'rig.json'}: disparity range")
+    ds.check_files(cams, depth=gt)  # every image's size against the rig, before anything is written
+    meta_files = [ds.root / f for f in ("dataset.json", "rig.json", "frames.json")]
+    fingerprint = _sha256(meta_files + ([Path(calibration)] if calibration else []), _config_text(cfg))
+    _prepare_out(out, [src, calibration], cfg, overwrite, fingerprint)
+    from ..formats.outdir import output_lock
+
+    with output_lock(out):
+        created = not out.exists()
+        state = {"done": 0}
+        try:
+            summary = _dataset_frames(ds, src, out, cfg, overwrite, gt, calibration, progress, matcher, rectifier,
+                                      focal, baseline, top_off, K, cams, fingerprint, state)
+        except BaseException:
+            if created and state["done"] == 0 and out.is_dir():
+                import shutil
+
+                shutil.rmtree(out, ignore_errors=True)  # nothing finished: leave nothing behind
+            raise
+    return summary
+
+
+def _dataset_frames(ds, src, out, cfg, overwrite, gt, calibration, progress, matcher, rectifier, focal, baseline,
+                    top_off, K, cams, fingerprint, state):
+    """The resumable part: each frame's files written atomically, its inputs' fingerprint recorded
+    in summary.json; a frame is reused only when its files are complete and its inputs unchanged."""
     out.mkdir(parents=True, exist_ok=True)
     for sub in ("disparity", "depth", "mask", "color") + (("cloud",) if cfg.write_cloud else ()):
         (out / sub).mkdir(exist_ok=True)
@@ -189,6 +291,7 @@ def _run_dataset(src, out, cfg, overwrite, gt, calibration, progress) -> dict:
             "num_frames": len(ds), "min_disparity_px": matcher.dmin, "num_disparities": matcher.nd,
             "focal_px": focal, "baseline_m": baseline, "top_offset_m": top_off, "trinocular": cfg.trinocular,
             "rectified_with": str(calibration) if calibration else None,
+            "fingerprint": fingerprint,
             "disparity": "float32 PFM [px] of the left camera, inf = invalid",
             "depth": "float32 PFM z-depth [m] in the left camera (dataset's left K), inf = invalid",
             "mask": "PNG 255 = valid disparity", "color": "PNG colour-mapped disparity (near red, far blue)"}
@@ -199,35 +302,36 @@ def _run_dataset(src, out, cfg, overwrite, gt, calibration, progress) -> dict:
         name = frame_name(ds.frames[i]["index"])
         files = [out / "disparity" / f"{name}.pfm", out / "depth" / f"{name}.pfm", out / "mask" / f"{name}.png",
                  out / "color" / f"{name}.png"] + ([out / "cloud" / f"{name}.ply"] if cfg.write_cloud else [])
-        if not overwrite and all(f.is_file() for f in files) and name in old and (not gt or "metrics" in old[name]):
-            records.append(old[name])
+        inputs = [ds.image_path(i, c) for c in cams] + ([ds.depth_path(i)] if gt else [])
+        in_sha = _sha256(inputs)
+        prev = old.get(name)
+        if (not overwrite and prev is not None and prev.get("input_sha256") == in_sha
+                and all(_complete(f) for f in files) and (not gt or "metrics" in prev)):
+            records.append(prev)
             continue
         left, right = ds.image(i, "left"), ds.image(i, "right")
         top = ds.image(i, "top") if cfg.trinocular else None
-        if left.shape != right.shape:
-            raise VoxwalkError(f"{ds.image_path(i, 'right')}: expected the left image's size "
-                               f"{left.shape[1]}x{left.shape[0]}, got {right.shape[1]}x{right.shape[0]}")
         if rectifier is not None:
             left, right = rectifier.rectify(left, right)
         res = matcher.match(left, right, top)
         depth = res.depth_m(focal, baseline)
         if cfg.max_range_m is not None:
             depth[depth > cfg.max_range_m] = np.inf
+        rec = {"name": name, "index": int(ds.frames[i]["index"]), "valid_pixels": int(res.valid.sum()),
+               "density_pct": res.density_pct, "removed": res.removed, "time_s": res.timing_s,
+               "input_sha256": in_sha}
+        if gt:
+            gt_disp = depth_to_disparity(ds.depth(i), focal, baseline)
+            rec["metrics"] = disparity_metrics(res.disparity_px, gt_disp, str(files[0]))
         write_pfm(files[0], res.disparity_px)
         write_pfm(files[1], depth)
         atomic_write_image(files[2], res.valid.astype(np.uint8) * 255)
         atomic_write_image(files[3], colorize(res.disparity_px, matcher.dmin, matcher.dmin + matcher.nd - 1))
         if cfg.write_cloud:
             write_cloud(files[4], depth, K, left)
-        rec = {"name": name, "index": int(ds.frames[i]["index"]), "valid_pixels": int(res.valid.sum()),
-               "density_pct": res.density_pct, "removed": res.removed, "time_s": res.timing_s}
-        if gt:
-            if rectifier is not None:
-                raise VoxwalkError("--gt with --calibration: the dataset's depth is in the unrectified camera")
-            gt_disp = depth_to_disparity(ds.depth(i), focal, baseline)
-            rec["metrics"] = disparity_metrics(res.disparity_px, gt_disp, str(files[0]))
         records.append(rec)
         old[name] = rec
+        state["done"] += 1
         atomic_write_json(out / "summary.json", {"format": "voxwalk-stereo-summary", "matcher": cfg.matcher,
                                                   "frames": sorted(old.values(), key=lambda r: r["name"])})
     summary = {"format": "voxwalk-stereo-summary", "matcher": cfg.matcher, "input": str(src),
@@ -237,10 +341,41 @@ def _run_dataset(src, out, cfg, overwrite, gt, calibration, progress) -> dict:
     return summary
 
 
-def _run_middlebury(scenes, out, cfg, overwrite, gt, progress) -> dict:
-    _check_out(out, cfg, overwrite)
+def _run_middlebury(scenes, out, cfg, overwrite, gt, progress, src=None) -> dict:
+    for sc in scenes:  # every calib.txt (and the ground truth asked for) checked before anything is written
+        mb.read_calib(sc / "calib.txt")
+        if gt and not (sc / "disp0GT.pfm").is_file():
+            raise VoxwalkError(f"{sc}: --gt given but there is no disp0GT.pfm")
+        if gt and (sc / eth3d.MASK).is_file():  # ETH3D's non-occlusion mask: the left image's size
+            from ..formats.dataset import png_size
+
+            size, msize = png_size(sc / "im0.png"), png_size(sc / eth3d.MASK)
+            if msize != size:
+                raise VoxwalkError(f"{sc / eth3d.MASK}: expected the size of im0.png {size[0]}x{size[1]}, "
+                                   f"got {msize[0]}x{msize[1]}")
+    fingerprint = _sha256([], _config_text(cfg))
+    _prepare_out(out, [src, *scenes], cfg, overwrite, fingerprint)
+    from ..formats.outdir import output_lock
+
+    with output_lock(out):
+        created = not out.exists()
+        state = {"done": 0}
+        try:
+            return _middlebury_frames(scenes, out, cfg, overwrite, gt, progress, fingerprint, state)
+        except BaseException:
+            if created and state["done"] == 0 and out.is_dir():
+                import shutil
+
+                shutil.rmtree(out, ignore_errors=True)
+            raise
+
+
+def _middlebury_frames(scenes, out, cfg, overwrite, gt, progress, fingerprint, state) -> dict:
     out.mkdir(parents=True, exist_ok=True)
     write_config(cfg, out / "config.yaml")
+    atomic_write_json(out / "stereo.json", {"format": OUTPUT_FORMAT, "version": OUTPUT_VERSION, "input": "middlebury",
+                                            "scenes": [str(s) for s in scenes], "matcher": cfg.matcher,
+                                            "fingerprint": fingerprint})
     old = {} if overwrite else _load_summary(out)
     records = []
     for scene in _progress(scenes, len(scenes), "stereo", progress):
@@ -250,8 +385,11 @@ def _run_middlebury(scenes, out, cfg, overwrite, gt, progress) -> dict:
         files = [dst / "disp0.pfm", dst / "mask.png", dst / "color.png", dst / "time.txt"]
         if is_eth3d:
             files += [out / eth3d.SUBMISSION_DIR / f"{name}.pfm", out / eth3d.SUBMISSION_DIR / f"{name}.txt"]
-        if not overwrite and all(f.is_file() for f in files) and name in old and (not gt or "metrics" in old[name]):
-            records.append(old[name])
+        in_sha = _sha256([scene / "im0.png", scene / "im1.png", scene / "calib.txt"])
+        prev = old.get(name)
+        if (not overwrite and prev is not None and prev.get("input_sha256") == in_sha
+                and all(_complete(f) for f in files) and (not gt or "metrics" in prev)):
+            records.append(prev)
             continue
         im0, im1, calib = mb.read_scene(scene)
         c = cfg
@@ -272,7 +410,7 @@ def _run_middlebury(scenes, out, cfg, overwrite, gt, progress) -> dict:
         rec = {"name": name, "benchmark": "eth3d" if is_eth3d else "middlebury",
                "valid_pixels": int(res.valid.sum()), "density_pct": res.density_pct,
                "removed": res.removed, "time_s": res.timing_s, "min_disparity_px": res.min_disparity_px,
-               "num_disparities": res.num_disparities}
+               "num_disparities": res.num_disparities, "input_sha256": in_sha}
         if gt:
             g = mb.read_gt(scene)
             if g is None:
@@ -283,6 +421,7 @@ def _run_middlebury(scenes, out, cfg, overwrite, gt, progress) -> dict:
                                                     str(files[0])))
         records.append(rec)
         old[name] = rec
+        state["done"] += 1
         atomic_write_json(out / "summary.json", {"format": "voxwalk-stereo-summary", "matcher": cfg.matcher,
                                                   "frames": sorted(old.values(), key=lambda r: r["name"])})
     summary = {"format": "voxwalk-stereo-summary", "matcher": cfg.matcher, "input": [str(s) for s in scenes],
@@ -294,10 +433,11 @@ def _run_middlebury(scenes, out, cfg, overwrite, gt, progress) -> dict:
 KITTI_NUM_DISPARITIES = 256  # KITTI's ground truth reaches ~230 px; the config's range overrides it
 
 
-def _run_kitti(layout: kitti.KittiLayout, out: Path, cfg: StereoConfig, overwrite, gt, progress) -> dict:
+def _run_kitti(layout: kitti.KittiLayout, out: Path, cfg: StereoConfig, overwrite, gt, progress, src=None) -> dict:
     """KITTI frames -> OUT/{disparity/N.pfm, disp_0/N.png (the benchmark's 16-bit submission format),
     depth/N.pfm (when calibrated), mask/N.png, color/N.png}, N = the input frame's name."""
     from ..config import replace
+    from ..formats.dataset import png_size
 
     if cfg.trinocular:
         raise VoxwalkError(f"{layout.root}: KITTI has no top camera; drop --trinocular")
@@ -306,12 +446,46 @@ def _run_kitti(layout: kitti.KittiLayout, out: Path, cfg: StereoConfig, overwrit
         c = replace(cfg, min_disparity_px=0 if cfg.min_disparity_px is None else cfg.min_disparity_px,
                     num_disparities=KITTI_NUM_DISPARITIES if cfg.num_disparities is None else cfg.num_disparities)
     matcher = StereoMatcher(c)
-    _check_out(out, cfg, overwrite)
+    # every frame's image sizes (PNG headers), calibration and ground truth checked before anything is written
+    calibs = {}
+    for fr in layout.frames:
+        w, h = png_size(fr.left)
+        if png_size(fr.right) != (w, h):
+            wr, hr = png_size(fr.right)
+            raise VoxwalkError(f"{fr.right}: expected the left image's size {w}x{h}, got {wr}x{hr}")
+        matcher.check_shape((h, w), f"{fr.left}: disparity range")
+        calibs[fr.name] = kitti.read_calib(fr.calib, layout.left_dir) if fr.calib is not None else None
+        if gt:
+            if fr.gt_all is None:
+                raise VoxwalkError(f"{layout.root}: --gt given but there is no disp_occ_0/{fr.name}.png "
+                                   f"(or disp_occ/{fr.name}.png)")
+            for g in (fr.gt_all, fr.gt_noc):
+                if g is not None and png_size(g) != (w, h):
+                    raise VoxwalkError(f"{g}: expected the left image's size {w}x{h}, got "
+                                       f"{png_size(g)[0]}x{png_size(g)[1]}")
+    fingerprint = _sha256([], _config_text(cfg))
+    _prepare_out(out, [src, layout.root], cfg, overwrite, fingerprint)
+    from ..formats.outdir import output_lock
+
+    with output_lock(out):
+        created = not out.exists()
+        state = {"done": 0}
+        try:
+            return _kitti_frames(layout, out, cfg, overwrite, gt, progress, matcher, calibs, fingerprint, state)
+        except BaseException:
+            if created and state["done"] == 0 and out.is_dir():
+                import shutil
+
+                shutil.rmtree(out, ignore_errors=True)  # nothing finished: leave nothing behind
+            raise
+
+
+def _kitti_frames(layout, out, cfg, overwrite, gt, progress, matcher, calibs, fingerprint, state) -> dict:
     out.mkdir(parents=True, exist_ok=True)
     write_config(cfg, out / "config.yaml")
     meta = {"format": OUTPUT_FORMAT, "version": OUTPUT_VERSION, "kitti": str(layout.root), "matcher": cfg.matcher,
             "left": layout.left_dir, "right": layout.right_dir, "num_frames": len(layout.frames),
-            "min_disparity_px": matcher.dmin, "num_disparities": matcher.nd,
+            "min_disparity_px": matcher.dmin, "num_disparities": matcher.nd, "fingerprint": fingerprint,
             "disparity": "float32 PFM [px] of the left camera, inf = invalid",
             "disp_0": "KITTI 16-bit PNG, disparity = value / 256, 0 = invalid",
             "depth": "float32 PFM z-depth [m] (frames with a calibration file only), inf = invalid",
@@ -321,11 +495,15 @@ def _run_kitti(layout: kitti.KittiLayout, out: Path, cfg: StereoConfig, overwrit
     records = []
     for fr in _progress(layout.frames, len(layout.frames), "stereo", progress):
         name = fr.name
-        fb = kitti.read_calib(fr.calib, layout.left_dir) if fr.calib is not None else None
+        fb = calibs[name]
         files = [out / "disparity" / f"{name}.pfm", out / "disp_0" / f"{name}.png", out / "mask" / f"{name}.png",
                  out / "color" / f"{name}.png"] + ([out / "depth" / f"{name}.pfm"] if fb else [])
-        if not overwrite and all(f.is_file() for f in files) and name in old and (not gt or "metrics" in old[name]):
-            records.append(old[name])
+        in_sha = _sha256([fr.left, fr.right] + ([fr.calib] if fr.calib is not None else [])
+                         + ([p for p in (fr.gt_all, fr.gt_noc) if p is not None] if gt else []))
+        prev = old.get(name)
+        if (not overwrite and prev is not None and prev.get("input_sha256") == in_sha
+                and all(_complete(f) for f in files) and (not gt or "metrics" in prev)):
+            records.append(prev)
             continue
         left, right = mb.read_image(fr.left), mb.read_image(fr.right)
         if left.shape != right.shape:
@@ -333,12 +511,15 @@ def _run_kitti(layout: kitti.KittiLayout, out: Path, cfg: StereoConfig, overwrit
                                f"got {right.shape[1]}x{right.shape[0]}")
         gt_all = gt_noc = None
         if gt:  # read (and check) the ground truth before writing anything of this frame
-            if fr.gt_all is None:
-                raise VoxwalkError(f"{layout.root}: --gt given but there is no disp_occ_0/{name}.png "
-                                   f"(or disp_occ/{name}.png)")
             gt_all = kitti.read_disparity_png(fr.gt_all)
             gt_noc = kitti.read_disparity_png(fr.gt_noc) if fr.gt_noc is not None else None
         res = matcher.match(left, right)
+        rec = {"name": name, "benchmark": "kitti", "valid_pixels": int(res.valid.sum()),
+               "density_pct": res.density_pct, "removed": res.removed, "time_s": res.timing_s,
+               "focal_px": fb[0] if fb else None, "baseline_m": fb[1] if fb else None, "input_sha256": in_sha}
+        if gt:
+            rec["metrics"] = {**disparity_metrics(res.disparity_px, gt_all, str(files[0])),
+                              **kitti_metrics(res.disparity_px, gt_all, gt_noc, str(files[0]))}
         write_pfm(files[0], res.disparity_px)
         atomic_write_image(files[1], kitti.disparity_png(res.disparity_px))
         atomic_write_image(files[2], res.valid.astype(np.uint8) * 255)
@@ -348,14 +529,9 @@ def _run_kitti(layout: kitti.KittiLayout, out: Path, cfg: StereoConfig, overwrit
             if cfg.max_range_m is not None:
                 depth[depth > cfg.max_range_m] = np.inf
             write_pfm(files[4], depth)
-        rec = {"name": name, "benchmark": "kitti", "valid_pixels": int(res.valid.sum()),
-               "density_pct": res.density_pct, "removed": res.removed, "time_s": res.timing_s,
-               "focal_px": fb[0] if fb else None, "baseline_m": fb[1] if fb else None}
-        if gt:
-            rec["metrics"] = {**disparity_metrics(res.disparity_px, gt_all, str(files[0])),
-                              **kitti_metrics(res.disparity_px, gt_all, gt_noc, str(files[0]))}
         records.append(rec)
         old[name] = rec
+        state["done"] += 1
         atomic_write_json(out / "summary.json", {"format": "voxwalk-stereo-summary", "matcher": cfg.matcher,
                                                   "frames": sorted(old.values(), key=lambda r: r["name"])})
     agg = _aggregate(records)
