@@ -147,7 +147,9 @@ def test_benchmark_plans_are_what_they_claim(kind, size):
     l, r = np.array(feet["left"]), np.array(feet["right"])
     assert l[2] == pytest.approx(r[2])
     assert np.hypot(*(l[:2] - r[:2])) == pytest.approx(0.17)
-    check_steps(plan.steps, np.r_[0.0, 0.085, 0.0, 0.0], np.r_[0.0, -0.085, 0.0, 0.0], WalkConfig())
+    # the walking limits come from the robot's envelope (i13): a WalkConfig needs its robot
+    check_steps(plan.steps, np.r_[0.0, 0.085, 0.0, 0.0], np.r_[0.0, -0.085, 0.0, 0.0],
+                WalkConfig(envelope_robot="talos"))
 
 
 @pytest.mark.slow
