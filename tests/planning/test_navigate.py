@@ -1,0 +1,184 @@
+"""Navigation to a goal on synthetic maps made here (ground truth known): body images against a
+NumPy reference, the path search's choices (detour vs duck), typed stops, unknown space not free,
+footsteps inside the walker's limits, plan.json version 2."""
+
+import math
+
+import numpy as np
+import pytest
+
+from voxwalk.errors import VoxwalkError
+from voxwalk.formats.plan import StopKind, load_plan, plan_from_json
+from voxwalk.mapping.grid import GridMap, GridSpec, Label
+from voxwalk.planning.body import BodyConfig, body_model
+from voxwalk.planning.navigate import Goal, NavConfig, Navigator, NavState
+from voxwalk.planning.synthetic import scene_map
+from voxwalk.robot.config import load_robot
+from voxwalk.robot.envelope import robot_envelope
+from voxwalk.scene import Box, SceneConfig
+
+RES = 0.02
+BEAM_UNDERSIDE_M = 1.55
+
+
+@pytest.fixture(scope="module")
+def nav():
+    robot = load_robot("talos")
+    env = robot_envelope(robot)
+    return Navigator(env, body_model(robot, env, RES, BodyConfig()), NavConfig())
+
+
+def gt_map(boxes, lo=(-1.0, -1.6), hi=(5.0, 1.6), top=2.0) -> GridMap:
+    spec = GridSpec.from_bounds((lo[0], lo[1], 0.0), (hi[0], hi[1], top), RES)
+    return scene_map(SceneConfig(boxes=tuple(boxes)), spec, observations=3)
+
+
+def start_state(nav, x=0.0, y=0.0, yaw=0.0):
+    return NavState.standing(x, y, yaw, nav.env.feet_spread_m)
+
+
+def check_steps(nav, plan):
+    """Feet never closer than the walker allows, no step longer than it executes, every step's
+    body inside known free space (clearance >= 0, margins included)."""
+    st = NavState.from_json(plan.extra["start_state"])
+    feet = {"left": st.left, "right": st.right}
+    for s in plan.steps:
+        other = feet["right" if s.swing_foot == "left" else "left"]
+        d = math.hypot(s.foot.x_m - other.x_m, s.foot.y_m - other.y_m)
+        assert 0.10 <= d <= 0.40, (s, d)
+        feet[s.swing_foot] = s.foot
+        if s.body_clearance_m is not None:
+            assert s.body_clearance_m >= -1e-6, s
+
+
+def test_compiled_first_fit_matches_numpy_reference(nav):
+    rng = np.random.default_rng(3)
+    body = nav.body
+    layers, rows, cols = len(body.cfg.levels_m), 2 * body.radius_cells + 12, 2 * body.radius_cells + 14
+    K = len(body.classes)
+    n_diff = 0
+    for trial in range(60):
+        # free heights: mostly free, with seeded low blocks and unobserved holes
+        free = np.full((layers, rows, cols), np.inf, np.float32)
+        for _ in range(rng.integers(0, 6)):
+            i, j = rng.integers(0, rows - 10), rng.integers(0, cols - 10)
+            h = rng.uniform(0.0, 1.8)
+            free[:, i:i + rng.integers(2, 30), j:j + rng.integers(2, 30)] = np.minimum(
+                free[:, i:i + 1, j:j + 1], h)
+        order = rng.permutation(K) if trial % 2 else np.arange(K)
+        i, j, hb = rows // 2 + rng.integers(-3, 4), cols // 2 + rng.integers(-3, 4), int(rng.integers(0, 24))
+        a = body.first_fit(free, i, j, hb, order)
+        b = body.first_fit_numpy(free, i, j, hb, order)
+        n_diff += a != b
+    assert n_diff == 0
+
+
+def test_body_images_match_the_envelope(nav):
+    env, body = nav.env, nav.body
+    std = body.classes[0]
+    assert std.waist_height_m == pytest.approx(env.standard_waist_height_m, abs=1e-4)
+    assert std.height_m == pytest.approx(env.standard_height_m, abs=0.03)
+    assert std.width_m == pytest.approx(env.standard_width_m, abs=0.06)
+    narrow = min(body.classes, key=lambda c: c.width_m)
+    assert narrow.arms == "folded" and narrow.width_m < 0.65
+    low = min(body.classes, key=lambda c: c.height_m)
+    assert low.height_m == pytest.approx(env.lowest_height_m, abs=0.03)
+    # the legs' cells are checked from the floor, the hands' from higher layers
+    assert body.levels[0].max() >= 1 and body.levels[0][body.half_x, body.half_y] == 0
+
+
+def test_open_floor_reaches_the_goal_with_a_turn(nav):
+    gm = gt_map([])
+    plan = nav.plan(gm, start_state(nav), Goal(3.0, 0.8, math.pi / 2))
+    assert plan.stop.kind == StopKind.GOAL_REACHED
+    end = NavState.from_json(plan.extra["nav_state"])
+    x, y, yaw = end.body_pose
+    assert math.hypot(x - 3.0, y - 0.8) <= 0.10 + 1e-6
+    assert abs(math.remainder(yaw - math.pi / 2, 2 * math.pi)) <= 0.2
+    assert end.feet_together()
+    assert all(s.waist_height_m == pytest.approx(nav.env.standard_waist_height_m, abs=1e-3) for s in plan.steps)
+    check_steps(nav, plan)
+
+
+def test_ducks_under_a_beam_that_spans_the_way(nav):
+    beam = Box(center_m=(2.0, 0.0, BEAM_UNDERSIDE_M + 0.25), size_m=(1.0, 4.0, 0.5))
+    plan = nav.plan(gt_map([beam]), start_state(nav), Goal(4.0, 0.0))
+    assert plan.stop.kind == StopKind.GOAL_REACHED
+    under = [s for s in plan.steps if 1.5 <= s.foot.x_m <= 2.5]
+    assert under and max(s.robot_height_m for s in under) < BEAM_UNDERSIDE_M
+    assert min(s.waist_height_m for s in plan.steps) < nav.env.standard_waist_height_m - 0.1
+    check_steps(nav, plan)
+
+
+def test_detours_around_a_beam_when_it_is_cheaper(nav):
+    beam = Box(center_m=(2.0, 0.0, BEAM_UNDERSIDE_M + 0.25), size_m=(1.0, 1.6, 0.5))
+    plan = nav.plan(gt_map([beam], lo=(-1.0, -3.0), hi=(5.0, 3.0)), start_state(nav), Goal(4.0, 0.0))
+    assert plan.stop.kind == StopKind.GOAL_REACHED
+    path = np.asarray(plan.extra["path"])
+    assert np.abs(path[:, 1]).max() > 0.8 + 0.3  # went around the beam's end (|y| <= 0.8)
+    assert min(s.waist_height_m for s in plan.steps) > nav.env.standard_waist_height_m - 0.07
+
+
+def test_typed_stops_for_impossible_goals(nav):
+    block = Box(center_m=(2.5, 0.0, 0.5), size_m=(1.0, 1.0, 1.0))
+    gm = gt_map([block])
+    inside = nav.plan(gm, start_state(nav), Goal(2.5, 0.0))
+    assert inside.stop.kind == StopKind.UNREACHABLE_GOAL and not inside.steps
+    outside = nav.plan(gm, start_state(nav), Goal(40.0, 0.0))
+    assert outside.stop.kind == StopKind.UNREACHABLE_GOAL and "outside the map" in outside.stop.reason
+    walls = [Box(center_m=(1.5, 1.0, 1.0), size_m=(3.6, 0.1, 2.0)), Box(center_m=(1.5, -1.0, 1.0), size_m=(3.6, 0.1, 2.0)),
+             Box(center_m=(3.3, 0.0, 1.0), size_m=(0.1, 2.1, 2.0)), Box(center_m=(-0.5, 0.0, 1.0), size_m=(0.1, 2.1, 2.0))]
+    dead = nav.plan(gt_map(walls), start_state(nav), Goal(4.2, 0.0))
+    assert dead.stop.kind == StopKind.NO_PATH and not dead.steps
+    with pytest.raises(VoxwalkError, match="goal x_m"):
+        Goal(float("nan"), 0.0)
+
+
+def test_unobserved_space_is_not_stepped_into(nav):
+    gm = gt_map([])
+    xs = gm.spec.axis_centers(0)
+    far = xs > 2.0
+    gm.labels[far] = Label.OUT_OF_VIEW
+    gm.cnt_occupied[far] = 0
+    gm.cnt_vacant[far] = 0
+    plan = nav.plan(gm, start_state(nav), Goal(4.0, 0.0))
+    assert plan.stop.kind == StopKind.UNOBSERVED
+    assert plan.steps, "the observed part is walked"
+    assert len(plan.extra["view_targets_m"]) > 0
+    targets = np.asarray(plan.extra["view_targets_m"])
+    assert targets[:, 0].min() > 2.0 - 0.05  # what must be looked at lies in the unobserved part
+    end = NavState.from_json(plan.extra["nav_state"])
+    assert end.body_pose[0] < 2.0 - 0.3  # the body (0.3 m ahead of the feet) stays in observed space
+    check_steps(nav, plan)
+
+
+def test_replanning_from_a_mid_state_continues_to_the_goal(nav):
+    from voxwalk.online.navigation import nav_state_after
+
+    beam = Box(center_m=(2.0, 0.0, BEAM_UNDERSIDE_M + 0.25), size_m=(1.0, 4.0, 0.5))
+    gm = gt_map([beam])
+    first = nav.plan(gm, start_state(nav), Goal(4.0, 0.0))
+    mid = nav_state_after(first, len(first.steps) // 2)
+    again = nav.plan(gm, mid, Goal(4.0, 0.0), previous_path=first.extra["path"])
+    assert again.stop.kind == StopKind.GOAL_REACHED
+    assert again.extra["search"]["reused"]
+    a = NavState.from_json(first.extra["nav_state"]).body_pose
+    b = NavState.from_json(again.extra["nav_state"]).body_pose
+    assert math.hypot(a[0] - b[0], a[1] - b[1]) < 0.1
+
+
+def test_plan_json_version_2_roundtrip(nav, tmp_path):
+    plan = nav.plan(gt_map([]), start_state(nav), Goal(1.0, 0.0))
+    p = plan.save(tmp_path / "plan.json")
+    back = load_plan(p)
+    assert back.stop.kind == StopKind.GOAL_REACHED and len(back.steps) == len(plan.steps)
+    assert back.steps[0].posture_class == plan.steps[0].posture_class
+    d = plan.to_json()
+    assert d["version"] == 2 and d["stop"]["kind"] == "goal_reached" and "path" in d
+    d["version"] = 3
+    with pytest.raises(VoxwalkError, match="version"):
+        plan_from_json(d, "x.json")
+    d["version"] = 2
+    d["stop"]["kind"] = "teleported"
+    with pytest.raises(VoxwalkError, match="stop.kind"):
+        plan_from_json(d, "x.json")
