@@ -50,12 +50,14 @@ class BodyConfig:
                                  "path (standard .. waist twisted .. arms folded)")
     step_length_m: float = field(0.20, "the body image covers the feet this far apart, either foot ahead [m]")
     height_margin_m: float = field(0.05, "clearance kept above the body's top [m]")
-    side_margin_m: float = field(0.03, "clearance kept beside the body, each side [m] (added to the sway)")
-    front_margin_m: float = field(0.03, "clearance kept ahead of and behind the body [m] (added to the sway)")
-    sway_left_m: float = field(0.075, "the walker's largest body excursion to the left of the planned pose [m] "
-                                      "(measured: pelvis -5..+7.5 cm on the gates walk)")
-    sway_right_m: float = field(0.05, "the walker's largest body excursion to the right of the planned pose [m]")
-    sway_forward_m: float = field(0.03, "the walker's largest body excursion along the heading, either way [m]")
+    side_margin_m: float = field(0.01, "clearance kept beside the body, each side [m] (added to the sway)")
+    front_margin_m: float = field(0.02, "clearance kept ahead of and behind the body [m] (added to the sway)")
+    # the sway defaults are the walker's measured upper-body excursions beyond the planned pose, forward
+    # and turning steps at the standard posture, + 1 cm (benchmarks/gait.py -> configs/robots/talos_gait.yaml:
+    # left 0.054, right 0.082, forward 0.067, back 0.075 m; side steps reach 0.11 m a side)
+    sway_left_m: float = field(0.065, "the walker's largest body excursion to the left of the planned pose [m]")
+    sway_right_m: float = field(0.092, "the walker's largest body excursion to the right of the planned pose [m]")
+    sway_forward_m: float = field(0.085, "the walker's largest body excursion along the heading, either way [m]")
     heading_bins: int = field(24, "heading bins of the tabulated rotated body images (360 deg / bins each)")
     levels_m: tuple[float, ...] = field((0.0, 0.3, 0.6, 0.9, 1.2), "free-height layers: a body cell whose lowest "
                                         "point is above a layer needs free space only from that layer up (an arm "
