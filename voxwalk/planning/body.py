@@ -39,7 +39,7 @@ from ..robot.envelope import Envelope, EnvelopeConfig, Posture, PostureModel
 BODY_VERSION = 2
 NO_BODY_M = 1e3    # bottom of a cell without body
 LEVEL_NONE = 127   # layer of a cell without body (before it is set to 0)
-HEADING_SAMPLES_PER_BIN = 3  # headings within a bin that its rotated table covers (ends and middle)
+HEADING_SAMPLES_PER_BIN = 1  # headings within a bin that its rotated table covers (1 = the bin's own)
 
 
 @dataclass(frozen=True)
@@ -58,7 +58,9 @@ class BodyConfig:
     sway_left_m: float = field(0.065, "the walker's largest body excursion to the left of the planned pose [m]")
     sway_right_m: float = field(0.092, "the walker's largest body excursion to the right of the planned pose [m]")
     sway_forward_m: float = field(0.085, "the walker's largest body excursion along the heading, either way [m]")
-    heading_bins: int = field(24, "heading bins of the tabulated rotated body images (360 deg / bins each)")
+    heading_bins: int = field(48, "heading bins of the tabulated rotated body images (360 deg / bins each); a "
+                                  "pose is checked with the image of its nearest bin (the margins cover the "
+                                  "half-bin rotation: 3.75 deg moves a 0.35 m corner by 2.3 cm)")
     levels_m: tuple[float, ...] = field((0.0, 0.3, 0.6, 0.9, 1.2), "free-height layers: a body cell whose lowest "
                                         "point is above a layer needs free space only from that layer up (an arm "
                                         "needs no observed floor under it) [m]")
@@ -179,10 +181,9 @@ class BodyModel:
     def table(self, hbin: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """(di, dj, tops, levels): integer cell offsets (M,) of the body rotated to heading
         ``hbin``, the tops (K, M) per class (0 = no body there) and their layers (K, M).
-        Conservative over the whole bin: the body is rotated to several headings within +-half a
-        bin, and each rotated cell takes the highest top and the lowest layer of the heading-frame
-        cells whose square touches it; so a check at the bin's heading covers every heading the
-        bin stands for (a turn is covered by its two end bins)."""
+        Each rotated cell takes the highest top and the lowest layer of the heading-frame cells
+        whose square touches it (with ``HEADING_SAMPLES_PER_BIN`` > 1, of every heading sampled
+        within +-half a bin)."""
         key = ("table", hbin)
         if key in self._tables:
             return self._tables[key]
@@ -192,7 +193,8 @@ class BodyModel:
         ys = (jj - self.half_y) * self.res_m
         keys, tops_in, levs_in = [], self.images[:, ii, jj], self.levels[:, ii, jj].astype(np.int16)
         levs_in = np.where(tops_in > 0, levs_in, LEVEL_NONE)
-        for yaw in hbin * 2 * half + np.linspace(-half, half, HEADING_SAMPLES_PER_BIN):
+        spread = np.linspace(-half, half, HEADING_SAMPLES_PER_BIN) if HEADING_SAMPLES_PER_BIN > 1 else [0.0]
+        for yaw in hbin * 2 * half + np.asarray(spread):
             c, s = math.cos(yaw), math.sin(yaw)
             for ox in (-0.49, 0.49):
                 for oy in (-0.49, 0.49):

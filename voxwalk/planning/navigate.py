@@ -56,6 +56,7 @@ class NavConfig:
     short_stride_m: float = field(0.10, "search: length of a short stride [m]")
     side_step_m: float = field(0.10, "search: length of a side step [m]")
     key_res_m: float = field(0.10, "search: lattice of the closed set [m]")
+    heading_bins: int = field(24, "search: headings of the lattice (a turn primitive is one bin)")
     max_expansions: int = field(40000, "search: give up after this many expanded poses")
     heuristic_weight: float = field(1.5, "search: weight of the heuristic (1 = optimal A*, more = faster, "
                                          "paths at most this factor costlier)")
@@ -101,6 +102,7 @@ class NavConfig:
         check(self.min_step_length_m <= self.nominal_step_length_m, "min_step_length_m",
               "<= nominal_step_length_m", self.min_step_length_m)
         check(1 <= self.max_expansions <= 10_000_000, "max_expansions", "an integer in 1..1e7", self.max_expansions)
+        check(4 <= self.heading_bins <= 360, "heading_bins", "an integer in 4..360", self.heading_bins)
         check(1 <= self.max_steps <= 100_000, "max_steps", "an integer in 1..1e5", self.max_steps)
 
 
@@ -175,7 +177,7 @@ class Navigator:
                                   cfg.step_reach_fraction, cfg.min_step_length_m)
         self.params = SearchParams(cfg.stride_m, cfg.short_stride_m, cfg.side_step_m, cfg.key_res_m, cfg.goal_tol_m,
                                    cfg.goal_yaw_tol_rad, cfg.unknown_penalty, cfg.side_cost_factor, cfg.turn_cost_s,
-                                   cfg.max_expansions, cfg.heuristic_weight)
+                                   cfg.max_expansions, cfg.heuristic_weight, cfg.heading_bins)
 
     def step_length_m(self, waist_m: float) -> float:
         c = self.cfg
@@ -290,7 +292,7 @@ class Navigator:
 
     def _goal_possible(self, checker: PoseChecker, goal: Goal) -> bool:
         yaws = [goal.yaw_rad] if goal.yaw_rad is not None else \
-            [k * 2 * math.pi / self.body.cfg.heading_bins for k in range(self.body.cfg.heading_bins)]
+            [k * 2 * math.pi / self.cfg.heading_bins for k in range(self.cfg.heading_bins)]
         return any(checker.best(goal.x_m, goal.y_m, y)[0] >= 0 for y in yaws)
 
     def body_clearance(self, fs: FreeSpace, cls: int, pose) -> tuple[float, float]:

@@ -39,6 +39,7 @@ class SearchParams:
     turn_cost_s: float
     max_expansions: int
     heuristic_weight: float
+    heading_bins: int
 
 
 @dataclass
@@ -145,7 +146,7 @@ def heuristic_field(fs: FreeSpace, checker: PoseChecker, goal_xy: tuple[float, f
 
 
 SWEEP_SAMPLE_M = 0.05  # a move's body is checked at least this often along it (the margins cover between)
-SWEEP_SAMPLE_RAD = 0.13  # ... and at least every half heading bin of 15 deg while it turns
+SWEEP_SAMPLE_RAD = 0.13  # ... and at least every 7.5 deg while it turns (one body-image bin)
 HEURISTIC_DISK_M = 0.10  # radius around a body centre that every posture's feet region covers
 
 
@@ -165,8 +166,7 @@ def search(fs: FreeSpace, checker: PoseChecker, start: tuple[float, float, float
            goal: tuple[float, float, float | None], p: SearchParams) -> SearchResult:
     """A* from ``start`` to within ``goal_tol_m`` (and ``goal_yaw_tol_rad`` when the goal has a yaw)."""
     body = checker.body
-    nb = body.cfg.heading_bins
-    dth = 2 * math.pi / nb
+    dth = 2 * math.pi / p.heading_bins
     hfield = heuristic_field(fs, checker, goal[:2])
 
     def h_of(x, y):
@@ -187,7 +187,7 @@ def search(fs: FreeSpace, checker: PoseChecker, start: tuple[float, float, float
         return SearchResult(np.zeros((0, 3)), np.zeros(0, int), np.zeros(0, bool), math.inf, 0,
                             "no path: the goal is cut off from the start even through unobserved space")
     prims = _primitives(p, dth)
-    key = lambda x, y, yaw: (round(x / p.key_res_m), round(y / p.key_res_m), body.heading_bin(yaw))  # noqa: E731
+    key = lambda x, y, yaw: (round(x / p.key_res_m), round(y / p.key_res_m), round(yaw / dth) % p.heading_bins)  # noqa: E731
     start_node = (sx, sy, syaw, -1, False)
     g = {key(sx, sy, syaw): 0.0}
     parent: dict[tuple, tuple | None] = {key(sx, sy, syaw): None}
