@@ -338,8 +338,8 @@ class NavigationRun:
         if take:
             self.state = nav_state_after(plan, len(take))
             self.poses.append(self.state.body_pose)
-        if walker is not None:
-            walker.commit(self.executed[n0:], Pose2D(*self.start), round(self.env.standard_waist_height_m, 4), final)
+        if walker is not None:  # the final commit comes with the closing step (close_feet)
+            walker.commit(self.executed[n0:], Pose2D(*self.start), round(self.env.standard_waist_height_m, 4), False)
 
     def run(self, world, walker, writer) -> Stop:
         from tqdm import tqdm

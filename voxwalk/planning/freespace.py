@@ -3,10 +3,10 @@ floor, under three readings of what was not observed.
 
 * ``known``: only observed free space is free (OBSERVED often enough with p < p_thd, or a single
   view's VACANT); anything else blocks. Steps are executed on this one.
-* ``optimistic``: never-observed space is free, except HIDDEN voxels (behind a measured surface:
-  most likely the inside of an obstacle). The path search looks through unexplored space on it.
-* ``prior``: all unobserved space is free; used only inside the regions known free a priori (where
-  the robot stands at the start, and the volume its body has already swept).
+* ``optimistic``: all space not observed enough is free (HIDDEN voxels too: behind a wall is where a
+  corridor turns). The path search looks through unexplored space on it (with a cost penalty),
+  and it is the known reading inside the regions free a priori (where the robot stands at the
+  start, and the volume its body has already swept).
 
 Heights are in metres above the floor (the bottom face of the first blocking voxel); ``inf`` =
 free up to the map's top (with ``free_above_map``). The maps are padded by ``pad`` cells of 0
@@ -98,7 +98,7 @@ def free_space(gm: GridMap, cfg: MovableConfig, pad: int, levels_m: tuple[float,
     if pad < 0:
         raise VoxwalkError(f"free_space: pad: expected >= 0, got {pad}")
     known = _heights(gm, dataclasses.replace(cfg, unobserved_is_free=False, hidden_blocks=False), levels_m)
-    opt = _heights(gm, dataclasses.replace(cfg, unobserved_is_free=True, hidden_blocks=True), levels_m)
+    opt = _heights(gm, dataclasses.replace(cfg, unobserved_is_free=True, hidden_blocks=False), levels_m)
     spec = gm.spec
     xs, ys = spec.axis_centers(0), spec.axis_centers(1)
     prior = np.zeros(known.shape[1:], bool) if prior_mask is None else np.asarray(prior_mask, bool).copy()
@@ -107,8 +107,6 @@ def free_space(gm: GridMap, cfg: MovableConfig, pad: int, levels_m: tuple[float,
     for (cx, cy, r) in prior_disks_m:
         prior |= (xs[:, None] - cx) ** 2 + (ys[None, :] - cy) ** 2 <= r * r
     if prior.any():
-        allfree = _heights(gm, dataclasses.replace(cfg, unobserved_is_free=True, hidden_blocks=False), levels_m)
-        known = np.where(prior[None], np.maximum(known, allfree), known)
-        opt = np.where(prior[None], np.maximum(opt, allfree), opt)
+        known = np.where(prior[None], np.maximum(known, opt), known)
     padf = lambda a: np.pad(a, ((0, 0), (pad, pad), (pad, pad)), constant_values=0.0)  # noqa: E731
     return FreeSpace(padf(known), padf(opt), float(xs[0]), float(ys[0]), spec.resolution_m, pad, tuple(levels_m))
