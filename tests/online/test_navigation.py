@@ -1,0 +1,69 @@
+"""voxwalk run --goal: the navigation loop on small worlds made here (exact depth), its outputs,
+its typed stops and its bad input."""
+
+import json
+import math
+
+import pytest
+
+from tests.conftest import run_cli
+from voxwalk.formats.plan import StopKind, load_plan
+from voxwalk.online.navigation import NavRunConfig, nav_map_config
+from voxwalk.online.pipeline import RunConfig
+
+# A box on the straight line to the goal: the robot must walk around it (turns, and no box along x).
+SCENE = """
+name: box_on_the_line
+floor: {center_m: [2.0, 0.0], size_m: [8.0, 6.0], texel_m: 0.02}
+boxes:
+  - {name: box, center_m: [1.9, 0.1, 0.4], size_m: [0.5, 0.6, 0.8]}
+  - {name: end_wall, center_m: [5.2, 0.0, 1.0], size_m: [0.1, 5.0, 2.0]}
+"""
+
+
+@pytest.fixture(scope="module")
+def nav_run(tmp_path_factory):
+    root = tmp_path_factory.mktemp("nav")
+    (root / "scene.yaml").write_text(SCENE)
+    out = root / "out"
+    proc = run_cli("run", "--scene", str(root / "scene.yaml"), "--goal", "3.6", "0.0", "--depth", "gt",
+                   "--out", str(out), "--quiet", check=True)
+    return out, proc
+
+
+def test_goal_reached_around_an_obstacle(nav_run):
+    out, proc = nav_run
+    s = json.loads((out / "summary.json").read_text())
+    assert s["mode"] == "navigate" and s["stop"]["kind"] == "goal_reached" and s["reached"]
+    assert s["goal_distance_m"] <= 0.10 + 1e-6
+    plan = load_plan(out / "plan.json")
+    assert plan.stop.kind == StopKind.GOAL_REACHED
+    # the feet centre never passed through the box (x 1.65..2.15, y -0.2..0.4) grown by half a body
+    path = plan.extra["path"]
+    for x, y, _ in path:
+        assert not (1.65 - 0.25 < x < 2.15 + 0.25 and -0.2 - 0.3 < y < 0.4 + 0.3), (x, y)
+    assert max(abs(p[1]) for p in path) > 0.4  # it went around
+    assert all(st.body_clearance_m is None or st.body_clearance_m >= -1e-6 for st in plan.steps)
+    for name in ("topview.png", "map.npz", "config.yaml", "capture/dataset.json"):
+        assert (out / name).is_file(), name
+    assert any(c["gaze"].startswith("unobserved space") for c in s["cycles"]), "the head looked where it had to"
+    assert "goal_reached" in proc.stdout
+
+
+def test_goal_options_refused_cleanly(tmp_path):
+    for args, word in ((["--goal", "nan", "0"], "--goal"), (["--goal-yaw", "0.5"], "--goal-yaw"),
+                       (["--goal-from-scene"], "navigation")):
+        proc = run_cli("run", "--scene", "gates", "--out", str(tmp_path / "x"), *args)
+        assert proc.returncode == 2, proc.stderr
+        lines = [ln for ln in proc.stderr.splitlines() if ln.strip()]
+        assert len(lines) == 1 and lines[0].startswith("error:") and word in lines[0], proc.stderr
+        assert "Traceback" not in proc.stderr
+        assert not (tmp_path / "x").exists()
+
+
+def test_map_follows_start_and_goal():
+    cfg = RunConfig(goal_xy_m=(-3.0, 6.0))
+    mc = nav_map_config(cfg.map, NavRunConfig(map_margin_m=1.5), (1.0, 0.0), (-3.0, 6.0))
+    assert mc.bounds_min_m[0] == pytest.approx(-4.5) and mc.bounds_max_m[0] == pytest.approx(2.5)
+    assert mc.bounds_min_m[1] == pytest.approx(-1.5) and mc.bounds_max_m[1] == pytest.approx(7.5)
+    assert math.isclose(mc.resolution_m, cfg.map.resolution_m)
