@@ -23,10 +23,16 @@ from .planner import PlanConfig
                                             "obstacle extents for the plot and summary")
 @click.option("--start", "start_xy_m", type=(float, float), default=None, help="start feet centre X Y [m]")
 @click.option("--goal-x", "goal_x_m", type=float, help="stop normally once the feet centre reaches this x [m]")
+@click.option("--goal", "goal_xy", type=(float, float), default=None, metavar="X Y",
+              help="navigate to this feet-centre position [m] with the whole-body navigation planner "
+                   "(turns, side steps, the posed body, unobserved space not free)")
+@click.option("--goal-yaw", "goal_yaw", type=float, default=None, metavar="RAD", help="with --goal: arrival heading [rad]")
+@click.option("--start-yaw", "start_yaw", type=float, default=None, help="with --goal: start heading [rad]")
 @click.option("--lookahead", "lookahead_m", type=float, help="walking planning space ahead of the body [m]")
 @click.option("--p-thd", "p_thd", type=float, help="occupancy threshold instead of the map's own")
 @click.option("--min-observations", type=int, help="observations for a voxel to count (walking planning space)")
-def plan_cmd(map_path, robot, out, config_file, scene, start_xy_m, goal_x_m, lookahead_m, p_thd, min_observations):
+def plan_cmd(map_path, robot, out, config_file, scene, start_xy_m, goal_x_m, goal_xy, goal_yaw, start_yaw, lookahead_m,
+             p_thd, min_observations):
     """Plan steps through MAP.npz's movable space: waist height, step length, walking width, upper-body
     posture and view direction per step (paper IV-B), until the space ends or no posture fits.
 
@@ -36,6 +42,9 @@ def plan_cmd(map_path, robot, out, config_file, scene, start_xy_m, goal_x_m, loo
     """
     from .pipeline import run_plan
 
+    if goal_xy is not None or goal_yaw is not None:
+        _plan_goal(map_path, robot, out, config_file, scene, start_xy_m, start_yaw, goal_xy, goal_yaw)
+        return
     overrides = {"start_xy_m": start_xy_m, "goal_x_m": goal_x_m, "lookahead_m": lookahead_m,
                  "movable.p_thd": p_thd, "movable.min_observations": min_observations}
     cfg = resolve(PlanConfig, config_file, overrides)
@@ -58,6 +67,30 @@ def plan_cmd(map_path, robot, out, config_file, scene, start_xy_m, goal_x_m, loo
             click.echo(f"  {g['name']}: not passed")
     if s["stop"] is not None:
         click.echo(f"stop: {s['stop']['reason']}")
+    click.echo(f"wrote {', '.join(s['files'])}")
+
+
+def _plan_goal(map_path, robot, out, config_file, scene, start_xy_m, start_yaw, goal_xy, goal_yaw):
+    import math
+
+    from ..errors import VoxwalkError
+    from ..scene import load_scene
+    from .goal_pipeline import run_plan_goal
+    from .navigate import Goal, NavConfig
+
+    if goal_xy is None:
+        raise VoxwalkError("--goal-yaw: expected a --goal X Y with it")
+    vals = list(goal_xy) + [v for v in (goal_yaw, start_yaw) if v is not None] + list(start_xy_m or ())
+    if not all(math.isfinite(v) for v in vals):
+        raise VoxwalkError(f"--goal/--goal-yaw/--start/--start-yaw: expected finite numbers, got {vals}")
+    cfg = resolve(NavConfig, config_file, {})
+    sc = load_scene(scene) if scene is not None else None
+    start = None
+    if start_xy_m is not None or start_yaw is not None:
+        base = (sc.start_xy_m if sc is not None else (0.0, 0.0)) if start_xy_m is None else start_xy_m
+        start = (float(base[0]), float(base[1]), float(start_yaw or 0.0))
+    s = run_plan_goal(map_path, robot, out, Goal(goal_xy[0], goal_xy[1], goal_yaw), cfg, start, sc)
+    click.echo(f"{s['steps']} steps, path {s['path_length_m']:.2f} m; {s['stop']['kind']}: {s['stop']['reason']}")
     click.echo(f"wrote {', '.join(s['files'])}")
 
 
