@@ -40,6 +40,7 @@ from ..planning.search import wrap
 from ..planning.view import neck_pitch_rad
 
 FINAL_KINDS = (StopKind.NO_PATH, StopKind.UNREACHABLE_GOAL)   # no point in looking again
+SELF_DEPTH_M = 1e-3  # depth given to pixels that see the robot itself: in front of every voxel
 
 
 @dataclass(frozen=True)
@@ -236,6 +237,7 @@ class NavigationRun:
         self.cycles: list[dict] = []
         self.timing = {"render_s": 0.0, "stereo_s": 0.0, "map_s": 0.0, "plan_s": 0.0}
         self.last_plan: Plan | None = None
+        self.self_pixels = 0
 
     # --- one view ------------------------------------------------------------------------
     def head_q(self, walker) -> tuple[np.ndarray, np.ndarray]:
@@ -287,6 +289,7 @@ class NavigationRun:
             depth, density = res.depth_m(self.f_px, self.B), res.density_pct
         else:
             depth, density = depth_gt, 100.0 * float(np.isfinite(depth_gt).mean())
+        depth = self.self_filter(depth, poses["left"])
         t2 = time.perf_counter()
         self.acc.integrate(depth, self.K, poses["left"])
         t3 = time.perf_counter()
@@ -294,6 +297,36 @@ class NavigationRun:
         self.timing["stereo_s"] += t2 - t1
         self.timing["map_s"] += t3 - t2
         return density, why, pitch
+
+    def self_filter(self, depth: np.ndarray, world_from_cam: np.ndarray) -> np.ndarray:
+        """Depth with the robot's own body removed (robot self-filter): pixels whose 3-D point
+        lies inside the current posture's body image (margins and sway included) at the body pose
+        get ``SELF_DEPTH_M``, just in front of the camera, so they add no observation (the voxels
+        behind them are at most HIDDEN) instead of mapping the robot's arm as an obstacle."""
+        from ..geometry import backproject, transform_points
+
+        body = self.body
+        h = self.state.waist_height_m or self.env.standard_waist_height_m
+        lad_h = body.waist_levels_m[np.argmin(np.abs(body.waist_levels_m - h))]
+        cls = body.class_index(int(np.searchsorted(body.waist_levels_m, lad_h - 1e-9)),
+                               min(int(self.state.u_level), len(body.u_levels) - 1))
+        img = body.images[cls]
+        d = np.where(np.isfinite(depth), depth, 0.0).astype(np.float32)
+        pts = transform_points(world_from_cam, backproject(self.K, d).reshape(-1, 3))
+        x, y, yaw = self.state.body_pose
+        c, s = math.cos(yaw), math.sin(yaw)
+        dx, dy = pts[:, 0] - x, pts[:, 1] - y
+        i = np.round((c * dx + s * dy) / body.res_m).astype(np.int64) + body.half_x
+        j = np.round((-s * dx + c * dy) / body.res_m).astype(np.int64) + body.half_y
+        ok = (i >= 0) & (i < img.shape[0]) & (j >= 0) & (j < img.shape[1]) & (d.reshape(-1) > 0)
+        inside = np.zeros(len(pts), bool)
+        inside[ok] = pts[ok, 2] <= img[i[ok], j[ok]]
+        self.self_pixels = int(inside.sum())
+        if not inside.any():
+            return depth
+        out = depth.copy().reshape(-1)
+        out[inside] = SELF_DEPTH_M
+        return out.reshape(depth.shape)
 
     def replan(self) -> Plan:
         t0 = time.perf_counter()
@@ -365,7 +398,7 @@ class NavigationRun:
                 x, y, _ = self.state.body_pose
                 self.cycles.append({"view": view, "x_m": round(x, 4), "y_m": round(y, 4), "gaze": why,
                                     "neck_pitch_rad": round(pitch, 4), "steps_executed": len(take),
-                                    "plan_s": round(tp, 3),
+                                    "plan_s": round(tp, 3), "self_pixels": self.self_pixels,
                                     "search_expansions": (plan.extra.get("search") or {}).get("expansions"),
                                     "steps_planned": len(plan.steps), "stereo_density_pct": round(density, 2),
                                     "stop_kind": plan.stop.kind.value if plan.stop else None,
