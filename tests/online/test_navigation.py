@@ -67,3 +67,21 @@ def test_map_follows_start_and_goal():
     assert mc.bounds_min_m[0] == pytest.approx(-4.5) and mc.bounds_max_m[0] == pytest.approx(2.5)
     assert mc.bounds_min_m[1] == pytest.approx(-1.5) and mc.bounds_max_m[1] == pytest.approx(7.5)
     assert math.isclose(mc.resolution_m, cfg.map.resolution_m)
+
+
+def test_odometry_drift_is_applied_and_reported(tmp_path):
+    (tmp_path / "scene.yaml").write_text(SCENE)
+    (tmp_path / "drift.yaml").write_text("nav: {drift_xy_per_m: 0.05, drift_yaw_per_m: 0.02, drift_seed: 3}\n")
+    out = tmp_path / "out"
+    run_cli("run", "--scene", str(tmp_path / "scene.yaml"), "--goal", "1.2", "-0.6", "--depth", "gt",
+            "--config", str(tmp_path / "drift.yaml"), "--out", str(out), "--quiet", check=True)
+    s = json.loads((out / "summary.json").read_text())
+    d = s["odometry_drift"]
+    assert d is not None and d["final_error_m"] > 0 and d["seed"] == 3
+    assert set(d["map_vs_scene"]) >= {"precision", "recall"}
+    # the believed end (summary) and the walked steps (plan.json, world frame) differ by the drift
+    plan = load_plan(out / "plan.json")
+    last = plan.steps[-1].foot
+    believed = s["goal_distance_m"]
+    assert abs(math.hypot(last.x_m - 1.2, last.y_m + 0.6) - believed) < 0.5
+    assert d["true_goal_distance_m"] != pytest.approx(believed, abs=1e-4)

@@ -65,6 +65,10 @@ class NavRunConfig:
     research_every_views: int = field(4, "a full path search every this many views; in between the previous "
                                          "path is kept while all of it still fits the map (footsteps and posture "
                                          "are replanned at every view)")
+    drift_xy_per_m: float = field(0.0, "odometry drift (the paper's future work): std of the position error the "
+                                       "map and planner's pose estimate gain per metre walked [m/m]; 0 = exact poses")
+    drift_yaw_per_m: float = field(0.0, "... std of the heading error gained per metre walked [rad/m]")
+    drift_seed: int = field(0, "seed of the drift")
     log_views: bool = field(False, "print one JSON line per view (position, gaze, plan stop, timing)")
 
     def __post_init__(self):
@@ -76,6 +80,9 @@ class NavRunConfig:
         check(self.gaze_distance_m is None or (math.isfinite(self.gaze_distance_m) and self.gaze_distance_m > 0),
               "gaze_distance_m", "null or a positive distance in metres", self.gaze_distance_m)
         check(1 <= self.max_views <= 100_000, "max_views", "an integer in 1..100000", self.max_views)
+        for k in ("drift_xy_per_m", "drift_yaw_per_m"):
+            v = getattr(self, k)
+            check(math.isfinite(v) and 0 <= v <= 1, k, "a drift in [0, 1] per metre", v)
         check(1 <= self.research_every_views <= 1000, "research_every_views", "an integer in 1..1000",
               self.research_every_views)
         for g in self.initial_gaze_deg:
@@ -186,6 +193,33 @@ class _Gaze:
 
 
 
+def _compose(a, b) -> np.ndarray:
+    """2-D rigid transforms (x, y, yaw): a o b."""
+    c, s = math.cos(a[2]), math.sin(a[2])
+    return np.array([a[0] + c * b[0] - s * b[1], a[1] + s * b[0] + c * b[1], wrap(a[2] + b[2])])
+
+
+def _inverse(a) -> np.ndarray:
+    c, s = math.cos(a[2]), math.sin(a[2])
+    return np.array([-(c * a[0] + s * a[1]), -(-s * a[0] + c * a[1]), -a[2]])
+
+
+def _apply(a, pose) -> tuple[float, float, float]:
+    p = _compose(a, pose)
+    return float(p[0]), float(p[1]), float(p[2])
+
+
+def _lift(a) -> np.ndarray:
+    """The 4x4 transform of a 2-D one (rotation about z)."""
+    return make_transform(rot_z(float(a[2])), (float(a[0]), float(a[1]), 0.0))
+
+
+def _step_in(a, s: Step) -> Step:
+    """A step expressed in another 2-D frame (``a`` o step)."""
+    x, y, yaw = _apply(a, (s.foot.x_m, s.foot.y_m, s.foot.yaw_rad))
+    return dataclasses.replace(s, foot=Pose2D(round(x, 6), round(y, 6), round(yaw, 6)))
+
+
 def _moved(a, b) -> bool:
     """Whether the body pose or the posture changed between two (pose, waist, width level)."""
     (pa, ha, ua), (pb, hb, ub) = a, b
@@ -238,6 +272,10 @@ class NavigationRun:
         self.timing = {"render_s": 0.0, "stereo_s": 0.0, "map_s": 0.0, "plan_s": 0.0}
         self.last_plan: Plan | None = None
         self.self_pixels = 0
+        # odometry drift: est_from_true (x, y, yaw); the map and the planner live in the estimate
+        self.drift = np.zeros(3)
+        self.rng = np.random.default_rng(cfg.nav.drift_seed)
+        self.walked: list[Step] = []   # the executed steps in the true world frame (what the walker got)
 
     # --- one view ------------------------------------------------------------------------
     def head_q(self, walker) -> tuple[np.ndarray, np.ndarray]:
@@ -251,7 +289,7 @@ class NavigationRun:
         post = Posture(self.state.waist_height_m, last.torso_yaw_rad if last else 0.0, None,
                        last.arms if last else "standard")
         q, _ = self.pm.pose(post)
-        x, y, yaw = self.state.body_pose
+        x, y, yaw = _apply(_inverse(self.drift), self.state.body_pose)  # where the robot really is
         return q, make_transform(rot_z(yaw), (x, y, 0.0))
 
     def perceive(self, view: int, walker, world, writer) -> tuple[float, str, float]:
@@ -260,7 +298,8 @@ class NavigationRun:
 
         q, T_body = self.head_q(walker)
         g = self.gaze
-        heading = self.state.body_pose[2] + (float(q[g.pm.robot.idx_q(self.robot.joints.waist_yaw)]))
+        heading = _apply(_inverse(self.drift), self.state.body_pose)[2] + \
+            float(q[g.pm.robot.idx_q(self.robot.joints.waist_yaw)])
         q[g.neck_q], q[g.yaw_q] = 0.0, 0.0
         head0 = T_body @ g.pm.robot.world_from_rig(q)
         left = self.robot.rig.rig_from_cam("left")
@@ -289,9 +328,10 @@ class NavigationRun:
             depth, density = res.depth_m(self.f_px, self.B), res.density_pct
         else:
             depth, density = depth_gt, 100.0 * float(np.isfinite(depth_gt).mean())
-        depth = self.self_filter(depth, poses["left"])
+        est_from_true = _lift(self.drift)
+        depth = self.self_filter(depth, est_from_true @ poses["left"])
         t2 = time.perf_counter()
-        self.acc.integrate(depth, self.K, poses["left"])
+        self.acc.integrate(depth, self.K, est_from_true @ poses["left"])
         t3 = time.perf_counter()
         self.timing["render_s"] += t1 - t0
         self.timing["stereo_s"] += t2 - t1
@@ -365,14 +405,23 @@ class NavigationRun:
         return take, False
 
     def execute(self, plan: Plan, take: list[Step], walker, final: bool) -> None:
-        n0 = len(self.executed)
+        n0 = len(self.walked)
+        true_from_est = _inverse(self.drift)
         for s in take:
             self.executed.append(dataclasses.replace(s, index=len(self.executed)))
+            self.walked.append(_step_in(true_from_est, dataclasses.replace(s, index=len(self.walked))))
         if take:
+            before = self.state.body_pose
             self.state = nav_state_after(plan, len(take))
             self.poses.append(self.state.body_pose)
+            d = math.hypot(self.state.body_pose[0] - before[0], self.state.body_pose[1] - before[1])
+            cfg = self.cfg.nav
+            if d > 0 and (cfg.drift_xy_per_m > 0 or cfg.drift_yaw_per_m > 0):
+                e = self.rng.normal(0.0, 1.0, 3) * np.array([cfg.drift_xy_per_m, cfg.drift_xy_per_m,
+                                                            cfg.drift_yaw_per_m]) * math.sqrt(d)
+                self.drift = _compose(e, self.drift)
         if walker is not None:  # the final commit comes with the closing step (close_feet)
-            walker.commit(self.executed[n0:], Pose2D(*self.start), round(self.env.standard_waist_height_m, 4), False)
+            walker.commit(self.walked[n0:], Pose2D(*self.start), round(self.env.standard_waist_height_m, 4), False)
 
     def run(self, world, walker, writer) -> Stop:
         from tqdm import tqdm
@@ -429,8 +478,9 @@ class NavigationRun:
         close, self.state = self.nav.closing_step(self.state, self.executed[-1] if self.executed else None)
         if close is not None:
             self.executed.append(dataclasses.replace(close, index=len(self.executed)))
+            self.walked.append(_step_in(_inverse(self.drift), dataclasses.replace(close, index=len(self.walked))))
         if walker is not None and not walker.fell:
-            walker.commit(self.executed[-1:] if close is not None else [], Pose2D(*self.start),
+            walker.commit(self.walked[-1:] if close is not None else [], Pose2D(*self.start),
                           round(self.env.standard_waist_height_m, 4), True)
 
 
@@ -483,7 +533,7 @@ def _write_outputs(run: NavigationRun, stop: Stop, walk_result, elapsed: float, 
              "last_plan_path": (last.extra.get("path") if last is not None else None),
              "online": {"views": len(run.cycles)}, "nav_state": run.state.to_json()}
     result = Plan(robot=run.env.robot, start=Pose2D(*run.start), initial_waist_height_m=round(
-        run.env.standard_waist_height_m, 4), steps=tuple(run.executed), stop=stop, extra=extra)
+        run.env.standard_waist_height_m, 4), steps=tuple(run.walked), stop=stop, extra=extra)
     out_dir.mkdir(parents=True, exist_ok=True)
     result.save(out_dir / "plan.json")
     gm.save(out_dir / "map.npz")
@@ -497,6 +547,18 @@ def _write_outputs(run: NavigationRun, stop: Stop, walk_result, elapsed: float, 
     atomic_write_bytes(out_dir / "topview.png", png)
     write_config(cfg, out_dir / "config.yaml")
     reached, d, dyaw = _reached(run)
+    drift = None
+    if cfg.nav.drift_xy_per_m > 0 or cfg.nav.drift_yaw_per_m > 0:
+        from ..evaluation.map_eval import evaluate_map
+
+        true_end = _apply(_inverse(run.drift), run.state.body_pose)
+        dt = math.hypot(run.goal.x_m - true_end[0], run.goal.y_m - true_end[1])
+        ev = evaluate_map(gm, run.scene)
+        drift = {"xy_per_m": cfg.nav.drift_xy_per_m, "yaw_per_m": cfg.nav.drift_yaw_per_m, "seed": cfg.nav.drift_seed,
+                 "final_error_m": round(math.hypot(run.drift[0], run.drift[1]), 4),
+                 "final_error_rad": round(float(run.drift[2]), 4),
+                 "true_goal_distance_m": round(dt, 4), "reached_in_truth": bool(dt <= cfg.nav.planner.goal_tol_m),
+                 "map_vs_scene": {k: ev.get(k) for k in ("precision", "recall", "iou", "surface_recall")}}
     ex = run.executed
     length = float(np.sum(np.hypot(np.diff(np.asarray(run.poses)[:, 0]), np.diff(np.asarray(run.poses)[:, 1]))))
     summary = {
@@ -508,6 +570,7 @@ def _write_outputs(run: NavigationRun, stop: Stop, walk_result, elapsed: float, 
         "max_torso_yaw_rad": max((abs(s.torso_yaw_rad) for s in ex), default=None),
         "folded_arms_steps": sum(s.arms == "folded" for s in ex),
         "min_body_clearance_m": min((s.body_clearance_m for s in ex if s.body_clearance_m is not None), default=None),
+        "odometry_drift": drift,
         "map": {"bounds_min_m": list(run.map_cfg.bounds_min_m), "bounds_max_m": list(run.map_cfg.bounds_max_m),
                 "counts": gm.counts()},
         "elapsed_s": round(elapsed, 2),
