@@ -28,8 +28,7 @@ from voxwalk.formats.plan import StopKind  # noqa: E402
 from voxwalk.mapping.grid import GridSpec  # noqa: E402
 from voxwalk.online.navigation import nav_map_config  # noqa: E402
 from voxwalk.online.pipeline import RunConfig, run_online  # noqa: E402
-from voxwalk.planning.body import body_model  # noqa: E402
-from voxwalk.planning.navigate import Goal, Navigator, NavState  # noqa: E402
+from voxwalk.planning.navigate import Goal, NavState, navigator  # noqa: E402
 from voxwalk.planning.synthetic import scene_map  # noqa: E402
 from voxwalk.robot.config import load_robot  # noqa: E402
 from voxwalk.robot.envelope import robot_envelope  # noqa: E402
@@ -42,7 +41,7 @@ def exact_path_length(scene, cfg: RunConfig, robot) -> tuple[float | None, str]:
     goal = Goal(*scene.navigation.goal_xy_m, scene.navigation.goal_yaw_rad)
     mc = nav_map_config(cfg.map, cfg.nav, scene.start_xy_m, goal_xy=(goal.x_m, goal.y_m))
     gm = scene_map(scene, GridSpec.from_bounds(mc.bounds_min_m, mc.bounds_max_m, mc.resolution_m), observations=3)
-    nav = Navigator(env, body_model(robot, env, mc.resolution_m, cfg.nav.planner.body), cfg.nav.planner)
+    nav = navigator(robot, env, mc.resolution_m, cfg.nav.planner)
     st = NavState.standing(*scene.start_xy_m, scene.start_yaw_rad, env.feet_spread_m)
     plan = nav.plan(gm, st, goal)
     path = plan.extra.get("path")

@@ -10,8 +10,7 @@ import pytest
 from voxwalk.errors import VoxwalkError
 from voxwalk.formats.plan import StopKind, load_plan, plan_from_json
 from voxwalk.mapping.grid import GridMap, GridSpec, Label
-from voxwalk.planning.body import BodyConfig, body_model
-from voxwalk.planning.navigate import Goal, NavConfig, Navigator, NavState
+from voxwalk.planning.navigate import Goal, NavConfig, NavState, navigator
 from voxwalk.planning.synthetic import scene_map
 from voxwalk.robot.config import load_robot
 from voxwalk.robot.envelope import robot_envelope
@@ -25,7 +24,7 @@ BEAM_UNDERSIDE_M = 1.55
 def nav():
     robot = load_robot("talos")
     env = robot_envelope(robot)
-    return Navigator(env, body_model(robot, env, RES, BodyConfig()), NavConfig())
+    return navigator(robot, env, RES, NavConfig())
 
 
 def gt_map(boxes, lo=(-1.0, -1.6), hi=(5.0, 1.6), top=2.0) -> GridMap:
@@ -70,6 +69,11 @@ def test_compiled_first_fit_matches_numpy_reference(nav):
         a = body.first_fit(free, i, j, hb, order)
         b = body.first_fit_numpy(free, i, j, hb, order)
         n_diff += a != b
+        free2 = np.where(rng.random(free.shape) < 0.002, 0.0, free).astype(np.float32)
+        c = nav.core.first_fit_with(free2, body, free, i, j, hb, order)
+        both = nav.core.fits(free2, i, j, hb) & body.fits(free, i, j, hb)
+        ok = both[order]
+        n_diff += c != (int(order[int(np.argmax(ok))]) if ok.any() else -1)
     assert n_diff == 0
 
 
@@ -148,7 +152,9 @@ def test_unobserved_space_is_not_stepped_into(nav):
     targets = np.asarray(plan.extra["view_targets_m"])
     assert targets[:, 0].min() > 2.0 - 0.05  # what must be looked at lies in the unobserved part
     end = NavState.from_json(plan.extra["nav_state"])
-    assert end.body_pose[0] < 2.0 - 0.3  # the body (0.3 m ahead of the feet) stays in observed space
+    # the body itself (0.2 m ahead of the feet centre) stays in observed space; only its sway
+    # margin may reach into space not observed (and not observed occupied either)
+    assert end.body_pose[0] < 2.0 - 0.15
     check_steps(nav, plan)
 
 

@@ -35,7 +35,7 @@ from ..formats.dataset import CAMERAS, DatasetWriter
 from ..formats.plan import Plan, Pose2D, Step, Stop, StopKind
 from ..geometry import make_transform, rot_z
 from ..mapping.config import MapConfig, check_memory
-from ..planning.navigate import Goal, NavConfig, NavState, Navigator
+from ..planning.navigate import Goal, NavConfig, NavState, navigator
 from ..planning.search import wrap
 from ..planning.view import neck_pitch_rad
 
@@ -243,7 +243,6 @@ class NavigationRun:
 
     def __init__(self, scene, robot, cfg, out_dir: Path, progress: bool = True):
         from ..mapping.kernels import MapAccumulator
-        from ..planning.body import body_model
         from ..robot.envelope import PostureModel, robot_envelope
         from ..stereo.pipeline import StereoMatcher
 
@@ -262,8 +261,8 @@ class NavigationRun:
         self.K, self.f_px, self.B = rig.camera.K, float(rig.camera.K[0, 0]), rig.baseline_m
         self.acc = MapAccumulator(self.spec, self.map_cfg, image_size=(rig.camera.width_px, rig.camera.height_px))
         self.matcher = StereoMatcher(cfg.stereo, self.f_px, self.B, rig.top_offset_m) if cfg.depth == "stereo" else None
-        self.body = body_model(robot, self.env, self.spec.resolution_m, cfg.nav.planner.body, cfg.plan.envelope)
-        self.nav = Navigator(self.env, self.body, cfg.nav.planner)
+        self.nav = navigator(robot, self.env, self.spec.resolution_m, cfg.nav.planner, cfg.plan.envelope)
+        self.body = self.nav.body
         self.gaze = _Gaze(cfg.nav, self.env, self.pm, robot)
         self.state = NavState.standing(*self.start, self.env.feet_spread_m, self.env.standard_waist_height_m)
         self.executed: list[Step] = []

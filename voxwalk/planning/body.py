@@ -78,6 +78,10 @@ class BodyConfig:
             check(math.isfinite(v) and 0 <= v <= 1.0, k, "a length in [0, 1] m", v)
 
 
+CORE_BODY = dict(sway_left_m=0.0, sway_right_m=0.0, sway_forward_m=0.0, side_margin_m=0.01, front_margin_m=0.01,
+                 height_margin_m=0.02)  # the body itself and a voxel's rounding: what must be observed free
+
+
 @dataclass(frozen=True)
 class PostureClass:
     """One rung of the posture ladder. ``u`` is the position along the envelope's narrowing path
@@ -252,6 +256,19 @@ class BodyModel:
         _, rows, cols = free.shape
         t = self.csr_table(hbin, rows, cols)
         return first_fit(free.reshape(-1), i * cols + j, *t, np.asarray(order, np.int64))
+
+    def first_fit_with(self, free: np.ndarray, other: "BodyModel", free_other: np.ndarray, i: int, j: int,
+                       hbin: int, order: np.ndarray) -> int:
+        """The first class of ``order`` whose body fits ``free`` *and* whose body in ``other`` (the
+        same ladder with other margins) fits ``free_other`` (compiled; NumPy reference:
+        :meth:`fits` of both, combined)."""
+        from .fitcheck import first_fit_both
+
+        _, rows, cols = free.shape
+        a = self.csr_table(hbin, rows, cols)
+        b = other.csr_table(hbin, rows, cols)
+        return first_fit_both(free.reshape(-1), free_other.reshape(-1), i * cols + j, *a, *b,
+                              np.asarray(order, np.int64))
 
     def fits(self, free: np.ndarray, i: int, j: int, hbin: int) -> np.ndarray:
         """(K,) bool: which classes fit at padded column (i, j), heading bin ``hbin`` (NumPy)."""

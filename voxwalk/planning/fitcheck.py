@@ -41,3 +41,44 @@ def first_fit(free: np.ndarray, base: int, acc_off: np.ndarray, acc_top: np.ndar
         if good:
             return k
     return -1
+
+
+@njit(cache=True, nogil=True)
+def first_fit_both(free_a: np.ndarray, free_b: np.ndarray, base: int,
+                   acc_off_a, acc_top_a, rej_off_a, rej_top_a, ptr_a, offs_a, tops_a,
+                   acc_off_b, acc_top_b, rej_off_b, rej_top_b, ptr_b, offs_b, tops_b, order: np.ndarray) -> int:
+    """First class of ``order`` that fits body A on map A *and* body B on map B (both maps of one
+    shape, so one ``base``); tables as in :func:`first_fit`; -1 if none."""
+    ok = True
+    for m in range(acc_off_a.shape[0]):
+        if free_a[base + acc_off_a[m]] < acc_top_a[m]:
+            ok = False
+            break
+    if ok:
+        for m in range(acc_off_b.shape[0]):
+            if free_b[base + acc_off_b[m]] < acc_top_b[m]:
+                ok = False
+                break
+    if ok:
+        return order[0]
+    for m in range(rej_off_a.shape[0]):
+        if free_a[base + rej_off_a[m]] < rej_top_a[m]:
+            return -1
+    for m in range(rej_off_b.shape[0]):
+        if free_b[base + rej_off_b[m]] < rej_top_b[m]:
+            return -1
+    for q in range(order.shape[0]):
+        k = order[q]
+        good = True
+        for c in range(ptr_a[k], ptr_a[k + 1]):
+            if free_a[base + offs_a[c]] < tops_a[c]:
+                good = False
+                break
+        if good:
+            for c in range(ptr_b[k], ptr_b[k + 1]):
+                if free_b[base + offs_b[c]] < tops_b[c]:
+                    good = False
+                    break
+        if good:
+            return k
+    return -1

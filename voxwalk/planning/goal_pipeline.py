@@ -15,8 +15,7 @@ from ..mapping.grid import GridMap
 from ..robot.config import load_robot
 from ..robot.envelope import robot_envelope
 from ..scene import SceneConfig, load_scene
-from .body import body_model
-from .navigate import Goal, NavConfig, Navigator, NavState
+from .navigate import Goal, NavConfig, NavState, navigator
 
 
 def run_plan_goal(map_path: str | Path, robot: str | Path, out_dir: str | Path, goal: Goal,
@@ -39,7 +38,7 @@ def run_plan_goal(map_path: str | Path, robot: str | Path, out_dir: str | Path, 
         raise VoxwalkError(f"--start: expected finite numbers, got {start}")
     rcfg = load_robot(robot)
     env = robot_envelope(rcfg)
-    nav = Navigator(env, body_model(rcfg, env, gm.spec.resolution_m, cfg.body), cfg)
+    nav = navigator(rcfg, env, gm.spec.resolution_m, cfg)
     state = NavState.standing(*start, env.feet_spread_m)
     t0 = time.perf_counter()
     fs = nav.free_space(gm, start[:2])

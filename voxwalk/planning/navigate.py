@@ -157,11 +157,26 @@ class NavState:
             raise VoxwalkError(f"nav_state: expected left/right feet, next_swing, waist_height_m, u_level ({e})") from None
 
 
-class Navigator:
-    """Plans on one robot and one map resolution; keeps the body model and the costs."""
+def navigator(robot, env: Envelope, res_m: float, cfg: NavConfig = NavConfig(), env_cfg=None) -> "Navigator":
+    """A :class:`Navigator` for ``robot`` at a map resolution: the full body model (margins and
+    sway from ``cfg.body``) and the core one (the body itself), both cached."""
+    import dataclasses
 
-    def __init__(self, env: Envelope, body: BodyModel, cfg: NavConfig = NavConfig()):
+    from ..robot.envelope import EnvelopeConfig
+    from .body import CORE_BODY, body_model
+
+    ec = env_cfg if env_cfg is not None else EnvelopeConfig()
+    full = body_model(robot, env, res_m, cfg.body, ec)
+    core = body_model(robot, env, res_m, dataclasses.replace(cfg.body, **CORE_BODY), ec)
+    return Navigator(env, full, cfg, core)
+
+
+class Navigator:
+    """Plans on one robot and one map resolution; keeps the body models and the costs."""
+
+    def __init__(self, env: Envelope, body: BodyModel, cfg: NavConfig = NavConfig(), core: BodyModel | None = None):
         self.env, self.body, self.cfg = env, body, cfg
+        self.core = core if core is not None else body
         h_std, h_min = env.standard_waist_height_m, env.lowest_waist_height_m
         ymax = max((abs(w.torso_yaw_rad) for w in env.width_postures if w.arms == "standard"), default=0.0) or 1.0
         cost, tpm = [], []
@@ -205,7 +220,7 @@ class Navigator:
                                f"{env.standard_waist_height_m:.3f} m, got {h}")
         start = state.body_pose
         fs = fs if fs is not None else self.free_space(gm, start[:2])
-        checker = PoseChecker(fs, self.body, self.class_cost, self.time_per_m, cfg.unknown_penalty)
+        checker = PoseChecker(fs, self.body, self.class_cost, self.time_per_m, cfg.unknown_penalty, self.core)
         extra = {"goal": {"x_m": goal.x_m, "y_m": goal.y_m, "yaw_rad": goal.yaw_rad},
                  "start_state": state.to_json(), "planner": "navigate"}
         if not fs.inside(goal.x_m, goal.y_m):
@@ -296,10 +311,10 @@ class Navigator:
         return any(checker.best(goal.x_m, goal.y_m, y)[0] >= 0 for y in yaws)
 
     def body_clearance(self, fs: FreeSpace, cls: int, pose) -> tuple[float, float]:
-        """(least free height above the posed body incl. margins, least free height over its
-        footprint) on the known map [m]."""
+        """(least free height above the posed body incl. margins and sway on the map's space not
+        observed occupied, least free height over its footprint on the known map) [m]."""
         i, j = fs.index(pose[0], pose[1])
-        di, dj, h, t, lev = self.body.cells(fs.known, cls, i, j, self.body.heading_bin(pose[2]))
+        di, dj, h, t, lev = self.body.cells(fs.optimistic, cls, i, j, self.body.heading_bin(pose[2]))
         floor_h = fs.known[0, i + di, j + dj]
         return float(np.min(h - t)), float(np.min(floor_h))
 
@@ -341,7 +356,7 @@ class Navigator:
             if cls < 0 or not unk:
                 continue
             ii, jj = fs.index(x, y)
-            di, dj, hk, t, lev = self.body.cells(fs.known, cls, ii, jj, self.body.heading_bin(yaw))
+            di, dj, hk, t, lev = self.core.cells(fs.known, cls, ii, jj, self.core.heading_bin(yaw))
             bad = hk < t
             if not bad.any():
                 continue

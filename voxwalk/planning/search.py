@@ -70,11 +70,15 @@ def wrap(a: float) -> float:
 
 
 class PoseChecker:
-    """Cheapest fitting posture class of a body pose, memoised on the search lattice."""
+    """Cheapest fitting posture class of a body pose, memoised on the search lattice. A pose fits
+    the *known* map when the ``core`` body (the body itself, margins of a voxel) is in observed free
+    space and the full ``body`` (margins and the walker's sway) in space not observed occupied; it
+    fits the optimistic map when the full body fits it."""
 
     def __init__(self, fs: FreeSpace, body: BodyModel, class_cost: np.ndarray, time_per_m: np.ndarray,
-                 unknown_penalty: float = 0.0):
+                 unknown_penalty: float = 0.0, core: BodyModel | None = None):
         self.fs, self.body = fs, body
+        self.core = core if core is not None else body
         self.unknown_penalty = unknown_penalty
         self.class_cost, self.time_per_m = class_cost, time_per_m
         self.order = np.argsort(class_cost * time_per_m, kind="stable")  # cheapest first
@@ -87,9 +91,9 @@ class PoseChecker:
         if not self.fs.in_padded(i, j):
             k = len(self.body.classes)
             return np.zeros(k, bool), np.zeros(k, bool)
-        ok_k = self.body.fits(self.fs.known, i, j, hb)
         ok_o = self.body.fits(self.fs.optimistic, i, j, hb)
-        return ok_k, ok_o | ok_k
+        ok_k = self.core.fits(self.fs.known, i, j, hb) & ok_o
+        return ok_k, ok_o
 
     def best(self, x: float, y: float, yaw: float) -> tuple[int, bool]:
         """(class, unknown): the cheapest class fitting on the known map, else on the optimistic
@@ -102,7 +106,9 @@ class PoseChecker:
         if not self.fs.in_padded(i, j):
             out = (-1, False)
         else:
-            k = self.body.first_fit(self.fs.known, i, j, hb, self.order)
+            # executable: the body itself on observed free space, its margins and sway on space not
+            # observed occupied
+            k = self.core.first_fit_with(self.fs.known, self.body, self.fs.optimistic, i, j, hb, self.order)
             out = (k, False) if k >= 0 else (self.body.first_fit(self.fs.optimistic, i, j, hb, self.order), True)
             if out[0] < 0:
                 out = (-1, False)
