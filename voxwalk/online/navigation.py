@@ -35,11 +35,12 @@ from ..formats.dataset import CAMERAS, DatasetWriter
 from ..formats.plan import Plan, Pose2D, Step, Stop, StopKind
 from ..geometry import make_transform, rot_z
 from ..mapping.config import MapConfig, check_memory
-from ..planning.navigate import Goal, NavConfig, NavState, Navigator
+from ..planning.navigate import Goal, NavConfig, NavState, navigator
 from ..planning.search import wrap
 from ..planning.view import neck_pitch_rad
 
 FINAL_KINDS = (StopKind.NO_PATH, StopKind.UNREACHABLE_GOAL)   # no point in looking again
+SELF_DEPTH_M = 1e-3  # depth given to pixels that see the robot itself: in front of every voxel
 
 
 @dataclass(frozen=True)
@@ -64,6 +65,10 @@ class NavRunConfig:
     research_every_views: int = field(4, "a full path search every this many views; in between the previous "
                                          "path is kept while all of it still fits the map (footsteps and posture "
                                          "are replanned at every view)")
+    drift_xy_per_m: float = field(0.0, "odometry drift (the paper's future work): std of the position error the "
+                                       "map and planner's pose estimate gain per metre walked [m/m]; 0 = exact poses")
+    drift_yaw_per_m: float = field(0.0, "... std of the heading error gained per metre walked [rad/m]")
+    drift_seed: int = field(0, "seed of the drift")
     log_views: bool = field(False, "print one JSON line per view (position, gaze, plan stop, timing)")
 
     def __post_init__(self):
@@ -75,6 +80,9 @@ class NavRunConfig:
         check(self.gaze_distance_m is None or (math.isfinite(self.gaze_distance_m) and self.gaze_distance_m > 0),
               "gaze_distance_m", "null or a positive distance in metres", self.gaze_distance_m)
         check(1 <= self.max_views <= 100_000, "max_views", "an integer in 1..100000", self.max_views)
+        for k in ("drift_xy_per_m", "drift_yaw_per_m"):
+            v = getattr(self, k)
+            check(math.isfinite(v) and 0 <= v <= 1, k, "a drift in [0, 1] per metre", v)
         check(1 <= self.research_every_views <= 1000, "research_every_views", "an integer in 1..1000",
               self.research_every_views)
         for g in self.initial_gaze_deg:
@@ -185,6 +193,33 @@ class _Gaze:
 
 
 
+def _compose(a, b) -> np.ndarray:
+    """2-D rigid transforms (x, y, yaw): a o b."""
+    c, s = math.cos(a[2]), math.sin(a[2])
+    return np.array([a[0] + c * b[0] - s * b[1], a[1] + s * b[0] + c * b[1], wrap(a[2] + b[2])])
+
+
+def _inverse(a) -> np.ndarray:
+    c, s = math.cos(a[2]), math.sin(a[2])
+    return np.array([-(c * a[0] + s * a[1]), -(-s * a[0] + c * a[1]), -a[2]])
+
+
+def _apply(a, pose) -> tuple[float, float, float]:
+    p = _compose(a, pose)
+    return float(p[0]), float(p[1]), float(p[2])
+
+
+def _lift(a) -> np.ndarray:
+    """The 4x4 transform of a 2-D one (rotation about z)."""
+    return make_transform(rot_z(float(a[2])), (float(a[0]), float(a[1]), 0.0))
+
+
+def _step_in(a, s: Step) -> Step:
+    """A step expressed in another 2-D frame (``a`` o step)."""
+    x, y, yaw = _apply(a, (s.foot.x_m, s.foot.y_m, s.foot.yaw_rad))
+    return dataclasses.replace(s, foot=Pose2D(round(x, 6), round(y, 6), round(yaw, 6)))
+
+
 def _moved(a, b) -> bool:
     """Whether the body pose or the posture changed between two (pose, waist, width level)."""
     (pa, ha, ua), (pb, hb, ub) = a, b
@@ -208,7 +243,6 @@ class NavigationRun:
 
     def __init__(self, scene, robot, cfg, out_dir: Path, progress: bool = True):
         from ..mapping.kernels import MapAccumulator
-        from ..planning.body import body_model
         from ..robot.envelope import PostureModel, robot_envelope
         from ..stereo.pipeline import StereoMatcher
 
@@ -227,8 +261,8 @@ class NavigationRun:
         self.K, self.f_px, self.B = rig.camera.K, float(rig.camera.K[0, 0]), rig.baseline_m
         self.acc = MapAccumulator(self.spec, self.map_cfg, image_size=(rig.camera.width_px, rig.camera.height_px))
         self.matcher = StereoMatcher(cfg.stereo, self.f_px, self.B, rig.top_offset_m) if cfg.depth == "stereo" else None
-        self.body = body_model(robot, self.env, self.spec.resolution_m, cfg.nav.planner.body, cfg.plan.envelope)
-        self.nav = Navigator(self.env, self.body, cfg.nav.planner)
+        self.nav = navigator(robot, self.env, self.spec.resolution_m, cfg.nav.planner, cfg.plan.envelope)
+        self.body = self.nav.body
         self.gaze = _Gaze(cfg.nav, self.env, self.pm, robot)
         self.state = NavState.standing(*self.start, self.env.feet_spread_m, self.env.standard_waist_height_m)
         self.executed: list[Step] = []
@@ -236,6 +270,11 @@ class NavigationRun:
         self.cycles: list[dict] = []
         self.timing = {"render_s": 0.0, "stereo_s": 0.0, "map_s": 0.0, "plan_s": 0.0}
         self.last_plan: Plan | None = None
+        self.self_pixels = 0
+        # odometry drift: est_from_true (x, y, yaw); the map and the planner live in the estimate
+        self.drift = np.zeros(3)
+        self.rng = np.random.default_rng(cfg.nav.drift_seed)
+        self.walked: list[Step] = []   # the executed steps in the true world frame (what the walker got)
 
     # --- one view ------------------------------------------------------------------------
     def head_q(self, walker) -> tuple[np.ndarray, np.ndarray]:
@@ -249,7 +288,7 @@ class NavigationRun:
         post = Posture(self.state.waist_height_m, last.torso_yaw_rad if last else 0.0, None,
                        last.arms if last else "standard")
         q, _ = self.pm.pose(post)
-        x, y, yaw = self.state.body_pose
+        x, y, yaw = _apply(_inverse(self.drift), self.state.body_pose)  # where the robot really is
         return q, make_transform(rot_z(yaw), (x, y, 0.0))
 
     def perceive(self, view: int, walker, world, writer) -> tuple[float, str, float]:
@@ -258,7 +297,8 @@ class NavigationRun:
 
         q, T_body = self.head_q(walker)
         g = self.gaze
-        heading = self.state.body_pose[2] + (float(q[g.pm.robot.idx_q(self.robot.joints.waist_yaw)]))
+        heading = _apply(_inverse(self.drift), self.state.body_pose)[2] + \
+            float(q[g.pm.robot.idx_q(self.robot.joints.waist_yaw)])
         q[g.neck_q], q[g.yaw_q] = 0.0, 0.0
         head0 = T_body @ g.pm.robot.world_from_rig(q)
         left = self.robot.rig.rig_from_cam("left")
@@ -287,13 +327,45 @@ class NavigationRun:
             depth, density = res.depth_m(self.f_px, self.B), res.density_pct
         else:
             depth, density = depth_gt, 100.0 * float(np.isfinite(depth_gt).mean())
+        est_from_true = _lift(self.drift)
+        depth = self.self_filter(depth, est_from_true @ poses["left"])
         t2 = time.perf_counter()
-        self.acc.integrate(depth, self.K, poses["left"])
+        self.acc.integrate(depth, self.K, est_from_true @ poses["left"])
         t3 = time.perf_counter()
         self.timing["render_s"] += t1 - t0
         self.timing["stereo_s"] += t2 - t1
         self.timing["map_s"] += t3 - t2
         return density, why, pitch
+
+    def self_filter(self, depth: np.ndarray, world_from_cam: np.ndarray) -> np.ndarray:
+        """Depth with the robot's own body removed (robot self-filter): pixels whose 3-D point
+        lies inside the current posture's body image (margins and sway included) at the body pose
+        get ``SELF_DEPTH_M``, just in front of the camera, so they add no observation (the voxels
+        behind them are at most HIDDEN) instead of mapping the robot's arm as an obstacle."""
+        from ..geometry import backproject, transform_points
+
+        body = self.body
+        h = self.state.waist_height_m or self.env.standard_waist_height_m
+        lad_h = body.waist_levels_m[np.argmin(np.abs(body.waist_levels_m - h))]
+        cls = body.class_index(int(np.searchsorted(body.waist_levels_m, lad_h - 1e-9)),
+                               min(int(self.state.u_level), len(body.u_levels) - 1))
+        img = body.images[cls]
+        d = np.where(np.isfinite(depth), depth, 0.0).astype(np.float32)
+        pts = transform_points(world_from_cam, backproject(self.K, d).reshape(-1, 3))
+        x, y, yaw = self.state.body_pose
+        c, s = math.cos(yaw), math.sin(yaw)
+        dx, dy = pts[:, 0] - x, pts[:, 1] - y
+        i = np.round((c * dx + s * dy) / body.res_m).astype(np.int64) + body.half_x
+        j = np.round((-s * dx + c * dy) / body.res_m).astype(np.int64) + body.half_y
+        ok = (i >= 0) & (i < img.shape[0]) & (j >= 0) & (j < img.shape[1]) & (d.reshape(-1) > 0)
+        inside = np.zeros(len(pts), bool)
+        inside[ok] = pts[ok, 2] <= img[i[ok], j[ok]]
+        self.self_pixels = int(inside.sum())
+        if not inside.any():
+            return depth
+        out = depth.copy().reshape(-1)
+        out[inside] = SELF_DEPTH_M
+        return out.reshape(depth.shape)
 
     def replan(self) -> Plan:
         t0 = time.perf_counter()
@@ -332,14 +404,23 @@ class NavigationRun:
         return take, False
 
     def execute(self, plan: Plan, take: list[Step], walker, final: bool) -> None:
-        n0 = len(self.executed)
+        n0 = len(self.walked)
+        true_from_est = _inverse(self.drift)
         for s in take:
             self.executed.append(dataclasses.replace(s, index=len(self.executed)))
+            self.walked.append(_step_in(true_from_est, dataclasses.replace(s, index=len(self.walked))))
         if take:
+            before = self.state.body_pose
             self.state = nav_state_after(plan, len(take))
             self.poses.append(self.state.body_pose)
-        if walker is not None:
-            walker.commit(self.executed[n0:], Pose2D(*self.start), round(self.env.standard_waist_height_m, 4), final)
+            d = math.hypot(self.state.body_pose[0] - before[0], self.state.body_pose[1] - before[1])
+            cfg = self.cfg.nav
+            if d > 0 and (cfg.drift_xy_per_m > 0 or cfg.drift_yaw_per_m > 0):
+                e = self.rng.normal(0.0, 1.0, 3) * np.array([cfg.drift_xy_per_m, cfg.drift_xy_per_m,
+                                                            cfg.drift_yaw_per_m]) * math.sqrt(d)
+                self.drift = _compose(e, self.drift)
+        if walker is not None:  # the final commit comes with the closing step (close_feet)
+            walker.commit(self.walked[n0:], Pose2D(*self.start), round(self.env.standard_waist_height_m, 4), False)
 
     def run(self, world, walker, writer) -> Stop:
         from tqdm import tqdm
@@ -365,7 +446,7 @@ class NavigationRun:
                 x, y, _ = self.state.body_pose
                 self.cycles.append({"view": view, "x_m": round(x, 4), "y_m": round(y, 4), "gaze": why,
                                     "neck_pitch_rad": round(pitch, 4), "steps_executed": len(take),
-                                    "plan_s": round(tp, 3),
+                                    "plan_s": round(tp, 3), "self_pixels": self.self_pixels,
                                     "search_expansions": (plan.extra.get("search") or {}).get("expansions"),
                                     "steps_planned": len(plan.steps), "stereo_density_pct": round(density, 2),
                                     "stop_kind": plan.stop.kind.value if plan.stop else None,
@@ -396,8 +477,9 @@ class NavigationRun:
         close, self.state = self.nav.closing_step(self.state, self.executed[-1] if self.executed else None)
         if close is not None:
             self.executed.append(dataclasses.replace(close, index=len(self.executed)))
+            self.walked.append(_step_in(_inverse(self.drift), dataclasses.replace(close, index=len(self.walked))))
         if walker is not None and not walker.fell:
-            walker.commit(self.executed[-1:] if close is not None else [], Pose2D(*self.start),
+            walker.commit(self.walked[-1:] if close is not None else [], Pose2D(*self.start),
                           round(self.env.standard_waist_height_m, 4), True)
 
 
@@ -450,7 +532,7 @@ def _write_outputs(run: NavigationRun, stop: Stop, walk_result, elapsed: float, 
              "last_plan_path": (last.extra.get("path") if last is not None else None),
              "online": {"views": len(run.cycles)}, "nav_state": run.state.to_json()}
     result = Plan(robot=run.env.robot, start=Pose2D(*run.start), initial_waist_height_m=round(
-        run.env.standard_waist_height_m, 4), steps=tuple(run.executed), stop=stop, extra=extra)
+        run.env.standard_waist_height_m, 4), steps=tuple(run.walked), stop=stop, extra=extra)
     out_dir.mkdir(parents=True, exist_ok=True)
     result.save(out_dir / "plan.json")
     gm.save(out_dir / "map.npz")
@@ -464,6 +546,18 @@ def _write_outputs(run: NavigationRun, stop: Stop, walk_result, elapsed: float, 
     atomic_write_bytes(out_dir / "topview.png", png)
     write_config(cfg, out_dir / "config.yaml")
     reached, d, dyaw = _reached(run)
+    drift = None
+    if cfg.nav.drift_xy_per_m > 0 or cfg.nav.drift_yaw_per_m > 0:
+        from ..evaluation.map_eval import evaluate_map
+
+        true_end = _apply(_inverse(run.drift), run.state.body_pose)
+        dt = math.hypot(run.goal.x_m - true_end[0], run.goal.y_m - true_end[1])
+        ev = evaluate_map(gm, run.scene)
+        drift = {"xy_per_m": cfg.nav.drift_xy_per_m, "yaw_per_m": cfg.nav.drift_yaw_per_m, "seed": cfg.nav.drift_seed,
+                 "final_error_m": round(math.hypot(run.drift[0], run.drift[1]), 4),
+                 "final_error_rad": round(float(run.drift[2]), 4),
+                 "true_goal_distance_m": round(dt, 4), "reached_in_truth": bool(dt <= cfg.nav.planner.goal_tol_m),
+                 "map_vs_scene": {k: ev.get(k) for k in ("precision", "recall", "iou", "surface_recall")}}
     ex = run.executed
     length = float(np.sum(np.hypot(np.diff(np.asarray(run.poses)[:, 0]), np.diff(np.asarray(run.poses)[:, 1]))))
     summary = {
@@ -475,6 +569,7 @@ def _write_outputs(run: NavigationRun, stop: Stop, walk_result, elapsed: float, 
         "max_torso_yaw_rad": max((abs(s.torso_yaw_rad) for s in ex), default=None),
         "folded_arms_steps": sum(s.arms == "folded" for s in ex),
         "min_body_clearance_m": min((s.body_clearance_m for s in ex if s.body_clearance_m is not None), default=None),
+        "odometry_drift": drift,
         "map": {"bounds_min_m": list(run.map_cfg.bounds_min_m), "bounds_max_m": list(run.map_cfg.bounds_max_m),
                 "counts": gm.counts()},
         "elapsed_s": round(elapsed, 2),

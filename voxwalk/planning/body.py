@@ -39,7 +39,7 @@ from ..robot.envelope import Envelope, EnvelopeConfig, Posture, PostureModel
 BODY_VERSION = 2
 NO_BODY_M = 1e3    # bottom of a cell without body
 LEVEL_NONE = 127   # layer of a cell without body (before it is set to 0)
-HEADING_SAMPLES_PER_BIN = 3  # headings within a bin that its rotated table covers (ends and middle)
+HEADING_SAMPLES_PER_BIN = 1  # headings within a bin that its rotated table covers (1 = the bin's own)
 
 
 @dataclass(frozen=True)
@@ -50,13 +50,17 @@ class BodyConfig:
                                  "path (standard .. waist twisted .. arms folded)")
     step_length_m: float = field(0.20, "the body image covers the feet this far apart, either foot ahead [m]")
     height_margin_m: float = field(0.05, "clearance kept above the body's top [m]")
-    side_margin_m: float = field(0.03, "clearance kept beside the body, each side [m] (added to the sway)")
-    front_margin_m: float = field(0.03, "clearance kept ahead of and behind the body [m] (added to the sway)")
-    sway_left_m: float = field(0.075, "the walker's largest body excursion to the left of the planned pose [m] "
-                                      "(measured: pelvis -5..+7.5 cm on the gates walk)")
-    sway_right_m: float = field(0.05, "the walker's largest body excursion to the right of the planned pose [m]")
-    sway_forward_m: float = field(0.03, "the walker's largest body excursion along the heading, either way [m]")
-    heading_bins: int = field(24, "heading bins of the tabulated rotated body images (360 deg / bins each)")
+    side_margin_m: float = field(0.01, "clearance kept beside the body, each side [m] (added to the sway)")
+    front_margin_m: float = field(0.02, "clearance kept ahead of and behind the body [m] (added to the sway)")
+    # the sway defaults are the walker's measured upper-body excursions beyond the planned pose, forward
+    # and turning steps at the standard posture, + 1 cm (benchmarks/gait.py -> configs/robots/talos_gait.yaml:
+    # left 0.054, right 0.082, forward 0.067, back 0.075 m; side steps reach 0.11 m a side)
+    sway_left_m: float = field(0.065, "the walker's largest body excursion to the left of the planned pose [m]")
+    sway_right_m: float = field(0.092, "the walker's largest body excursion to the right of the planned pose [m]")
+    sway_forward_m: float = field(0.085, "the walker's largest body excursion along the heading, either way [m]")
+    heading_bins: int = field(48, "heading bins of the tabulated rotated body images (360 deg / bins each); a "
+                                  "pose is checked with the image of its nearest bin (the margins cover the "
+                                  "half-bin rotation: 3.75 deg moves a 0.35 m corner by 2.3 cm)")
     levels_m: tuple[float, ...] = field((0.0, 0.3, 0.6, 0.9, 1.2), "free-height layers: a body cell whose lowest "
                                         "point is above a layer needs free space only from that layer up (an arm "
                                         "needs no observed floor under it) [m]")
@@ -72,6 +76,10 @@ class BodyConfig:
                   "sway_right_m", "sway_forward_m"):
             v = getattr(self, k)
             check(math.isfinite(v) and 0 <= v <= 1.0, k, "a length in [0, 1] m", v)
+
+
+CORE_BODY = dict(sway_left_m=0.0, sway_right_m=0.0, sway_forward_m=0.0, side_margin_m=0.01, front_margin_m=0.01,
+                 height_margin_m=0.02)  # the body itself and a voxel's rounding: what must be observed free
 
 
 @dataclass(frozen=True)
@@ -177,10 +185,9 @@ class BodyModel:
     def table(self, hbin: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """(di, dj, tops, levels): integer cell offsets (M,) of the body rotated to heading
         ``hbin``, the tops (K, M) per class (0 = no body there) and their layers (K, M).
-        Conservative over the whole bin: the body is rotated to several headings within +-half a
-        bin, and each rotated cell takes the highest top and the lowest layer of the heading-frame
-        cells whose square touches it; so a check at the bin's heading covers every heading the
-        bin stands for (a turn is covered by its two end bins)."""
+        Each rotated cell takes the highest top and the lowest layer of the heading-frame cells
+        whose square touches it (with ``HEADING_SAMPLES_PER_BIN`` > 1, of every heading sampled
+        within +-half a bin)."""
         key = ("table", hbin)
         if key in self._tables:
             return self._tables[key]
@@ -190,7 +197,8 @@ class BodyModel:
         ys = (jj - self.half_y) * self.res_m
         keys, tops_in, levs_in = [], self.images[:, ii, jj], self.levels[:, ii, jj].astype(np.int16)
         levs_in = np.where(tops_in > 0, levs_in, LEVEL_NONE)
-        for yaw in hbin * 2 * half + np.linspace(-half, half, HEADING_SAMPLES_PER_BIN):
+        spread = np.linspace(-half, half, HEADING_SAMPLES_PER_BIN) if HEADING_SAMPLES_PER_BIN > 1 else [0.0]
+        for yaw in hbin * 2 * half + np.asarray(spread):
             c, s = math.cos(yaw), math.sin(yaw)
             for ox in (-0.49, 0.49):
                 for oy in (-0.49, 0.49):
@@ -248,6 +256,19 @@ class BodyModel:
         _, rows, cols = free.shape
         t = self.csr_table(hbin, rows, cols)
         return first_fit(free.reshape(-1), i * cols + j, *t, np.asarray(order, np.int64))
+
+    def first_fit_with(self, free: np.ndarray, other: "BodyModel", free_other: np.ndarray, i: int, j: int,
+                       hbin: int, order: np.ndarray) -> int:
+        """The first class of ``order`` whose body fits ``free`` *and* whose body in ``other`` (the
+        same ladder with other margins) fits ``free_other`` (compiled; NumPy reference:
+        :meth:`fits` of both, combined)."""
+        from .fitcheck import first_fit_both
+
+        _, rows, cols = free.shape
+        a = self.csr_table(hbin, rows, cols)
+        b = other.csr_table(hbin, rows, cols)
+        return first_fit_both(free.reshape(-1), free_other.reshape(-1), i * cols + j, *a, *b,
+                              np.asarray(order, np.int64))
 
     def fits(self, free: np.ndarray, i: int, j: int, hbin: int) -> np.ndarray:
         """(K,) bool: which classes fit at padded column (i, j), heading bin ``hbin`` (NumPy)."""

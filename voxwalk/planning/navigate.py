@@ -56,6 +56,7 @@ class NavConfig:
     short_stride_m: float = field(0.10, "search: length of a short stride [m]")
     side_step_m: float = field(0.10, "search: length of a side step [m]")
     key_res_m: float = field(0.10, "search: lattice of the closed set [m]")
+    heading_bins: int = field(24, "search: headings of the lattice (a turn primitive is one bin)")
     max_expansions: int = field(40000, "search: give up after this many expanded poses")
     heuristic_weight: float = field(1.5, "search: weight of the heuristic (1 = optimal A*, more = faster, "
                                          "paths at most this factor costlier)")
@@ -64,9 +65,9 @@ class NavConfig:
     unknown_penalty: float = field(1.0, "extra cost factor of a move whose body passes unobserved space")
     side_cost_factor: float = field(1.5, "cost factor of side steps against forward strides")
     turn_cost_s: float = field(0.6, "cost of turning by one heading bin in place [s]")
-    duck_cost: float = field(1.0, "extra cost factor at the lowest safe waist height (linear in between)")
+    duck_cost: float = field(2.0, "extra cost factor at the lowest safe waist height (linear in between)")
     twist_cost: float = field(0.5, "extra cost factor at the largest waist twist (linear in between)")
-    fold_cost: float = field(0.8, "extra cost factor with the arms folded")
+    fold_cost: float = field(1.0, "extra cost factor with the arms folded")
     nominal_step_length_m: float = field(0.20, "step length at the standard waist height [m]")
     step_reach_fraction: float = field(0.7, "at most this fraction of the joint ranges' longest step")
     min_step_length_m: float = field(0.03, "shortest step [m]")
@@ -79,8 +80,9 @@ class NavConfig:
     single_support_s: float = field(0.8, "single-support duration [s]")
     double_support_s: float = field(0.2, "double-support duration [s]")
     max_steps: int = field(400, "steps planned in one call at most")
-    start_free_radius_m: float = field(1.5, "a disk this large around the start is free a priori where the map "
-                                             "has seen no obstacle (the robot stands in it) [m]")
+    start_free_radius_m: float = field(2.0, "a disk this large around the start is free a priori where the map "
+                                             "has seen no obstacle [m] (the robot stands in it; the near field below "
+                                             "its view is unobservable from the start; the paper gives 3.5 m)")
     view_control: bool = field(True, "neck pitch from eq. (8)-(10) when nothing needs looking at; false = level")
 
     def __post_init__(self):
@@ -100,6 +102,7 @@ class NavConfig:
         check(self.min_step_length_m <= self.nominal_step_length_m, "min_step_length_m",
               "<= nominal_step_length_m", self.min_step_length_m)
         check(1 <= self.max_expansions <= 10_000_000, "max_expansions", "an integer in 1..1e7", self.max_expansions)
+        check(4 <= self.heading_bins <= 360, "heading_bins", "an integer in 4..360", self.heading_bins)
         check(1 <= self.max_steps <= 100_000, "max_steps", "an integer in 1..1e5", self.max_steps)
 
 
@@ -154,11 +157,26 @@ class NavState:
             raise VoxwalkError(f"nav_state: expected left/right feet, next_swing, waist_height_m, u_level ({e})") from None
 
 
-class Navigator:
-    """Plans on one robot and one map resolution; keeps the body model and the costs."""
+def navigator(robot, env: Envelope, res_m: float, cfg: NavConfig = NavConfig(), env_cfg=None) -> "Navigator":
+    """A :class:`Navigator` for ``robot`` at a map resolution: the full body model (margins and
+    sway from ``cfg.body``) and the core one (the body itself), both cached."""
+    import dataclasses
 
-    def __init__(self, env: Envelope, body: BodyModel, cfg: NavConfig = NavConfig()):
+    from ..robot.envelope import EnvelopeConfig
+    from .body import CORE_BODY, body_model
+
+    ec = env_cfg if env_cfg is not None else EnvelopeConfig()
+    full = body_model(robot, env, res_m, cfg.body, ec)
+    core = body_model(robot, env, res_m, dataclasses.replace(cfg.body, **CORE_BODY), ec)
+    return Navigator(env, full, cfg, core)
+
+
+class Navigator:
+    """Plans on one robot and one map resolution; keeps the body models and the costs."""
+
+    def __init__(self, env: Envelope, body: BodyModel, cfg: NavConfig = NavConfig(), core: BodyModel | None = None):
         self.env, self.body, self.cfg = env, body, cfg
+        self.core = core if core is not None else body
         h_std, h_min = env.standard_waist_height_m, env.lowest_waist_height_m
         ymax = max((abs(w.torso_yaw_rad) for w in env.width_postures if w.arms == "standard"), default=0.0) or 1.0
         cost, tpm = [], []
@@ -174,7 +192,7 @@ class Navigator:
                                   cfg.step_reach_fraction, cfg.min_step_length_m)
         self.params = SearchParams(cfg.stride_m, cfg.short_stride_m, cfg.side_step_m, cfg.key_res_m, cfg.goal_tol_m,
                                    cfg.goal_yaw_tol_rad, cfg.unknown_penalty, cfg.side_cost_factor, cfg.turn_cost_s,
-                                   cfg.max_expansions, cfg.heuristic_weight)
+                                   cfg.max_expansions, cfg.heuristic_weight, cfg.heading_bins)
 
     def step_length_m(self, waist_m: float) -> float:
         c = self.cfg
@@ -202,7 +220,7 @@ class Navigator:
                                f"{env.standard_waist_height_m:.3f} m, got {h}")
         start = state.body_pose
         fs = fs if fs is not None else self.free_space(gm, start[:2])
-        checker = PoseChecker(fs, self.body, self.class_cost, self.time_per_m, cfg.unknown_penalty)
+        checker = PoseChecker(fs, self.body, self.class_cost, self.time_per_m, cfg.unknown_penalty, self.core)
         extra = {"goal": {"x_m": goal.x_m, "y_m": goal.y_m, "yaw_rad": goal.yaw_rad},
                  "start_state": state.to_json(), "planner": "navigate"}
         if not fs.inside(goal.x_m, goal.y_m):
@@ -289,14 +307,14 @@ class Navigator:
 
     def _goal_possible(self, checker: PoseChecker, goal: Goal) -> bool:
         yaws = [goal.yaw_rad] if goal.yaw_rad is not None else \
-            [k * 2 * math.pi / self.body.cfg.heading_bins for k in range(self.body.cfg.heading_bins)]
+            [k * 2 * math.pi / self.cfg.heading_bins for k in range(self.cfg.heading_bins)]
         return any(checker.best(goal.x_m, goal.y_m, y)[0] >= 0 for y in yaws)
 
     def body_clearance(self, fs: FreeSpace, cls: int, pose) -> tuple[float, float]:
-        """(least free height above the posed body incl. margins, least free height over its
-        footprint) on the known map [m]."""
+        """(least free height above the posed body incl. margins and sway on the map's space not
+        observed occupied, least free height over its footprint on the known map) [m]."""
         i, j = fs.index(pose[0], pose[1])
-        di, dj, h, t, lev = self.body.cells(fs.known, cls, i, j, self.body.heading_bin(pose[2]))
+        di, dj, h, t, lev = self.body.cells(fs.optimistic, cls, i, j, self.body.heading_bin(pose[2]))
         floor_h = fs.known[0, i + di, j + dj]
         return float(np.min(h - t)), float(np.min(floor_h))
 
@@ -338,7 +356,7 @@ class Navigator:
             if cls < 0 or not unk:
                 continue
             ii, jj = fs.index(x, y)
-            di, dj, hk, t, lev = self.body.cells(fs.known, cls, ii, jj, self.body.heading_bin(yaw))
+            di, dj, hk, t, lev = self.core.cells(fs.known, cls, ii, jj, self.core.heading_bin(yaw))
             bad = hk < t
             if not bad.any():
                 continue

@@ -39,6 +39,7 @@ class SearchParams:
     turn_cost_s: float
     max_expansions: int
     heuristic_weight: float
+    heading_bins: int
 
 
 @dataclass
@@ -69,11 +70,15 @@ def wrap(a: float) -> float:
 
 
 class PoseChecker:
-    """Cheapest fitting posture class of a body pose, memoised on the search lattice."""
+    """Cheapest fitting posture class of a body pose, memoised on the search lattice. A pose fits
+    the *known* map when the ``core`` body (the body itself, margins of a voxel) is in observed free
+    space and the full ``body`` (margins and the walker's sway) in space not observed occupied; it
+    fits the optimistic map when the full body fits it."""
 
     def __init__(self, fs: FreeSpace, body: BodyModel, class_cost: np.ndarray, time_per_m: np.ndarray,
-                 unknown_penalty: float = 0.0):
+                 unknown_penalty: float = 0.0, core: BodyModel | None = None):
         self.fs, self.body = fs, body
+        self.core = core if core is not None else body
         self.unknown_penalty = unknown_penalty
         self.class_cost, self.time_per_m = class_cost, time_per_m
         self.order = np.argsort(class_cost * time_per_m, kind="stable")  # cheapest first
@@ -86,9 +91,9 @@ class PoseChecker:
         if not self.fs.in_padded(i, j):
             k = len(self.body.classes)
             return np.zeros(k, bool), np.zeros(k, bool)
-        ok_k = self.body.fits(self.fs.known, i, j, hb)
         ok_o = self.body.fits(self.fs.optimistic, i, j, hb)
-        return ok_k, ok_o | ok_k
+        ok_k = self.core.fits(self.fs.known, i, j, hb) & ok_o
+        return ok_k, ok_o
 
     def best(self, x: float, y: float, yaw: float) -> tuple[int, bool]:
         """(class, unknown): the cheapest class fitting on the known map, else on the optimistic
@@ -101,7 +106,9 @@ class PoseChecker:
         if not self.fs.in_padded(i, j):
             out = (-1, False)
         else:
-            k = self.body.first_fit(self.fs.known, i, j, hb, self.order)
+            # executable: the body itself on observed free space, its margins and sway on space not
+            # observed occupied
+            k = self.core.first_fit_with(self.fs.known, self.body, self.fs.optimistic, i, j, hb, self.order)
             out = (k, False) if k >= 0 else (self.body.first_fit(self.fs.optimistic, i, j, hb, self.order), True)
             if out[0] < 0:
                 out = (-1, False)
@@ -145,7 +152,7 @@ def heuristic_field(fs: FreeSpace, checker: PoseChecker, goal_xy: tuple[float, f
 
 
 SWEEP_SAMPLE_M = 0.05  # a move's body is checked at least this often along it (the margins cover between)
-SWEEP_SAMPLE_RAD = 0.13  # ... and at least every half heading bin of 15 deg while it turns
+SWEEP_SAMPLE_RAD = 0.13  # ... and at least every 7.5 deg while it turns (one body-image bin)
 HEURISTIC_DISK_M = 0.10  # radius around a body centre that every posture's feet region covers
 
 
@@ -165,8 +172,7 @@ def search(fs: FreeSpace, checker: PoseChecker, start: tuple[float, float, float
            goal: tuple[float, float, float | None], p: SearchParams) -> SearchResult:
     """A* from ``start`` to within ``goal_tol_m`` (and ``goal_yaw_tol_rad`` when the goal has a yaw)."""
     body = checker.body
-    nb = body.cfg.heading_bins
-    dth = 2 * math.pi / nb
+    dth = 2 * math.pi / p.heading_bins
     hfield = heuristic_field(fs, checker, goal[:2])
 
     def h_of(x, y):
@@ -187,7 +193,7 @@ def search(fs: FreeSpace, checker: PoseChecker, start: tuple[float, float, float
         return SearchResult(np.zeros((0, 3)), np.zeros(0, int), np.zeros(0, bool), math.inf, 0,
                             "no path: the goal is cut off from the start even through unobserved space")
     prims = _primitives(p, dth)
-    key = lambda x, y, yaw: (round(x / p.key_res_m), round(y / p.key_res_m), body.heading_bin(yaw))  # noqa: E731
+    key = lambda x, y, yaw: (round(x / p.key_res_m), round(y / p.key_res_m), round(yaw / dth) % p.heading_bins)  # noqa: E731
     start_node = (sx, sy, syaw, -1, False)
     g = {key(sx, sy, syaw): 0.0}
     parent: dict[tuple, tuple | None] = {key(sx, sy, syaw): None}
