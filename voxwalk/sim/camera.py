@@ -1,43 +1,90 @@
-"""Render the head camera rig in PyBullet with exact geometry and depth.
+"""Render the head camera rig with exact geometry and depth.
 
-``getCameraImage`` is driven from an OpenCV-convention ``world_from_cam`` and the rig's
-intrinsics: the OpenGL frustum is symmetric with the vertical field of view, so the principal
-point is the image centre ((W - 1) / 2, (H - 1) / 2 in pixel-centre coordinates) and
-f = (H / 2) / tan(vfov / 2). Depth comes from the depth buffer, linearised with
-z = far * near / (far - (far - near) * d); background pixels (d = 1) are ``inf``.
+Two renderers (``RenderSettings.renderer``):
+
+* ``"raycast"`` (default): :class:`voxwalk.sim.raycast.RaycastRenderer`, one ray per pixel
+  through Open3D's ``RaycastingScene`` (Embree) with the same textures, colours and lighting;
+  exact z-depth.
+* ``"tiny"``: PyBullet's ``getCameraImage`` with ``ER_TINY_RENDERER`` (the reference and
+  fallback), driven from an OpenCV-convention ``world_from_cam`` and the rig's intrinsics: the
+  OpenGL frustum is symmetric with the vertical field of view, so the principal point is the
+  image centre ((W - 1) / 2, (H - 1) / 2 in pixel-centre coordinates) and
+  f = (H / 2) / tan(vfov / 2). Depth comes from the depth buffer, linearised with
+  z = far * near / (far - (far - near) * d); background pixels (d = 1) are ``inf``.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Literal
 
 import numpy as np
 
+from ..config import check, field
 from ..errors import VoxwalkError
 from ..robot.config import CameraSpec
 
 # OpenGL camera axes (x right, y up, looking down -z) from OpenCV axes (x right, y down, z forward).
 GL_FROM_CV = np.diag([1.0, -1.0, -1.0, 1.0])
+RENDERERS = ("raycast", "tiny")
 
 
 @dataclass(frozen=True)
 class RenderSettings:
-    near_m: float = 0.05
-    far_m: float = 40.0
-    light_direction: tuple[float, float, float] = (0.4, 0.3, 1.0)
-    ambient: float = 0.65
-    diffuse: float = 0.35
-    specular: float = 0.0
+    near_m: float = field(0.05, "near clipping plane [m]")
+    far_m: float = field(40.0, "far clipping plane [m]: nothing farther is drawn")
+    light_direction: tuple[float, float, float] = field((0.4, 0.3, 1.0), "direction towards the light (world)")
+    ambient: float = field(0.65, "ambient light coefficient")
+    diffuse: float = field(0.35, "diffuse light coefficient")
+    specular: float = field(0.0, "specular light coefficient (tiny only; raycast draws none)")
+    renderer: Literal["raycast", "tiny"] = field("raycast", "raycast (Open3D/Embree, fast, exact) or tiny "
+                                                 "(PyBullet's TinyRenderer, the reference)")
+
+    def __post_init__(self):
+        check(self.renderer in RENDERERS, "renderer", " or ".join(RENDERERS), self.renderer)
+        check(0 < self.near_m < self.far_m, "near_m", "0 < near_m < far_m", (self.near_m, self.far_m))
+
+
+_RAYCASTERS: dict[int, object] = {}  # client id -> RaycastRenderer
+
+
+def raycaster(client_id: int):
+    """The :class:`~voxwalk.sim.raycast.RaycastRenderer` of a PyBullet client (made on first use,
+    with the static textured meshes of the :class:`~voxwalk.sim.world.World` built in it)."""
+    r = _RAYCASTERS.get(client_id)
+    if r is None:
+        from .raycast import RaycastRenderer
+        from .world import world_of
+
+        w = world_of(client_id)
+        r = _RAYCASTERS[client_id] = RaycastRenderer(client_id, dict(w.meshes) if w is not None else {})
+    return r
+
+
+def forget_client(client_id: int) -> None:
+    """Drop the renderer state of a client (its world was closed)."""
+    _RAYCASTERS.pop(client_id, None)
 
 
 def render_view(client_id: int, camera: CameraSpec, world_from_cam: np.ndarray,
                 settings: RenderSettings = RenderSettings()) -> tuple[np.ndarray, np.ndarray]:
     """(uint8 (H, W, 3) RGB image, float32 (H, W) z-depth [m], inf = nothing)."""
-    import pybullet as p
-
     T = np.asarray(world_from_cam, dtype=np.float64)
     if T.shape != (4, 4):
         raise VoxwalkError(f"world_from_cam: expected a 4x4 matrix, got shape {T.shape}")
+    if settings.renderer == "raycast":
+        return raycaster(client_id).render(camera.K, camera.width_px, camera.height_px, T, settings.near_m,
+                                           settings.far_m, settings.light_direction, settings.ambient,
+                                           settings.diffuse)
+    return render_view_tiny(client_id, camera, T, settings)
+
+
+def render_view_tiny(client_id: int, camera: CameraSpec, world_from_cam: np.ndarray,
+                     settings: RenderSettings = RenderSettings()) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`render_view` with PyBullet's TinyRenderer."""
+    import pybullet as p
+
+    T = np.asarray(world_from_cam, dtype=np.float64)
     cam_from_world = np.linalg.inv(T)
     view = GL_FROM_CV @ cam_from_world
     w, h = camera.width_px, camera.height_px

@@ -47,6 +47,9 @@ class World:
     body_ids: dict[str, int] = field(default_factory=dict)
     robot_ids: dict[str, int] = field(default_factory=dict)
     texture_dir: Path | None = None
+    # body id -> (textured mesh in the body frame, world_from_body 4x4): what the ray-casting
+    # renderer (voxwalk.sim.raycast) draws for the static bodies, with the same textures
+    meshes: dict[int, tuple[TexturedMesh, np.ndarray]] = field(default_factory=dict)
 
     def name_of(self, body_id: int) -> str:
         for k, v in self.body_ids.items():
@@ -61,15 +64,30 @@ class World:
             p.disconnect(self.client_id)
         except Exception:
             pass
+        _WORLDS.pop(self.client_id, None)
+        from .camera import forget_client
+
+        forget_client(self.client_id)
         if self.texture_dir is not None:
             shutil.rmtree(self.texture_dir, ignore_errors=True)
 
 
-def _add_textured_box(cid: int, mesh: TexturedMesh, center, R: np.ndarray, tex_path: Path,
+_WORLDS: dict[int, World] = {}  # client id -> the World built in it (for voxwalk.sim.camera)
+
+
+def world_of(client_id: int) -> World | None:
+    """The :class:`World` that :func:`build_world` built in ``client_id`` (None if none)."""
+    return _WORLDS.get(client_id)
+
+
+def _add_textured_box(world: World, mesh: TexturedMesh, center, R: np.ndarray, tex_path: Path,
                       collision: bool = True) -> int:
     import cv2
     import pybullet as p
 
+    from ..geometry import make_transform
+
+    cid = world.client_id
     cv2.imwrite(str(tex_path), mesh.texture[:, :, ::-1])
     vis = p.createVisualShape(p.GEOM_MESH, vertices=mesh.vertices.tolist(), indices=mesh.indices.tolist(),
                               uvs=mesh.uvs.tolist(), normals=mesh.normals.tolist(), physicsClientId=cid)
@@ -81,6 +99,7 @@ def _add_textured_box(cid: int, mesh: TexturedMesh, center, R: np.ndarray, tex_p
     tex = p.loadTexture(str(tex_path), physicsClientId=cid)
     p.changeVisualShape(body, -1, textureUniqueId=tex, rgbaColor=[1, 1, 1, 1], physicsClientId=cid)
     p.changeDynamics(body, -1, lateralFriction=1.0, physicsClientId=cid)
+    world.meshes[body] = (mesh, make_transform(np.asarray(R, np.float64), center))
     return body
 
 
@@ -99,6 +118,7 @@ def build_world(scene: SceneConfig, client_id: int | None = None, *, with_robots
     tex_dir = Path(tempfile.mkdtemp(prefix="voxwalk-tex-"))
     atexit.register(shutil.rmtree, tex_dir, True)
     world = World(cid, scene, texture_dir=tex_dir)
+    _WORLDS[cid] = world
     rng = np.random.default_rng(scene.texture.seed)
     tx = scene.texture
     if scene.floor.enabled:
@@ -106,23 +126,23 @@ def build_world(scene: SceneConfig, client_id: int | None = None, *, with_robots
         mesh = box_mesh((fl.size_m[0], fl.size_m[1], FLOOR_THICKNESS_M), fl.texel_m, rng, tx.contrast,
                         tx.blur_texels, base_rgb=FLOOR_TINT_RGB)
         world.body_ids["floor"] = _add_textured_box(
-            cid, mesh, (fl.center_m[0], fl.center_m[1], -FLOOR_THICKNESS_M / 2), np.eye(3), tex_dir / "floor.png")
+            world, mesh, (fl.center_m[0], fl.center_m[1], -FLOOR_THICKNESS_M / 2), np.eye(3), tex_dir / "floor.png")
     for g in scene.gates:
         for b in gate_boxes(g):
             mesh = box_mesh(b.size_m, tx.texel_m, rng, tx.contrast, tx.blur_texels, base_rgb=GATE_TINT_RGB)
-            world.body_ids[b.name] = _add_textured_box(cid, mesh, b.center_m, b.R,
+            world.body_ids[b.name] = _add_textured_box(world, mesh, b.center_m, b.R,
                                                        tex_dir / f"{b.name.replace('/', '_')}.png")
     for k, bx in enumerate(scene.boxes):
         ob = [o for o in scene_boxes(scene) if o.kind == "box"][k]
         mesh = box_mesh(bx.size_m, tx.texel_m, rng, tx.contrast, tx.blur_texels)
         world.body_ids[bx.name if bx.name not in world.body_ids else f"{bx.name}{k}"] = _add_textured_box(
-            cid, mesh, ob.center_m, ob.R, tex_dir / f"box{k}.png")
+            world, mesh, ob.center_m, ob.R, tex_dir / f"box{k}.png")
     for k, c in enumerate(scene.chessboards):
         ob = chessboard_box(c)
         img = chessboard_texture(c.inner_corners, CHESS_PX_PER_SQUARE)
         mesh = box_mesh(ob.size_m, tx.texel_m, rng, tx.contrast, tx.blur_texels, front_image=img)
         world.body_ids[c.name if c.name not in world.body_ids else f"{c.name}{k}"] = _add_textured_box(
-            cid, mesh, ob.center_m, ob.R, tex_dir / f"chess{k}.png")
+            world, mesh, ob.center_m, ob.R, tex_dir / f"chess{k}.png")
     if with_robots:
         for k, r in enumerate(scene.robots):
             bid = add_posed_robot(cid, r.robot, r.xy_m, r.yaw_rad, r.posture)

@@ -1,0 +1,336 @@
+"""An exact ray-casting renderer for the simulated head cameras (Open3D ``RaycastingScene``, Embree).
+
+One ray per pixel centre from the camera through the pinhole model K of the rig (the same K as
+:func:`voxwalk.sim.camera.render_view`'s OpenGL frustum), started on the near plane. Per pixel:
+
+* depth: the ray direction has camera z = 1, so the hit distance *is* the z-depth along the
+  optical axis (plus the near-plane offset), exact to float32 (no depth-buffer quantisation);
+* colour: the hit triangle's id and barycentric coordinates give the surface's texture
+  coordinates; the texel is looked up with nearest sampling in the *same* seeded texture atlas
+  that :func:`voxwalk.sim.world.build_world` gave PyBullet (:mod:`voxwalk.sim.textures`, same
+  metric texel size), tinted by the body's colour and shaded like PyBullet's TinyRenderer
+  (ambient + diffuse * max(0, n . l), no shadows, no specular).
+
+Geometry: the world's static textured bodies (floor, gate boards, boxes, chessboards) come from
+``World.meshes``; every other body in the PyBullet client (robots, static or walking) is read once
+from ``getVisualShapeData`` (its link meshes, i.e. the pre-mirrored STL copies of
+:func:`voxwalk.robot.model.pybullet_urdf`, boxes, cylinders, spheres) and posed from
+``getLinkStates`` on every render. The ray-casting scene is rebuilt only when a link pose changed
+since the last render (the three cameras of one view share one build): the static triangles are
+few (12 per box), so a rebuild costs about the robot's ~95 k triangles.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import VoxwalkError
+from .textures import TexturedMesh
+
+NO_TEXTURE = -1
+
+
+@dataclass
+class _Part:
+    """One visual shape of a body: vertices in its link frame, shared triangles, colour."""
+
+    link: int                # PyBullet link index, -1 = base
+    vertices: np.ndarray     # (V, 3) float32 in the link frame (visual frame and scale applied)
+    triangles: np.ndarray    # (T, 3) int64, local to ``vertices``
+    rgb: tuple[float, float, float]
+
+
+def _quat_matrix(q) -> np.ndarray:
+    x, y, z, w = q
+    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+                     [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+                     [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
+
+
+def _pose(pos, quat) -> np.ndarray:
+    T = np.eye(4)
+    T[:3, :3] = _quat_matrix(quat)
+    T[:3, 3] = pos
+    return T
+
+
+_MESH_CACHE: dict[str, tuple[np.ndarray, np.ndarray]] = {}
+
+
+def _read_mesh(path: str) -> tuple[np.ndarray, np.ndarray]:
+    """(unique vertices (V, 3) float64, triangles (T, 3)) of a mesh file, cached by path."""
+    if path in _MESH_CACHE:
+        return _MESH_CACHE[path]
+    if path.lower().endswith(".stl"):
+        from ..robot.model import read_stl
+
+        tri = read_stl(Path(path)).astype(np.float64).reshape(-1, 3)
+        verts, inv = np.unique(tri, axis=0, return_inverse=True)
+        out = (verts, inv.reshape(-1, 3).astype(np.int64))
+    else:
+        import open3d as o3d
+
+        m = o3d.io.read_triangle_mesh(path)
+        out = (np.asarray(m.vertices, np.float64), np.asarray(m.triangles, np.int64))
+    if len(out[1]) == 0:
+        raise VoxwalkError(f"{path}: no triangles in the visual mesh (renderer 'raycast'; try renderer 'tiny')")
+    _MESH_CACHE[path] = out
+    return out
+
+
+def _primitive(kind: int, dims) -> tuple[np.ndarray, np.ndarray]:
+    import open3d as o3d
+    import pybullet as p
+
+    if kind == p.GEOM_BOX:  # getVisualShapeData reports the full extents
+        ext = np.asarray(dims[:3], np.float64)
+        m = o3d.geometry.TriangleMesh.create_box(*ext).translate(-ext / 2)
+    elif kind == p.GEOM_SPHERE:
+        m = o3d.geometry.TriangleMesh.create_sphere(float(dims[0]), 16)
+    elif kind == p.GEOM_CYLINDER:
+        m = o3d.geometry.TriangleMesh.create_cylinder(float(dims[1]), float(dims[0]), 24)
+    elif kind == p.GEOM_CAPSULE:
+        r, h = float(dims[1]), float(dims[0])
+        c = o3d.geometry.TriangleMesh.create_cylinder(r, h, 24)
+        for z in (-h / 2, h / 2):
+            c += o3d.geometry.TriangleMesh.create_sphere(r, 12).translate((0, 0, z))
+        m = c
+    else:
+        raise VoxwalkError(f"renderer 'raycast': visual geometry type {kind} not supported (try renderer 'tiny')")
+    return np.asarray(m.vertices, np.float64), np.asarray(m.triangles, np.int64)
+
+
+def _body_parts(cid: int, body: int) -> list[_Part]:
+    import pybullet as p
+
+    parts = []
+    for vs in p.getVisualShapeData(body, physicsClientId=cid):
+        link, kind, dims, fname, lpos, lorn, rgba = vs[1], vs[2], vs[3], vs[4], vs[5], vs[6], vs[7]
+        if kind == p.GEOM_MESH:
+            if not fname:
+                raise VoxwalkError(f"body {body}: a visual mesh built in memory cannot be ray-cast "
+                                   f"(renderer 'raycast'; try renderer 'tiny')")
+            v, t = _read_mesh(fname.decode())
+            v = v * np.asarray(dims[:3], np.float64)
+        elif kind == p.GEOM_PLANE:
+            continue  # PyBullet draws no visual for planes either
+        else:
+            v, t = _primitive(kind, dims)
+        T = _pose(lpos, lorn)  # visual frame in the link frame
+        parts.append(_Part(link, (v @ T[:3, :3].T + T[:3, 3]).astype(np.float32), t, tuple(rgba[:3])))
+    return parts
+
+
+def _texel_table(tri_uvs: np.ndarray, width: int, height: int) -> np.ndarray:
+    """float32 (T, 6): per triangle, texel column x = c0 + c1 a + c2 b and row y = c3 + c4 a + c5 b
+    of the point with barycentric coordinates (a, b) (Embree's: p = (1 - a - b) p0 + a p1 + b p2).
+    Rows count from the image's top; TinyRenderer reads the texture with v flipped, so do we."""
+    x = tri_uvs[:, :, 0] * width
+    y = (1.0 - tri_uvs[:, :, 1]) * height
+    return np.stack([x[:, 0], x[:, 1] - x[:, 0], x[:, 2] - x[:, 0],
+                     y[:, 0], y[:, 1] - y[:, 0], y[:, 2] - y[:, 0]], 1).astype(np.float32)
+
+
+class RaycastRenderer:
+    """Renders a PyBullet client's bodies by ray casting; see the module docstring.
+
+    ``static``: body id -> (textured mesh in the body frame, world_from_body) for bodies that never
+    move (``World.meshes``). Every other body is posed from PyBullet at each render.
+
+    Colours: all textures and the plain colours of the other bodies live in one texel pool (packed
+    RGBX uint32); per triangle a texel table (:func:`_texel_table`), the texture's row stride and
+    its first texel in the pool. A plain-coloured triangle is a 1x1 texture of its colour, already
+    multiplied by 255 and truncated as TinyRenderer does (white texture times the body's colour)."""
+
+    BACKGROUND_RGB = (255, 255, 255)  # what TinyRenderer draws where nothing is hit
+
+    def __init__(self, client_id: int, static: dict[int, tuple[TexturedMesh, np.ndarray]]):
+        self.cid = client_id
+        self.static_ids = set(static)
+        verts, tris, tables, strides, offsets, pool = [], [], [], [], [], []
+        n, off = 0, 0
+        for body, (mesh, T) in sorted(static.items()):
+            T = np.asarray(T, np.float64)
+            v = mesh.vertices @ T[:3, :3].T + T[:3, 3]
+            t = mesh.indices.reshape(-1, 3).astype(np.int64)
+            verts.append(v)
+            tris.append(t + n)
+            n += len(v)
+            h, w = mesh.texture.shape[:2]
+            tables.append(_texel_table(mesh.uvs[t], w, h))
+            strides.append(np.full(len(t), w, np.int64))
+            offsets.append(np.full(len(t), off, np.int64))
+            pool.append(_pack(mesh.texture.reshape(-1, 3)))
+            off += h * w
+        self._s_verts = np.concatenate(verts).astype(np.float32) if verts else np.zeros((0, 3), np.float32)
+        self._s_tris = np.concatenate(tris) if tris else np.zeros((0, 3), np.int64)
+        self._s_table = np.concatenate(tables) if tables else np.zeros((0, 6), np.float32)
+        self._s_stride = np.concatenate(strides) if strides else np.zeros(0, np.int64)
+        self._s_offset = np.concatenate(offsets) if offsets else np.zeros(0, np.int64)
+        self._s_pool = np.concatenate(pool) if pool else np.zeros(0, np.uint32)
+        self._bodies_key: tuple[int, ...] | None = None
+        self._dyn: list[tuple[int, list[_Part]]] = []
+        self._pose_key: bytes | None = None
+        self._scene = None
+        self._dirs: dict[tuple, object] = {}
+        self.stats = {"builds": 0, "build_s": 0.0, "renders": 0}
+
+    # --- geometry ---------------------------------------------------------------------------
+    def _discover(self) -> None:
+        """Find the bodies of the client (once, and again when bodies were added or removed)."""
+        import pybullet as p
+
+        ids = tuple(p.getBodyUniqueId(i, physicsClientId=self.cid)
+                    for i in range(p.getNumBodies(physicsClientId=self.cid)))
+        if ids == self._bodies_key:
+            return
+        known = dict(self._dyn)
+        dyn = [(b, known[b] if b in known else _body_parts(self.cid, b)) for b in ids if b not in self.static_ids]
+        self._dyn = [(b, parts) for b, parts in dyn if parts]
+        self._bodies_key = ids
+        self._pose_key = None
+        tables, strides, offsets, pool = [self._s_table], [self._s_stride], [self._s_offset], [self._s_pool]
+        off = len(self._s_pool)
+        colours: dict[tuple, int] = {}
+        for _, parts in self._dyn:
+            for prt in parts:
+                c = tuple(int(255 * float(x)) for x in prt.rgb)  # TinyRenderer: uint8(255 * colour)
+                if c not in colours:
+                    colours[c] = off + len(colours)
+                nt = len(prt.triangles)
+                tables.append(np.zeros((nt, 6), np.float32))
+                strides.append(np.ones(nt, np.int64))
+                offsets.append(np.full(nt, colours[c], np.int64))
+        pool.append(_pack(np.asarray(list(colours), np.uint8).reshape(-1, 3)))
+        self._table = np.concatenate(tables)
+        self._stride = np.concatenate(strides)
+        self._offset = np.concatenate(offsets)
+        self._pool = np.concatenate(pool + [_pack(np.asarray([self.BACKGROUND_RGB], np.uint8))])
+
+    def _link_poses(self, body: int, links: list[int]) -> dict[int, np.ndarray]:
+        """world_from_link (URDF link frame) of each link (-1 = base)."""
+        import pybullet as p
+
+        cid = self.cid
+        out = {}
+        if -1 in links:
+            pos, orn = p.getBasePositionAndOrientation(body, physicsClientId=cid)
+            dyn = p.getDynamicsInfo(body, -1, physicsClientId=cid)
+            # the base pose is the inertial frame: world_from_link = world_from_inertial @ inv(link_from_inertial)
+            out[-1] = _pose(pos, orn) @ np.linalg.inv(_pose(dyn[3], dyn[4]))
+        others = [l for l in links if l >= 0]
+        if others:
+            states = p.getLinkStates(body, others, computeForwardKinematics=1, physicsClientId=cid)
+            for l, s in zip(others, states):
+                out[l] = _pose(s[4], s[5])
+        return out
+
+    def update(self) -> bool:
+        """Rebuild the ray-casting scene if a body moved, appeared or went since the last build
+        (True if it did). :meth:`render` calls it; the three cameras of one view share a build."""
+        import time
+
+        import open3d as o3d
+
+        self._discover()
+        posed, key = [], []
+        for body, parts in self._dyn:
+            links = sorted({prt.link for prt in parts})
+            poses = self._link_poses(body, links)
+            posed.append((parts, poses))
+            key.extend(poses[l] for l in links)
+        k = np.asarray(key).tobytes() if key else b""
+        if self._scene is not None and k == self._pose_key:
+            return False
+        t0 = time.perf_counter()
+        verts, tris, n = [self._s_verts], [self._s_tris], len(self._s_verts)
+        for parts, poses in posed:
+            for prt in parts:
+                T = poses[prt.link]
+                verts.append(_transform(prt.vertices, T))
+                tris.append(prt.triangles + n)
+                n += len(prt.vertices)
+        scene = o3d.t.geometry.RaycastingScene()
+        if n:
+            scene.add_triangles(o3d.core.Tensor(np.concatenate(verts).astype(np.float32)),
+                                o3d.core.Tensor(np.concatenate(tris).astype(np.uint32)))
+        self._scene, self._pose_key = scene, k
+        self.stats["builds"] += 1
+        self.stats["build_s"] += time.perf_counter() - t0
+        return True
+
+    # --- rendering --------------------------------------------------------------------------
+    def _directions(self, K: np.ndarray, w: int, h: int) -> np.ndarray:
+        """float32 (H*W, 1, 3): the ray of each pixel centre in the camera frame, camera z = 1."""
+        key = (w, h, *np.asarray(K, np.float64).ravel().tolist())
+        if key not in self._dirs:
+            u, v = np.meshgrid(np.arange(w, dtype=np.float64), np.arange(h, dtype=np.float64))
+            d = np.stack([(u - K[0, 2]) / K[0, 0], (v - K[1, 2]) / K[1, 1], np.ones_like(u)], -1)
+            self._dirs[key] = np.ascontiguousarray(d.reshape(-1, 1, 3).astype(np.float32))
+        return self._dirs[key]
+
+    def rays(self, K: np.ndarray, width_px: int, height_px: int, world_from_cam: np.ndarray,
+             near_m: float) -> np.ndarray:
+        """float32 (H*W, 6) rays: origin on the near plane, direction R d (camera z = 1)."""
+        import cv2
+
+        T = np.asarray(world_from_cam, np.float64)
+        M = np.zeros((6, 4))
+        M[:3, :3], M[:3, 3] = near_m * T[:3, :3], T[:3, 3]   # origin = c + near R d
+        M[3:, :3] = T[:3, :3]                                # direction = R d
+        # one OpenCV call (numpy's (N, 3) @ (3, 3) and strided updates are slow on a busy machine)
+        return cv2.transform(self._directions(K, width_px, height_px), M).reshape(-1, 6)
+
+    def render(self, K: np.ndarray, width_px: int, height_px: int, world_from_cam: np.ndarray,
+               near_m: float, far_m: float, light_direction, ambient: float, diffuse: float
+               ) -> tuple[np.ndarray, np.ndarray]:
+        """(uint8 (H, W, 3) RGB, float32 (H, W) z-depth [m], inf = nothing within [near, far])."""
+        import open3d as o3d
+
+        self.update()
+        self.stats["renders"] += 1
+        rays = self.rays(K, width_px, height_px, world_from_cam, near_m)
+        ans = self._scene.cast_rays(o3d.core.Tensor.from_numpy(rays))
+        t = ans["t_hit"].numpy()
+        prim = ans["primitive_ids"].numpy()
+        miss = ~(t <= np.float32(far_m - near_m))  # inf (no hit) or beyond the far plane
+        z = t + np.float32(near_m)
+        z[miss] = np.inf
+        a, b = ans["primitive_uvs"].numpy().T
+        nrm = ans["primitive_normals"].numpy()
+        # texel of every pixel (misses: any triangle, then the background texel)
+        prim = np.where(miss, 0, prim) if len(self._table) else np.zeros_like(prim)
+        c = self._table[prim]
+        x = (c[:, 0] + c[:, 1] * a + c[:, 2] * b).astype(np.int64)
+        y = (c[:, 3] + c[:, 4] * a + c[:, 5] * b).astype(np.int64)
+        idx = self._offset[prim] + y * self._stride[prim] + x
+        idx[miss] = len(self._pool) - 1
+        texel = self._pool[np.clip(idx, 0, len(self._pool) - 1)].view(np.uint8).reshape(-1, 4)[:, :3]
+        # lighting as TinyRenderer: int(c * (ambient + diffuse * max(0, n . l))), no shadow, no specular
+        ld = np.asarray(light_direction, np.float64)
+        ld = (ld / max(float(np.linalg.norm(ld)), 1e-12)).astype(np.float32)
+        lam = np.maximum(nrm[:, 0] * ld[0] + nrm[:, 1] * ld[1] + nrm[:, 2] * ld[2], 0.0)
+        shade = np.float32(ambient) + np.float32(diffuse) * lam
+        shade[miss] = 1.0
+        rgb = np.minimum(texel * shade[:, None], 255.0).astype(np.uint8)
+        return rgb.reshape(height_px, width_px, 3), z.reshape(height_px, width_px)
+
+
+def _pack(rgb: np.ndarray) -> np.ndarray:
+    """uint32 (N,) of uint8 (N, 3) RGB (little-endian RGBX: ``.view(np.uint8)`` gives them back)."""
+    out = np.zeros((len(rgb), 4), np.uint8)
+    out[:, :3] = rgb
+    return out.view(np.uint32).ravel()
+
+
+def _transform(v: np.ndarray, T: np.ndarray) -> np.ndarray:
+    """float32 (V, 3) points ``v`` moved by the 4x4 ``T`` (element-wise: numpy's small matmuls
+    are slow when BLAS threads compete for the cores)."""
+    R, t = T[:3, :3].astype(np.float32), T[:3, 3].astype(np.float32)
+    x, y, z = v[:, 0], v[:, 1], v[:, 2]
+    return np.stack([x * R[0, 0] + y * R[0, 1] + z * R[0, 2] + t[0],
+                     x * R[1, 0] + y * R[1, 1] + z * R[1, 2] + t[1],
+                     x * R[2, 0] + y * R[2, 1] + z * R[2, 2] + t[2]], 1)
