@@ -21,13 +21,16 @@ trajectory: {{kind: straight, start_xy_m: [0.0, 0.0], end_xy_m: [0.5, 0.0], fram
 """
 
 
-@pytest.fixture(scope="module")
-def plane_dataset(tmp_path_factory):
-    root = tmp_path_factory.mktemp("cap")
+RENDERERS = ("raycast", "tiny")  # every renderer must pass the exactness tests
+
+
+@pytest.fixture(scope="module", params=RENDERERS)
+def plane_dataset(request, tmp_path_factory):
+    root = tmp_path_factory.mktemp(f"cap-{request.param}")
     scene = root / "plane.yaml"
     scene.write_text(SCENE)
     out = root / "ds"
-    run_cli("capture", "--scene", str(scene), "--out", str(out), "--quiet", check=True)
+    run_cli("capture", "--scene", str(scene), "--out", str(out), "--quiet", "--renderer", request.param, check=True)
     return Dataset(out)
 
 
@@ -95,6 +98,49 @@ def test_dataset_contract(plane_dataset):
     assert np.allclose(ds.rig_from_cam("right")[:3, 3], [0, -0.144, 0])
     assert ds.scene().boxes[0].name == "wall"
     assert (ds.root / "config.yaml").is_file() and (ds.root / "summary.json").is_file()
+    summary = json.loads((ds.root / "summary.json").read_text())
+    assert summary["renderer"] in RENDERERS and f"renderer: {summary['renderer']}" in (ds.root / "config.yaml").read_text()
+
+
+FLOOR_SCENE = """
+name: floor_only
+floor: {center_m: [4.0, 0.0], size_m: [12.0, 8.0], texel_m: 0.02}
+texture: {seed: 3}
+"""
+
+
+@pytest.mark.parametrize("renderer", [
+    "raycast",
+    pytest.param("tiny", marks=pytest.mark.xfail(strict=True, reason=(
+        "TinyRenderer samples each pixel half a pixel off its centre (u - 0.5, v + 0.5 in the "
+        "K of the dataset): up to ~1 cm of depth on a floor seen at a grazing angle"))),
+])
+def test_depth_is_exact_at_every_pixel_centre(tmp_path, renderer):
+    """The z-depth of pixel (u, v) is that of the floor point on the ray through the pixel's centre
+    in the dataset's K: a tilted floor makes depth change along every image row and column."""
+    from voxwalk.geometry import camera_pose
+    from voxwalk.robot.config import load_robot
+    from voxwalk.scene import load_scene
+    from voxwalk.sim.camera import RenderSettings, render_view
+    from voxwalk.sim.world import build_world
+
+    path = tmp_path / "floor.yaml"
+    path.write_text(FLOOR_SCENE)
+    cam = load_robot("talos").rig.camera
+    T = camera_pose(np.array([0.0, 0.0, 1.6]), 0.4, 0.35)  # yawed and pitched down
+    w = build_world(load_scene(str(path)))
+    try:
+        _, z = render_view(w.client_id, cam, T, RenderSettings(renderer=renderer))
+    finally:
+        w.close()
+    K = cam.K
+    u, v = np.meshgrid(np.arange(cam.width_px), np.arange(cam.height_px))
+    d = np.stack([(u - K[0, 2]) / K[0, 0], (v - K[1, 2]) / K[1, 1], np.ones(u.shape)], -1) @ T[:3, :3].T
+    z_true = -T[2, 3] / d[..., 2]  # ray o + z d meets the floor's top z = 0 (d has camera z = 1)
+    m = np.isfinite(z) & (d[..., 2] < 0)
+    assert m.mean() > 0.8  # the floor fills most of the view
+    err = np.abs(z[m] - z_true[m])
+    assert np.percentile(err, 99) < 1e-3, np.percentile(err, [50, 99])
 
 
 def test_refuses_existing_dataset_without_overwrite(plane_dataset):

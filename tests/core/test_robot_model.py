@@ -3,6 +3,7 @@
 import re
 
 import numpy as np
+import pytest
 
 from voxwalk.robot.config import load_robot
 from voxwalk.robot.model import load_model, pybullet_urdf, read_stl
@@ -29,19 +30,21 @@ def test_pybullet_urdf_has_absolute_meshes_and_no_mirroring_scale():
     assert tris.ndim == 3 and tris.shape[1:] == (3, 3) and len(tris) > 10
 
 
-def test_rendered_robot_depth_is_left_right_symmetric():
+@pytest.mark.parametrize("renderer", ["raycast", "tiny"])
+def test_rendered_robot_depth_is_left_right_symmetric(renderer):
     """Talos in its standard posture is mirror-symmetric; PyBullet drew the inner faces of its
     mirrored right-limb meshes (depth up to 13 cm too far) until the meshes were pre-mirrored."""
     from voxwalk.geometry import look_at
     from voxwalk.robot.config import CameraSpec
     from voxwalk.scene import Floor, SceneConfig, StaticRobot
-    from voxwalk.sim.camera import render_view
+    from voxwalk.sim.camera import RenderSettings, render_view
     from voxwalk.sim.world import build_world
 
     w = build_world(SceneConfig(floor=Floor(enabled=False), robots=(StaticRobot(xy_m=(0.0, 0.0)),)))
     try:
         cam = CameraSpec(width_px=617, height_px=472, vfov_deg=50.0)  # odd width: centre column on y = 0
-        _, z = render_view(w.client_id, cam, look_at([3.0, 0.0, 0.9], [0.0, 0.0, 0.9]))
+        _, z = render_view(w.client_id, cam, look_at([3.0, 0.0, 0.9], [0.0, 0.0, 0.9]),
+                           RenderSettings(renderer=renderer))
     finally:
         w.close()
     m = np.isfinite(z) & np.isfinite(z[:, ::-1])

@@ -16,10 +16,12 @@ from ..config import resolve
 @click.option("--frames", type=int, default=None, help="Number of frames (straight/random).")
 @click.option("--noise-std", type=float, default=None, help="Gaussian image noise [grey levels].")
 @click.option("--seed", type=int, default=None, help="Seed of the noise and random views.")
+@click.option("--renderer", type=click.Choice(["raycast", "tiny"]), default=None,
+              help="raycast (default: Open3D ray casting, fast, exact depth) or tiny (PyBullet's TinyRenderer).")
 @click.option("--config", "config_file", type=click.Path(dir_okay=False), default=None, help="Capture config YAML.")
 @click.option("--overwrite", is_flag=True, help="Replace an existing dataset in --out.")
 @click.option("--quiet", is_flag=True, help="No progress bar.")
-def capture_cmd(scene_name, out_dir, robot_name, trajectory, frames, noise_std, seed, config_file, overwrite, quiet):
+def capture_cmd(scene_name, out_dir, robot_name, trajectory, frames, noise_std, seed, renderer, config_file, overwrite, quiet):
     """Render the trinocular head rig in a PyBullet scene into a dataset folder.
 
     Writes left/right/top PNGs, the left camera's exact depth (PFM, metres), poses
@@ -32,7 +34,8 @@ def capture_cmd(scene_name, out_dir, robot_name, trajectory, frames, noise_std, 
     scene = load_scene(scene_name)
     robot = load_robot(robot_name)
     cfg = resolve(CaptureConfig, config_file, {"trajectory": trajectory, "frames": frames,
-                                               "noise_std": noise_std, "seed": seed})
+                                               "noise_std": noise_std, "seed": seed,
+                                               "renderer": renderer})
     path = capture_dataset(scene, robot, cfg, out_dir, overwrite=overwrite, progress=not quiet)
     click.echo(f"wrote {path}")
 

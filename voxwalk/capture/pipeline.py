@@ -46,6 +46,8 @@ class CaptureConfig:
     seed: int = field(0, "seed of image noise and random views")
     near_m: float = field(0.05, "renderer near plane [m]")
     far_m: float = field(40.0, "renderer far plane [m]")
+    renderer: Literal["raycast", "tiny"] = field("raycast", "raycast (Open3D/Embree ray casting: fast, exact depth) "
+                                                 "or tiny (PyBullet's TinyRenderer, the reference)")
     random_yaw_jitter_deg: float = field(30.0, "random: azimuth spread around -x of the target [deg]")
     random_elevation_jitter_deg: float = field(20.0, "random: elevation spread [deg]")
     random_roll_jitter_deg: float = field(15.0, "random: camera roll spread [deg]")
@@ -155,7 +157,7 @@ def capture_dataset(scene: SceneConfig, robot: RobotConfig, cfg: CaptureConfig, 
     out_dir = Path(out_dir)
     poses = rig_poses(scene, robot, cfg)
     rig = robot.rig
-    settings = RenderSettings(near_m=cfg.near_m, far_m=cfg.far_m)
+    settings = RenderSettings(near_m=cfg.near_m, far_m=cfg.far_m, renderer=cfg.renderer)
     meta = {"scene": scene.name, "robot": robot.name, "trajectory": _trajectory(scene, cfg).kind,
             "created_by": f"voxwalk {__version__}"}
     t0 = time.perf_counter()
@@ -189,6 +191,7 @@ def capture_dataset(scene: SceneConfig, robot: RobotConfig, cfg: CaptureConfig, 
         atomic_write_json(writer.path("summary.json"), {
             "num_frames": len(poses), "elapsed_s": elapsed, "frames_per_s": len(poses) / max(elapsed, 1e-9),
             "image_size_px": [rig.camera.width_px, rig.camera.height_px], "cameras": list(CAMERAS),
+            "renderer": cfg.renderer,
             "baseline_m": rig.baseline_m, "top_offset_m": rig.top_offset_m})
         writer.commit()
     return out_dir
