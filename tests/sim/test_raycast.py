@@ -1,0 +1,100 @@
+"""voxwalk.sim.raycast: the ray-casting renderer against PyBullet's TinyRenderer, scene updates."""
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from voxwalk.errors import VoxwalkError
+from voxwalk.geometry import look_at
+from voxwalk.robot.config import CameraSpec
+from voxwalk.scene import Floor, SceneConfig, StaticRobot, load_scene
+from voxwalk.sim.camera import RenderSettings, raycaster, render_view
+from voxwalk.sim.world import build_world
+
+CAM = CameraSpec(width_px=320, height_px=240, vfov_deg=50.0)
+
+
+@pytest.fixture(scope="module")
+def gates_with_robot():
+    scene = dataclasses.replace(load_scene("gates"), robots=(StaticRobot(xy_m=(2.0, 0.3), yaw_rad=2.5),))
+    w = build_world(scene)
+    yield w
+    w.close()
+
+
+def test_raycast_reproduces_tinyrenderer_images(gates_with_robot):
+    """Same textures (texel for texel), colours, lighting and depth as TinyRenderer once the
+    ray-caster samples where TinyRenderer does (half a pixel off the centres: u - 0.5, v + 0.5)."""
+    w = gates_with_robot
+    T = look_at([0.0, 0.0, 1.5], [2.0, 0.3, 0.9])  # the robot, the floor and gate 1 in view
+    s = RenderSettings(renderer="tiny")
+    rgb_t, z_t = render_view(w.client_id, CAM, T, s)
+    K = CAM.K.copy()
+    K[0, 2] += 0.5
+    K[1, 2] -= 0.5
+    rgb_r, z_r = raycaster(w.client_id).render(K, CAM.width_px, CAM.height_px, T, s.near_m, s.far_m,
+                                               s.light_direction, s.ambient, s.diffuse)
+    assert rgb_r.shape == rgb_t.shape and rgb_r.dtype == np.uint8 and z_r.dtype == np.float32
+    hit_t, hit_r = np.isfinite(z_t), np.isfinite(z_r)
+    assert 0.5 < hit_t.mean() < 0.99 and np.mean(hit_t == hit_r) > 0.995
+    both = hit_t & hit_r
+    assert np.percentile(np.abs(z_t[both] - z_r[both]), 99) < 1e-3
+    same = np.abs(rgb_t.astype(int) - rgb_r.astype(int)).max(-1) <= 1
+    assert same.mean() > 0.99
+    robot_px = both & (np.abs(rgb_t.astype(int) - rgb_t[..., :1]).max(-1) > 30)  # the orange grippers
+    assert robot_px.sum() > 50 and same[robot_px].mean() > 0.95
+
+
+def test_scene_is_rebuilt_only_when_a_link_moves_or_a_body_comes():
+    import pybullet as p
+
+    from voxwalk.robot.config import load_robot
+    from voxwalk.robot.model import pybullet_urdf
+
+    w = build_world(SceneConfig(floor=Floor(enabled=True), robots=(StaticRobot(xy_m=(0.0, 0.0)),)))
+    try:
+        cid, bid = w.client_id, w.robot_ids["robot0"]
+        T = look_at([2.5, 0.0, 1.2], [0.0, 0.0, 0.9])
+        r = raycaster(cid)
+        z0 = render_view(cid, CAM, T)[1]
+        for _ in range(2):
+            assert np.array_equal(render_view(cid, CAM, T)[1], z0)
+        assert r.stats["builds"] == 1 and r.stats["renders"] == 3
+        names = {p.getJointInfo(bid, j, physicsClientId=cid)[1].decode(): j
+                 for j in range(p.getNumJoints(bid, physicsClientId=cid))}
+        p.resetJointState(bid, names["arm_left_1_joint"], -1.2, physicsClientId=cid)  # swing the left arm
+        z1 = render_view(cid, CAM, T)[1]
+        assert r.stats["builds"] == 2
+        both = np.isfinite(z0) & np.isfinite(z1)
+        changed = (np.isfinite(z0) != np.isfinite(z1)) | (np.abs(np.where(both, z1, 0) - np.where(both, z0, 0)) > 0.01)
+        assert changed.sum() > 200
+        # a body loaded after the first render (e.g. the walking robot) is found and drawn
+        p.loadURDF(str(pybullet_urdf(load_robot("talos"))), [1.0, 1.0, 1.0], useFixedBase=True, physicsClientId=cid)
+        z2 = render_view(cid, CAM, look_at([2.5, 1.0, 1.2], [1.0, 1.0, 0.9]))[1]
+        assert r.stats["builds"] == 3 and np.mean(np.isfinite(z2) & (z2 < 2.0)) > 0.05
+    finally:
+        w.close()
+
+
+def test_in_memory_visual_mesh_is_refused_with_one_line():
+    import pybullet as p
+
+    cid = p.connect(p.DIRECT)
+    try:
+        vis = p.createVisualShape(p.GEOM_MESH, vertices=[[0, 0, 0], [1, 0, 0], [0, 1, 0]], indices=[0, 1, 2],
+                                  physicsClientId=cid)
+        p.createMultiBody(0, -1, vis, physicsClientId=cid)
+        with pytest.raises(VoxwalkError, match="built in memory cannot be ray-cast.*renderer 'tiny'"):
+            render_view(cid, CAM, look_at([0.3, -1.5, 1.0], [0.3, 0.3, 0.0]))
+        rgb, z = render_view(cid, CAM, look_at([0.3, -1.5, 1.0], [0.3, 0.3, 0.0]), RenderSettings(renderer="tiny"))
+        assert np.isfinite(z).any()  # the fallback draws it
+    finally:
+        p.disconnect(cid)
+
+
+def test_unknown_renderer_is_refused():
+    from voxwalk.config import FieldError
+
+    with pytest.raises(FieldError, match="renderer: expected raycast or tiny, got 'opengl'"):
+        RenderSettings(renderer="opengl")
