@@ -175,6 +175,9 @@ class RaycastRenderer:
         self._dyn: list[tuple[int, list[_Part]]] = []
         self._pose_key: bytes | None = None
         self._scene = None
+        self._normals = np.zeros((0, 3), np.float32)
+        self._shade_key: tuple | None = None
+        self._shade = np.ones(1, np.float32)
         self._dirs: dict[tuple, object] = {}
         self.stats = {"builds": 0, "build_s": 0.0, "renders": 0}
 
@@ -205,10 +208,11 @@ class RaycastRenderer:
                 strides.append(np.ones(nt, np.int64))
                 offsets.append(np.full(nt, colours[c], np.int64))
         pool.append(_pack(np.asarray(list(colours), np.uint8).reshape(-1, 3)))
-        self._table = np.concatenate(tables)
-        self._stride = np.concatenate(strides)
-        self._offset = np.concatenate(offsets)
         self._pool = np.concatenate(pool + [_pack(np.asarray([self.BACKGROUND_RGB], np.uint8))])
+        # per-triangle tables in scene order, plus the background sentinel at index T
+        self._table = np.ascontiguousarray(np.concatenate(tables + [np.zeros((1, 6), np.float32)]).T)
+        self._stride = np.concatenate(strides + [np.ones(1, np.int64)]).astype(np.intp)
+        self._offset = np.concatenate(offsets + [np.full(1, len(self._pool) - 1, np.int64)]).astype(np.intp)
 
     def _link_poses(self, body: int, links: list[int]) -> dict[int, np.ndarray]:
         """world_from_link (URDF link frame) of each link (-1 = base)."""
@@ -254,9 +258,11 @@ class RaycastRenderer:
                 tris.append(prt.triangles + n)
                 n += len(prt.vertices)
         scene = o3d.t.geometry.RaycastingScene()
+        V = np.concatenate(verts).astype(np.float32)
+        F = np.concatenate(tris)
         if n:
-            scene.add_triangles(o3d.core.Tensor(np.concatenate(verts).astype(np.float32)),
-                                o3d.core.Tensor(np.concatenate(tris).astype(np.uint32)))
+            scene.add_triangles(o3d.core.Tensor(V), o3d.core.Tensor(F.astype(np.uint32)))
+        self._normals = _face_normals(V, F)
         self._scene, self._pose_key = scene, k
         self.stats["builds"] += 1
         self.stats["build_s"] += time.perf_counter() - t0
@@ -284,6 +290,19 @@ class RaycastRenderer:
         # one OpenCV call (numpy's (N, 3) @ (3, 3) and strided updates are slow on a busy machine)
         return cv2.transform(self._directions(K, width_px, height_px), M).reshape(-1, 6)
 
+    def _shading(self, light_direction, ambient: float, diffuse: float) -> np.ndarray:
+        """float32 (T + 1,): TinyRenderer's light factor ambient + diffuse * max(0, n . l) of every
+        triangle of the current build (flat normals), 1 for the background sentinel."""
+        key = (self.stats["builds"], tuple(map(float, light_direction)), float(ambient), float(diffuse))
+        if key != self._shade_key:
+            ld = np.asarray(light_direction, np.float64)
+            ld = (ld / max(float(np.linalg.norm(ld)), 1e-12)).astype(np.float32)
+            n = self._normals
+            lam = np.maximum(n[:, 0] * ld[0] + n[:, 1] * ld[1] + n[:, 2] * ld[2], 0.0)
+            self._shade = np.append(np.float32(ambient) + np.float32(diffuse) * lam, np.float32(1.0))
+            self._shade_key = key
+        return self._shade
+
     def render(self, K: np.ndarray, width_px: int, height_px: int, world_from_cam: np.ndarray,
                near_m: float, far_m: float, light_direction, ambient: float, diffuse: float
                ) -> tuple[np.ndarray, np.ndarray]:
@@ -295,28 +314,39 @@ class RaycastRenderer:
         rays = self.rays(K, width_px, height_px, world_from_cam, near_m)
         ans = self._scene.cast_rays(o3d.core.Tensor.from_numpy(rays))
         t = ans["t_hit"].numpy()
-        prim = ans["primitive_ids"].numpy()
         miss = ~(t <= np.float32(far_m - near_m))  # inf (no hit) or beyond the far plane
         z = t + np.float32(near_m)
         z[miss] = np.inf
-        a, b = ans["primitive_uvs"].numpy().T
-        nrm = ans["primitive_normals"].numpy()
-        # texel of every pixel (misses: any triangle, then the background texel)
-        prim = np.where(miss, 0, prim) if len(self._table) else np.zeros_like(prim)
-        c = self._table[prim]
-        x = (c[:, 0] + c[:, 1] * a + c[:, 2] * b).astype(np.int64)
-        y = (c[:, 3] + c[:, 4] * a + c[:, 5] * b).astype(np.int64)
-        idx = self._offset[prim] + y * self._stride[prim] + x
-        idx[miss] = len(self._pool) - 1
-        texel = self._pool[np.clip(idx, 0, len(self._pool) - 1)].view(np.uint8).reshape(-1, 4)[:, :3]
+        # triangle of every pixel; misses -> the sentinel "triangle" (background texel, light 1)
+        prim = ans["primitive_ids"].numpy().astype(np.intp)
+        prim[miss] = len(self._normals)
+        ab = ans["primitive_uvs"].numpy()
+        a, b = ab[:, 0], ab[:, 1]
+        tab = self._table  # (6, T + 1): texel column / row = c0 + c1 a + c2 b, c3 + c4 a + c5 b
+        x = np.take(tab[1], prim) * a
+        x += np.take(tab[2], prim) * b
+        x += np.take(tab[0], prim)
+        y = np.take(tab[4], prim) * a
+        y += np.take(tab[5], prim) * b
+        y += np.take(tab[3], prim)
+        idx = y.astype(np.intp) * np.take(self._stride, prim)
+        idx += x.astype(np.intp)
+        idx += np.take(self._offset, prim)
+        np.clip(idx, 0, len(self._pool) - 1, out=idx)
+        texel = np.take(self._pool, idx).view(np.uint8).reshape(-1, 4)[:, :3]
         # lighting as TinyRenderer: int(c * (ambient + diffuse * max(0, n . l))), no shadow, no specular
-        ld = np.asarray(light_direction, np.float64)
-        ld = (ld / max(float(np.linalg.norm(ld)), 1e-12)).astype(np.float32)
-        lam = np.maximum(nrm[:, 0] * ld[0] + nrm[:, 1] * ld[1] + nrm[:, 2] * ld[2], 0.0)
-        shade = np.float32(ambient) + np.float32(diffuse) * lam
-        shade[miss] = 1.0
-        rgb = np.minimum(texel * shade[:, None], 255.0).astype(np.uint8)
-        return rgb.reshape(height_px, width_px, 3), z.reshape(height_px, width_px)
+        shade = np.take(self._shading(light_direction, ambient, diffuse), prim)
+        rgb = texel * shade[:, None]
+        np.minimum(rgb, 255.0, out=rgb)
+        return rgb.astype(np.uint8).reshape(height_px, width_px, 3), z.reshape(height_px, width_px)
+
+
+def _face_normals(V: np.ndarray, F: np.ndarray) -> np.ndarray:
+    """float32 (T, 3) unit normals (counter-clockwise winding), as Embree's geometric normals."""
+    v0 = V[F[:, 0]]
+    n = np.cross(V[F[:, 1]] - v0, V[F[:, 2]] - v0)
+    n /= np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-20)
+    return n.astype(np.float32)
 
 
 def _pack(rgb: np.ndarray) -> np.ndarray:
