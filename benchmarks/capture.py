@@ -1,14 +1,24 @@
-"""Frames per second of `voxwalk capture` for the trinocular rig at 616x472 on the gates scene.
+"""Trinocular frames per second of `voxwalk capture` for each renderer, 616x472, gates scene.
 
-Baseline: one PyBullet ER_TINY_RENDERER image at the same size (the capture renders three plus
-depth and writes PNG/PFM files). Prints a table, then one JSON line.
+For each renderer ("raycast": Open3D/Embree ray casting, the default; "tiny": PyBullet's
+TinyRenderer, the baseline, measured in the same run):
 
-    .venv/bin/python benchmarks/capture.py [--frames 6]
+* one image: ``render_view`` of the left camera from the start pose (mean of --repeats);
+* one image with the robot's own body in view (a static Talos 2 m ahead), the scene rebuilt for
+  a moved robot before every image (raycast: the worst case, one rebuild per image);
+* trinocular frame: ``capture_dataset`` with --frames frames of the straight path (three images,
+  grey conversion, left depth, PNG/PFM files), the world built once, amortised.
+
+Prints a table, then one JSON line. Timings on a shared machine are noisy: compare the renderers
+within one run.
+
+    .venv/bin/python benchmarks/capture.py [--frames 6] [--repeats 10]
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import shutil
 import tempfile
@@ -17,48 +27,83 @@ from pathlib import Path
 
 import numpy as np
 
+RENDERERS = ("raycast", "tiny")
+
+
+def _image_ms(world, camera, T, settings, repeats: int, move=None) -> float:
+    from voxwalk.sim.camera import render_view
+
+    render_view(world.client_id, camera, T, settings)  # warm-up (builds the ray-casting scene)
+    total = 0.0
+    for k in range(repeats):
+        if move is not None:
+            move(k)
+        t0 = time.perf_counter()
+        render_view(world.client_id, camera, T, settings)
+        total += time.perf_counter() - t0
+    return 1e3 * total / repeats
+
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--frames", type=int, default=6)
+    ap.add_argument("--repeats", type=int, default=10)
     args = ap.parse_args()
 
+    import pybullet as p
+
     from voxwalk.capture.pipeline import CaptureConfig, capture_dataset
-    from voxwalk.geometry import camera_pose
+    from voxwalk.geometry import camera_pose, look_at
     from voxwalk.robot.config import load_robot
-    from voxwalk.scene import load_scene
-    from voxwalk.sim.camera import render_view
+    from voxwalk.scene import StaticRobot, load_scene
+    from voxwalk.sim.camera import RenderSettings, raycaster
     from voxwalk.sim.world import build_world
 
     scene, robot = load_scene("gates"), load_robot("talos")
-    world = build_world(scene)
-    T = camera_pose(np.array([0.0, 0.0, 1.6]), 0.0, 0.2)
-    render_view(world.client_id, robot.rig.camera, T)  # warm-up
-    n = 10
-    t0 = time.perf_counter()
-    for _ in range(n):
-        render_view(world.client_id, robot.rig.camera, T)
-    single_s = (time.perf_counter() - t0) / n
-    world.close()
-
+    cam = robot.rig.camera
+    res: dict[str, dict] = {}
     tmp = Path(tempfile.mkdtemp())
     try:
-        cfg = CaptureConfig(trajectory="straight", frames=args.frames)
-        t0 = time.perf_counter()
-        capture_dataset(scene, robot, cfg, tmp / "ds", progress=False)
-        total_s = time.perf_counter() - t0
+        for name in RENDERERS:
+            s = RenderSettings(renderer=name)
+            world = build_world(scene)
+            single = _image_ms(world, cam, camera_pose(np.array([0.0, 0.0, 1.6]), 0.0, 0.2), s, args.repeats)
+            world.close()
+            world = build_world(dataclasses.replace(scene, robots=(StaticRobot(xy_m=(2.0, 0.0), yaw_rad=np.pi),)))
+            bid, cid = world.robot_ids["robot0"], world.client_id
+            arm = next(j for j in range(p.getNumJoints(bid, physicsClientId=cid))
+                       if p.getJointInfo(bid, j, physicsClientId=cid)[1] == b"arm_left_1_joint")
+
+            def move(k):  # a new arm angle: the link poses change, so raycast rebuilds its scene
+                p.resetJointState(bid, arm, -0.1 - 0.05 * k, physicsClientId=cid)
+
+            robot_ms = _image_ms(world, cam, look_at([0.0, 0.0, 1.5], [2.0, 0.0, 0.9]), s, args.repeats, move)
+            rc = raycaster(cid).stats if name == "raycast" else None
+            world.close()
+            cfg = CaptureConfig(trajectory="straight", frames=args.frames, renderer=name)
+            t0 = time.perf_counter()
+            capture_dataset(scene, robot, cfg, tmp / name, progress=False)
+            total_s = time.perf_counter() - t0
+            fps = json.loads((tmp / name / "summary.json").read_text())["frames_per_s"]
+            res[name] = {"image_ms": single, "image_with_robot_moved_ms": robot_ms,
+                         "frame_ms": 1e3 * total_s / args.frames, "frames_per_s": args.frames / total_s,
+                         "frames_per_s_capture_loop": fps}
+            if rc is not None:
+                res[name]["rebuild_ms_mean"] = 1e3 * rc["build_s"] / max(rc["builds"], 1)
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
-    frame_s = total_s / args.frames  # includes world building once, amortised
-    rows = [("single image render (baseline)", single_s * 1e3, 1.0 / single_s),
-            ("trinocular frame (3 images + depth + files)", frame_s * 1e3, 1.0 / frame_s)]
-    print(f"{'what':<46}{'ms':>10}{'per s':>10}")
-    for name, ms, fps in rows:
-        print(f"{name:<46}{ms:>10.1f}{fps:>10.2f}")
-    print(f"ratio frame / single image: {frame_s / single_s:.2f} (3 renders would be 3.0)")
-    print(json.dumps({"benchmark": "capture", "image_px": [616, 472], "frames": args.frames,
-                      "single_render_ms": single_s * 1e3, "frame_ms": frame_s * 1e3,
-                      "frames_per_s": 1.0 / frame_s, "ratio_frame_vs_single_render": frame_s / single_s}))
+    base = res["tiny"]
+    print(f"{'renderer':<10}{'image ms':>10}{'+robot ms':>11}{'frame ms':>10}{'frames/s':>10}{'speed-up':>10}")
+    for name, r in res.items():
+        print(f"{name:<10}{r['image_ms']:>10.1f}{r['image_with_robot_moved_ms']:>11.1f}{r['frame_ms']:>10.1f}"
+              f"{r['frames_per_s']:>10.2f}{base['frame_ms'] / r['frame_ms']:>10.2f}")
+    if "rebuild_ms_mean" in res["raycast"]:
+        print(f"raycast scene rebuild (95 k robot triangles + the static boxes): "
+              f"{res['raycast']['rebuild_ms_mean']:.1f} ms per moved pose")
+    print("frame: capture_dataset wall time / frames (three images, grey, depth, PNG/PFM files, world built once)")
+    print(json.dumps({"benchmark": "capture", "image_px": [cam.width_px, cam.height_px], "frames": args.frames,
+                      "renderers": res, "baseline": "tiny",
+                      "speedup_frames_per_s_vs_tiny": res["raycast"]["frames_per_s"] / base["frames_per_s"]}))
 
 
 if __name__ == "__main__":

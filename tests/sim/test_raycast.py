@@ -98,3 +98,34 @@ def test_unknown_renderer_is_refused():
 
     with pytest.raises(FieldError, match="renderer: expected raycast or tiny, got 'opengl'"):
         RenderSettings(renderer="opengl")
+
+
+def test_parts_outside_the_view_are_culled_without_changing_the_image():
+    """Only parts whose bounding sphere meets the camera's frustum go into the scene: the image
+    is the same as with every part in, and motion out of view causes no rebuild."""
+    import pybullet as p
+
+    w = build_world(SceneConfig(floor=Floor(enabled=True), robots=(StaticRobot(xy_m=(0.0, 0.0)),)))
+    try:
+        cid, bid = w.client_id, w.robot_ids["robot0"]
+        T = look_at([1.2, -0.6, 0.5], [0.0, 0.1, 0.25])  # the feet and shins, not the arms or head
+        s = RenderSettings()
+        r = raycaster(cid)
+        rgb, z = render_view(cid, CAM, T, s)
+        culled = r.stats["triangles"]
+        r.update()  # every part, no camera
+        assert r.stats["triangles"] > culled + 10_000
+        import open3d as o3d  # render() would cull again: cast into the full scene by hand
+
+        ans = r._scene.cast_rays(o3d.core.Tensor.from_numpy(r.rays(CAM.K, CAM.width_px, CAM.height_px, T, s.near_m)))
+        z_full = (ans["t_hit"].numpy() + np.float32(s.near_m)).reshape(z.shape)
+        assert np.isfinite(z).mean() > 0.5 and np.array_equal(np.isfinite(z), np.isfinite(z_full))
+        assert np.array_equal(z[np.isfinite(z)], z_full[np.isfinite(z)])
+        render_view(cid, CAM, T, s)
+        builds = r.stats["builds"]
+        names = {p.getJointInfo(bid, j, physicsClientId=cid)[1].decode(): j
+                 for j in range(p.getNumJoints(bid, physicsClientId=cid))}
+        p.resetJointState(bid, names["head_1_joint"], 0.3, physicsClientId=cid)  # out of view
+        assert np.array_equal(render_view(cid, CAM, T, s)[0], rgb) and r.stats["builds"] == builds
+    finally:
+        w.close()

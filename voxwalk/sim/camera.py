@@ -15,8 +15,9 @@ Two renderers (``RenderSettings.renderer``):
 
 from __future__ import annotations
 
+import contextlib
 from dataclasses import dataclass
-from typing import Literal
+from typing import Iterator, Literal
 
 import numpy as np
 
@@ -27,6 +28,26 @@ from ..robot.config import CameraSpec
 # OpenGL camera axes (x right, y up, looking down -z) from OpenCV axes (x right, y down, z forward).
 GL_FROM_CV = np.diag([1.0, -1.0, -1.0, 1.0])
 RENDERERS = ("raycast", "tiny")
+_DEFAULT = {"renderer": "raycast"}  # what RenderSettings() picks; see use_renderer()
+
+
+def default_renderer() -> str:
+    """The renderer a plain ``RenderSettings()`` uses in this process ("raycast" unless changed
+    by :func:`use_renderer`)."""
+    return _DEFAULT["renderer"]
+
+
+@contextlib.contextmanager
+def use_renderer(name: str) -> Iterator[None]:
+    """Make ``RenderSettings()`` default to renderer ``name`` inside the ``with`` block (for
+    callers that build their own settings, e.g. the online loop; benchmarks compare renderers so)."""
+    check(name in RENDERERS, "renderer", " or ".join(RENDERERS), name)
+    old = _DEFAULT["renderer"]
+    _DEFAULT["renderer"] = name
+    try:
+        yield
+    finally:
+        _DEFAULT["renderer"] = old
 
 
 @dataclass(frozen=True)
@@ -37,8 +58,9 @@ class RenderSettings:
     ambient: float = field(0.65, "ambient light coefficient")
     diffuse: float = field(0.35, "diffuse light coefficient")
     specular: float = field(0.0, "specular light coefficient (tiny only; raycast draws none)")
-    renderer: Literal["raycast", "tiny"] = field("raycast", "raycast (Open3D/Embree, fast, exact) or tiny "
-                                                 "(PyBullet's TinyRenderer, the reference)")
+    renderer: Literal["raycast", "tiny"] = field(help="raycast (Open3D/Embree, fast, exact; the default) or tiny "
+                                                 "(PyBullet's TinyRenderer, the reference)",
+                                                 default_factory=default_renderer)
 
     def __post_init__(self):
         check(self.renderer in RENDERERS, "renderer", " or ".join(RENDERERS), self.renderer)
@@ -67,11 +89,12 @@ def forget_client(client_id: int) -> None:
 
 
 def render_view(client_id: int, camera: CameraSpec, world_from_cam: np.ndarray,
-                settings: RenderSettings = RenderSettings()) -> tuple[np.ndarray, np.ndarray]:
+                settings: RenderSettings | None = None) -> tuple[np.ndarray, np.ndarray]:
     """(uint8 (H, W, 3) RGB image, float32 (H, W) z-depth [m], inf = nothing)."""
     T = np.asarray(world_from_cam, dtype=np.float64)
     if T.shape != (4, 4):
         raise VoxwalkError(f"world_from_cam: expected a 4x4 matrix, got shape {T.shape}")
+    settings = RenderSettings() if settings is None else settings
     if settings.renderer == "raycast":
         return raycaster(client_id).render(camera.K, camera.width_px, camera.height_px, T, settings.near_m,
                                            settings.far_m, settings.light_direction, settings.ambient,
@@ -80,10 +103,11 @@ def render_view(client_id: int, camera: CameraSpec, world_from_cam: np.ndarray,
 
 
 def render_view_tiny(client_id: int, camera: CameraSpec, world_from_cam: np.ndarray,
-                     settings: RenderSettings = RenderSettings()) -> tuple[np.ndarray, np.ndarray]:
+                     settings: RenderSettings | None = None) -> tuple[np.ndarray, np.ndarray]:
     """:func:`render_view` with PyBullet's TinyRenderer."""
     import pybullet as p
 
+    settings = RenderSettings(renderer="tiny") if settings is None else settings
     T = np.asarray(world_from_cam, dtype=np.float64)
     cam_from_world = np.linalg.inv(T)
     view = GL_FROM_CV @ cam_from_world

@@ -41,6 +41,14 @@ class _Part:
     vertices: np.ndarray     # (V, 3) float32 in the link frame (visual frame and scale applied)
     triangles: np.ndarray    # (T, 3) int64, local to ``vertices``
     rgb: tuple[float, float, float]
+    texel: int = -1          # index of its colour in the texel pool
+    center: np.ndarray | None = None  # bounding sphere in the link frame (frustum culling)
+    radius: float = 0.0
+
+    def __post_init__(self):
+        lo, hi = self.vertices.min(0), self.vertices.max(0)
+        self.center = ((lo + hi) / 2).astype(np.float64)
+        self.radius = float(np.linalg.norm(self.vertices - self.center, axis=1).max()) + 1e-4
 
 
 def _quat_matrix(q) -> np.ndarray:
@@ -167,9 +175,10 @@ class RaycastRenderer:
             off += h * w
         self._s_verts = np.concatenate(verts).astype(np.float32) if verts else np.zeros((0, 3), np.float32)
         self._s_tris = np.concatenate(tris) if tris else np.zeros((0, 3), np.int64)
-        self._s_table = np.concatenate(tables) if tables else np.zeros((0, 6), np.float32)
-        self._s_stride = np.concatenate(strides) if strides else np.zeros(0, np.int64)
-        self._s_offset = np.concatenate(offsets) if offsets else np.zeros(0, np.int64)
+        self._s_table = np.ascontiguousarray((np.concatenate(tables) if tables else np.zeros((0, 6), np.float32)).T)
+        self._s_stride = (np.concatenate(strides) if strides else np.zeros(0, np.int64)).astype(np.intp)
+        self._s_offset = (np.concatenate(offsets) if offsets else np.zeros(0, np.int64)).astype(np.intp)
+        self._s_normals = _face_normals(self._s_verts, self._s_tris)
         self._s_pool = np.concatenate(pool) if pool else np.zeros(0, np.uint32)
         self._bodies_key: tuple[int, ...] | None = None
         self._dyn: list[tuple[int, list[_Part]]] = []
@@ -195,24 +204,14 @@ class RaycastRenderer:
         self._dyn = [(b, parts) for b, parts in dyn if parts]
         self._bodies_key = ids
         self._pose_key = None
-        tables, strides, offsets, pool = [self._s_table], [self._s_stride], [self._s_offset], [self._s_pool]
         off = len(self._s_pool)
         colours: dict[tuple, int] = {}
         for _, parts in self._dyn:
             for prt in parts:
                 c = tuple(int(255 * float(x)) for x in prt.rgb)  # TinyRenderer: uint8(255 * colour)
-                if c not in colours:
-                    colours[c] = off + len(colours)
-                nt = len(prt.triangles)
-                tables.append(np.zeros((nt, 6), np.float32))
-                strides.append(np.ones(nt, np.int64))
-                offsets.append(np.full(nt, colours[c], np.int64))
-        pool.append(_pack(np.asarray(list(colours), np.uint8).reshape(-1, 3)))
-        self._pool = np.concatenate(pool + [_pack(np.asarray([self.BACKGROUND_RGB], np.uint8))])
-        # per-triangle tables in scene order, plus the background sentinel at index T
-        self._table = np.ascontiguousarray(np.concatenate(tables + [np.zeros((1, 6), np.float32)]).T)
-        self._stride = np.concatenate(strides + [np.ones(1, np.int64)]).astype(np.intp)
-        self._offset = np.concatenate(offsets + [np.full(1, len(self._pool) - 1, np.int64)]).astype(np.intp)
+                prt.texel = colours.setdefault(c, off + len(colours))
+        self._pool = np.concatenate([self._s_pool, _pack(np.asarray(list(colours), np.uint8).reshape(-1, 3)),
+                                     _pack(np.asarray([self.BACKGROUND_RGB], np.uint8))])
 
     def _link_poses(self, body: int, links: list[int]) -> dict[int, np.ndarray]:
         """world_from_link (URDF link frame) of each link (-1 = base)."""
@@ -232,40 +231,58 @@ class RaycastRenderer:
                 out[l] = _pose(s[4], s[5])
         return out
 
-    def update(self) -> bool:
+    def update(self, world_from_cam: np.ndarray | None = None, K: np.ndarray | None = None,
+               size_px: tuple[int, int] | None = None, near_m: float = 0.0, far_m: float = np.inf) -> bool:
         """Rebuild the ray-casting scene if a body moved, appeared or went since the last build
-        (True if it did). :meth:`render` calls it; the three cameras of one view share a build."""
+        (True if it did). With a camera (pose, K, size, near/far), only the parts whose bounding
+        sphere meets its view frustum go in (the others cannot be hit by any of its rays): the
+        scene is rebuilt when that set or one of its poses changes, so the three cameras of one
+        view, which see the same parts, share one build. :meth:`render` calls it."""
         import time
 
         import open3d as o3d
 
         self._discover()
-        posed, key = [], []
-        for body, parts in self._dyn:
+        planes = None if world_from_cam is None else _frustum_planes(world_from_cam, K, size_px, near_m, far_m)
+        chosen, key = [], []
+        for bi, (body, parts) in enumerate(self._dyn):
             links = sorted({prt.link for prt in parts})
             poses = self._link_poses(body, links)
-            posed.append((parts, poses))
-            key.extend(poses[l] for l in links)
-        k = np.asarray(key).tobytes() if key else b""
+            for pi, prt in enumerate(parts):
+                T = poses[prt.link]
+                if planes is not None:
+                    c = T[:3, :3] @ prt.center + T[:3, 3]
+                    if np.any(planes[:, :3] @ c + planes[:, 3] < -prt.radius):
+                        continue  # entirely outside the frustum
+                chosen.append((prt, T))
+                key.append((bi, pi, T.tobytes()))
+        k = tuple(key)
         if self._scene is not None and k == self._pose_key:
             return False
         t0 = time.perf_counter()
-        verts, tris, n = [self._s_verts], [self._s_tris], len(self._s_verts)
-        for parts, poses in posed:
-            for prt in parts:
-                T = poses[prt.link]
-                verts.append(_transform(prt.vertices, T))
-                tris.append(prt.triangles + n)
-                n += len(prt.vertices)
+        verts, tris, normals, n = [self._s_verts], [self._s_tris], [self._s_normals], len(self._s_verts)
+        for prt, T in chosen:
+            v = _transform(prt.vertices, T)
+            verts.append(v)
+            tris.append(prt.triangles + n)
+            normals.append(_face_normals(v, prt.triangles))
+            n += len(prt.vertices)
+        nt = [len(prt.triangles) for prt, _ in chosen]
+        n_dyn = int(sum(nt))
+        # per-triangle tables in scene order, plus the background sentinel at index T
+        self._table = np.concatenate([self._s_table, np.zeros((6, n_dyn + 1), np.float32)], 1)
+        self._stride = np.concatenate([self._s_stride, np.ones(n_dyn + 1, np.intp)])
+        self._offset = np.concatenate([self._s_offset, np.repeat(np.asarray([prt.texel for prt, _ in chosen], np.intp),
+                                                                 nt).astype(np.intp), [len(self._pool) - 1]])
+        self._normals = np.concatenate(normals)
         scene = o3d.t.geometry.RaycastingScene()
-        V = np.concatenate(verts).astype(np.float32)
-        F = np.concatenate(tris)
         if n:
-            scene.add_triangles(o3d.core.Tensor(V), o3d.core.Tensor(F.astype(np.uint32)))
-        self._normals = _face_normals(V, F)
+            scene.add_triangles(o3d.core.Tensor(np.concatenate(verts).astype(np.float32)),
+                                o3d.core.Tensor(np.concatenate(tris).astype(np.uint32)))
         self._scene, self._pose_key = scene, k
         self.stats["builds"] += 1
         self.stats["build_s"] += time.perf_counter() - t0
+        self.stats["triangles"] = len(self._normals)
         return True
 
     # --- rendering --------------------------------------------------------------------------
@@ -309,7 +326,7 @@ class RaycastRenderer:
         """(uint8 (H, W, 3) RGB, float32 (H, W) z-depth [m], inf = nothing within [near, far])."""
         import open3d as o3d
 
-        self.update()
+        self.update(world_from_cam, K, (width_px, height_px), near_m, far_m)
         self.stats["renders"] += 1
         rays = self.rays(K, width_px, height_px, world_from_cam, near_m)
         ans = self._scene.cast_rays(o3d.core.Tensor.from_numpy(rays))
@@ -339,6 +356,22 @@ class RaycastRenderer:
         rgb = texel * shade[:, None]
         np.minimum(rgb, 255.0, out=rgb)
         return rgb.astype(np.uint8).reshape(height_px, width_px, 3), z.reshape(height_px, width_px)
+
+
+def _frustum_planes(world_from_cam: np.ndarray, K: np.ndarray, size_px: tuple[int, int], near_m: float,
+                    far_m: float) -> np.ndarray:
+    """(6, 4) world planes (n, d) of a pinhole camera's view volume, n . x + d >= 0 inside: the
+    four sides through the outer pixel edges (half a pixel beyond the outer centres), near, far."""
+    w, h = size_px
+    x0, x1 = (-0.5 - K[0, 2]) / K[0, 0], (w - 0.5 - K[0, 2]) / K[0, 0]
+    y0, y1 = (-0.5 - K[1, 2]) / K[1, 1], (h - 0.5 - K[1, 2]) / K[1, 1]
+    cam = np.array([[1, 0, -x0, 0], [-1, 0, x1, 0], [0, 1, -y0, 0], [0, -1, y1, 0],
+                    [0, 0, 1, -near_m], [0, 0, -1, far_m]], np.float64)
+    cam[:4, :3] /= np.linalg.norm(cam[:4, :3], axis=1, keepdims=True)
+    T = np.asarray(world_from_cam, np.float64)
+    n_w = cam[:, :3] @ T[:3, :3].T                # normals into the world
+    d_w = cam[:, 3] - n_w @ T[:3, 3]
+    return np.concatenate([n_w, d_w[:, None]], 1)
 
 
 def _face_normals(V: np.ndarray, F: np.ndarray) -> np.ndarray:
