@@ -73,13 +73,15 @@ _RAYCASTERS: dict[int, object] = {}  # client id -> RaycastRenderer
 def raycaster(client_id: int):
     """The :class:`~voxwalk.sim.raycast.RaycastRenderer` of a PyBullet client (made on first use,
     with the static textured meshes of the :class:`~voxwalk.sim.world.World` built in it)."""
-    r = _RAYCASTERS.get(client_id)
-    if r is None:
-        from .raycast import RaycastRenderer
-        from .world import world_of
+    from .world import world_of
 
-        w = world_of(client_id)
+    w = world_of(client_id)
+    r = _RAYCASTERS.get(client_id)
+    if r is None or r.world is not w:  # client ids are reused after a disconnect
+        from .raycast import RaycastRenderer
+
         r = _RAYCASTERS[client_id] = RaycastRenderer(client_id, dict(w.meshes) if w is not None else {})
+        r.world = w
     return r
 
 

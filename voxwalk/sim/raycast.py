@@ -182,12 +182,14 @@ class RaycastRenderer:
         self._s_pool = np.concatenate(pool) if pool else np.zeros(0, np.uint32)
         self._bodies_key: tuple[int, ...] | None = None
         self._dyn: list[tuple[int, list[_Part]]] = []
+        self._known: dict[tuple, list[_Part]] = {}
         self._pose_key: bytes | None = None
         self._scene = None
         self._normals = np.zeros((0, 3), np.float32)
         self._shade_key: tuple | None = None
         self._shade = np.ones(1, np.float32)
         self._dirs: dict[tuple, object] = {}
+        self.world = None  # the voxwalk.sim.world.World it was made for (voxwalk.sim.camera.raycaster)
         self.stats = {"builds": 0, "build_s": 0.0, "renders": 0}
 
     # --- geometry ---------------------------------------------------------------------------
@@ -197,11 +199,15 @@ class RaycastRenderer:
 
         ids = tuple(p.getBodyUniqueId(i, physicsClientId=self.cid)
                     for i in range(p.getNumBodies(physicsClientId=self.cid)))
+        # (id, name, links) of each body: a reconnected client reuses the ids
+        ids = tuple((b, p.getBodyInfo(b, physicsClientId=self.cid), p.getNumJoints(b, physicsClientId=self.cid))
+                    for b in ids)
         if ids == self._bodies_key:
             return
-        known = dict(self._dyn)
-        dyn = [(b, known[b] if b in known else _body_parts(self.cid, b)) for b in ids if b not in self.static_ids]
-        self._dyn = [(b, parts) for b, parts in dyn if parts]
+        known = self._known
+        self._known = {e: known[e] if e in known else _body_parts(self.cid, e[0])
+                       for e in ids if e[0] not in self.static_ids}
+        self._dyn = [(e[0], parts) for e, parts in self._known.items() if parts]
         self._bodies_key = ids
         self._pose_key = None
         off = len(self._s_pool)
