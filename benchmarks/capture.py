@@ -30,18 +30,20 @@ import numpy as np
 RENDERERS = ("raycast", "tiny")
 
 
-def _image_ms(world, camera, T, settings, repeats: int, move=None) -> float:
+def _image_ms(world, camera, T, settings, repeats: int, move=None) -> tuple[float, float]:
+    """(wall ms, CPU ms of all threads) per image."""
     from voxwalk.sim.camera import render_view
 
     render_view(world.client_id, camera, T, settings)  # warm-up (builds the ray-casting scene)
-    total = 0.0
+    wall = cpu = 0.0
     for k in range(repeats):
         if move is not None:
             move(k)
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         render_view(world.client_id, camera, T, settings)
-        total += time.perf_counter() - t0
-    return 1e3 * total / repeats
+        wall += time.perf_counter() - t0
+        cpu += time.process_time() - c0
+    return 1e3 * wall / repeats, 1e3 * cpu / repeats
 
 
 def main() -> None:
@@ -67,7 +69,7 @@ def main() -> None:
         for name in RENDERERS:
             s = RenderSettings(renderer=name)
             world = build_world(scene)
-            single = _image_ms(world, cam, camera_pose(np.array([0.0, 0.0, 1.6]), 0.0, 0.2), s, args.repeats)
+            single, single_cpu = _image_ms(world, cam, camera_pose(np.array([0.0, 0.0, 1.6]), 0.0, 0.2), s, args.repeats)
             world.close()
             world = build_world(dataclasses.replace(scene, robots=(StaticRobot(xy_m=(2.0, 0.0), yaw_rad=np.pi),)))
             bid, cid = world.robot_ids["robot0"], world.client_id
@@ -77,30 +79,35 @@ def main() -> None:
             def move(k):  # a new arm angle: the link poses change, so raycast rebuilds its scene
                 p.resetJointState(bid, arm, -0.1 - 0.05 * k, physicsClientId=cid)
 
-            robot_ms = _image_ms(world, cam, look_at([0.0, 0.0, 1.5], [2.0, 0.0, 0.9]), s, args.repeats, move)
+            robot_ms, robot_cpu = _image_ms(world, cam, look_at([0.0, 0.0, 1.5], [2.0, 0.0, 0.9]), s, args.repeats, move)
             rc = raycaster(cid).stats if name == "raycast" else None
             world.close()
             cfg = CaptureConfig(trajectory="straight", frames=args.frames, renderer=name)
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), time.process_time()
             capture_dataset(scene, robot, cfg, tmp / name, progress=False)
-            total_s = time.perf_counter() - t0
+            total_s, total_cpu_s = time.perf_counter() - t0, time.process_time() - c0
             fps = json.loads((tmp / name / "summary.json").read_text())["frames_per_s"]
-            res[name] = {"image_ms": single, "image_with_robot_moved_ms": robot_ms,
-                         "frame_ms": 1e3 * total_s / args.frames, "frames_per_s": args.frames / total_s,
+            res[name] = {"image_ms": single, "image_cpu_ms": single_cpu, "image_with_robot_moved_ms": robot_ms,
+                         "image_with_robot_moved_cpu_ms": robot_cpu,
+                         "frame_ms": 1e3 * total_s / args.frames, "frame_cpu_ms": 1e3 * total_cpu_s / args.frames,
+                         "frames_per_s": args.frames / total_s,
                          "frames_per_s_capture_loop": fps}
             if rc is not None:
                 res[name]["rebuild_ms_mean"] = 1e3 * rc["build_s"] / max(rc["builds"], 1)
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
     base = res["tiny"]
-    print(f"{'renderer':<10}{'image ms':>10}{'+robot ms':>11}{'frame ms':>10}{'frames/s':>10}{'speed-up':>10}")
+    print(f"{'renderer':<10}{'image ms':>10}{'(CPU)':>8}{'+robot ms':>11}{'(CPU)':>8}{'frame ms':>10}{'(CPU)':>8}"
+          f"{'frames/s':>10}{'speed-up':>10}")
     for name, r in res.items():
-        print(f"{name:<10}{r['image_ms']:>10.1f}{r['image_with_robot_moved_ms']:>11.1f}{r['frame_ms']:>10.1f}"
+        print(f"{name:<10}{r['image_ms']:>10.1f}{r['image_cpu_ms']:>8.1f}{r['image_with_robot_moved_ms']:>11.1f}"
+              f"{r['image_with_robot_moved_cpu_ms']:>8.1f}{r['frame_ms']:>10.1f}{r['frame_cpu_ms']:>8.1f}"
               f"{r['frames_per_s']:>10.2f}{base['frame_ms'] / r['frame_ms']:>10.2f}")
     if "rebuild_ms_mean" in res["raycast"]:
         print(f"raycast scene rebuild (95 k robot triangles + the static boxes): "
               f"{res['raycast']['rebuild_ms_mean']:.1f} ms per moved pose")
-    print("frame: capture_dataset wall time / frames (three images, grey, depth, PNG/PFM files, world built once)")
+    print("frame: capture_dataset wall time / frames (three images, grey, depth, PNG/PFM files, world built once); "
+          "CPU: all threads of the process (on a busy machine wall >> CPU)")
     print(json.dumps({"benchmark": "capture", "image_px": [cam.width_px, cam.height_px], "frames": args.frames,
                       "renderers": res, "baseline": "tiny",
                       "speedup_frames_per_s_vs_tiny": res["raycast"]["frames_per_s"] / base["frames_per_s"]}))

@@ -154,6 +154,7 @@ class RaycastRenderer:
     multiplied by 255 and truncated as TinyRenderer does (white texture times the body's colour)."""
 
     BACKGROUND_RGB = (255, 255, 255)  # what TinyRenderer draws where nothing is hit
+    SCENE_CACHE = 3  # builds kept (the cameras of one view may see different subsets of the parts)
 
     def __init__(self, client_id: int, static: dict[int, tuple[TexturedMesh, np.ndarray]]):
         self.cid = client_id
@@ -183,6 +184,8 @@ class RaycastRenderer:
         self._bodies_key: tuple[int, ...] | None = None
         self._dyn: list[tuple[int, list[_Part]]] = []
         self._known: dict[tuple, list[_Part]] = {}
+        self._cache: dict[tuple, tuple] = {}  # the last SCENE_CACHE builds, by culled set and poses
+        self._serial = 0
         self._pose_key: bytes | None = None
         self._scene = None
         self._normals = np.zeros((0, 3), np.float32)
@@ -210,6 +213,7 @@ class RaycastRenderer:
         self._dyn = [(e[0], parts) for e, parts in self._known.items() if parts]
         self._bodies_key = ids
         self._pose_key = None
+        self._cache.clear()
         off = len(self._s_pool)
         colours: dict[tuple, int] = {}
         for _, parts in self._dyn:
@@ -265,6 +269,10 @@ class RaycastRenderer:
         k = tuple(key)
         if self._scene is not None and k == self._pose_key:
             return False
+        if k in self._cache:  # e.g. the three cameras alternating between two culled sets
+            self._scene, self._table, self._stride, self._offset, self._normals, self._serial = self._cache[k]
+            self._pose_key = k
+            return False
         t0 = time.perf_counter()
         verts, tris, normals, n = [self._s_verts], [self._s_tris], [self._s_normals], len(self._s_verts)
         for prt, T in chosen:
@@ -287,6 +295,10 @@ class RaycastRenderer:
                                 o3d.core.Tensor(np.concatenate(tris).astype(np.uint32)))
         self._scene, self._pose_key = scene, k
         self.stats["builds"] += 1
+        self._serial = self.stats["builds"]
+        self._cache[k] = (scene, self._table, self._stride, self._offset, self._normals, self._serial)
+        while len(self._cache) > self.SCENE_CACHE:
+            self._cache.pop(next(iter(self._cache)))
         self.stats["build_s"] += time.perf_counter() - t0
         self.stats["triangles"] = len(self._normals)
         return True
@@ -316,7 +328,7 @@ class RaycastRenderer:
     def _shading(self, light_direction, ambient: float, diffuse: float) -> np.ndarray:
         """float32 (T + 1,): TinyRenderer's light factor ambient + diffuse * max(0, n . l) of every
         triangle of the current build (flat normals), 1 for the background sentinel."""
-        key = (self.stats["builds"], tuple(map(float, light_direction)), float(ambient), float(diffuse))
+        key = (self._serial, tuple(map(float, light_direction)), float(ambient), float(diffuse))
         if key != self._shade_key:
             ld = np.asarray(light_direction, np.float64)
             ld = (ld / max(float(np.linalg.norm(ld)), 1e-12)).astype(np.float32)
