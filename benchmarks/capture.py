@@ -6,8 +6,10 @@ TinyRenderer, the baseline, measured in the same run):
 * one image: ``render_view`` of the left camera from the start pose (mean of --repeats);
 * one image with the robot's own body in view (a static Talos 2 m ahead), the scene rebuilt for
   a moved robot before every image (raycast: the worst case, one rebuild per image);
+* trinocular render: the three cameras of every rig pose of the straight path (--frames poses)
+  rendered and converted to grey, as the online loop does per view (no files, world built before);
 * trinocular frame: ``capture_dataset`` with --frames frames of the straight path (three images,
-  grey conversion, left depth, PNG/PFM files), the world built once, amortised.
+  grey conversion, left depth, PNG/PFM files), the world building included, amortised.
 
 Prints a table, then one JSON line. Timings on a shared machine are noisy: compare the renderers
 within one run.
@@ -52,13 +54,15 @@ def main() -> None:
     ap.add_argument("--repeats", type=int, default=10)
     args = ap.parse_args()
 
+    import cv2
     import pybullet as p
 
-    from voxwalk.capture.pipeline import CaptureConfig, capture_dataset
+    from voxwalk.capture.pipeline import CaptureConfig, capture_dataset, rig_poses
+    from voxwalk.formats.dataset import CAMERAS
     from voxwalk.geometry import camera_pose, look_at
     from voxwalk.robot.config import load_robot
     from voxwalk.scene import StaticRobot, load_scene
-    from voxwalk.sim.camera import RenderSettings, raycaster
+    from voxwalk.sim.camera import RenderSettings, raycaster, render_view
     from voxwalk.sim.world import build_world
 
     scene, robot = load_scene("gates"), load_robot("talos")
@@ -70,6 +74,14 @@ def main() -> None:
             s = RenderSettings(renderer=name)
             world = build_world(scene)
             single, single_cpu = _image_ms(world, cam, camera_pose(np.array([0.0, 0.0, 1.6]), 0.0, 0.2), s, args.repeats)
+            poses = rig_poses(scene, robot, CaptureConfig(trajectory="straight", frames=args.frames))
+            render_view(world.client_id, cam, poses[0], s)
+            t0, c0 = time.perf_counter(), time.process_time()
+            for w_from_rig in poses:
+                for c in CAMERAS:
+                    rgb, _ = render_view(world.client_id, cam, w_from_rig @ robot.rig.rig_from_cam(c), s)
+                    cv2.cvtColor(rgb, cv2.COLOR_RGB2GRAY)
+            tri_s, tri_cpu_s = (time.perf_counter() - t0) / len(poses), (time.process_time() - c0) / len(poses)
             world.close()
             world = build_world(dataclasses.replace(scene, robots=(StaticRobot(xy_m=(2.0, 0.0), yaw_rad=np.pi),)))
             bid, cid = world.robot_ids["robot0"], world.client_id
@@ -86,31 +98,38 @@ def main() -> None:
             t0, c0 = time.perf_counter(), time.process_time()
             capture_dataset(scene, robot, cfg, tmp / name, progress=False)
             total_s, total_cpu_s = time.perf_counter() - t0, time.process_time() - c0
-            fps = json.loads((tmp / name / "summary.json").read_text())["frames_per_s"]
+            fps = json.loads((tmp / name / "summary.json").read_text())["frames_per_s_after_build"]
             res[name] = {"image_ms": single, "image_cpu_ms": single_cpu, "image_with_robot_moved_ms": robot_ms,
                          "image_with_robot_moved_cpu_ms": robot_cpu,
+                         "trinocular_render_ms": 1e3 * tri_s, "trinocular_render_cpu_ms": 1e3 * tri_cpu_s,
+                         "trinocular_renders_per_s": 1.0 / tri_s,
                          "frame_ms": 1e3 * total_s / args.frames, "frame_cpu_ms": 1e3 * total_cpu_s / args.frames,
                          "frames_per_s": args.frames / total_s,
-                         "frames_per_s_capture_loop": fps}
+                         "frames_per_s_after_world_build": fps}
             if rc is not None:
                 res[name]["rebuild_ms_mean"] = 1e3 * rc["build_s"] / max(rc["builds"], 1)
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
     base = res["tiny"]
-    print(f"{'renderer':<10}{'image ms':>10}{'(CPU)':>8}{'+robot ms':>11}{'(CPU)':>8}{'frame ms':>10}{'(CPU)':>8}"
-          f"{'frames/s':>10}{'speed-up':>10}")
+    print(f"{'renderer':<10}{'image ms':>10}{'(CPU)':>8}{'+robot ms':>11}{'(CPU)':>8}{'trino ms':>10}{'(CPU)':>8}"
+          f"{'trino/s':>9}{'frame ms':>10}{'(CPU)':>8}{'frames/s':>10}{'(loop)':>8}{'speed-up':>10}")
     for name, r in res.items():
         print(f"{name:<10}{r['image_ms']:>10.1f}{r['image_cpu_ms']:>8.1f}{r['image_with_robot_moved_ms']:>11.1f}"
-              f"{r['image_with_robot_moved_cpu_ms']:>8.1f}{r['frame_ms']:>10.1f}{r['frame_cpu_ms']:>8.1f}"
-              f"{r['frames_per_s']:>10.2f}{base['frame_ms'] / r['frame_ms']:>10.2f}")
+              f"{r['image_with_robot_moved_cpu_ms']:>8.1f}{r['trinocular_render_ms']:>10.1f}"
+              f"{r['trinocular_render_cpu_ms']:>8.1f}{r['trinocular_renders_per_s']:>9.2f}{r['frame_ms']:>10.1f}"
+              f"{r['frame_cpu_ms']:>8.1f}{r['frames_per_s']:>10.2f}{r['frames_per_s_after_world_build']:>8.2f}"
+              f"{base['frame_ms'] / r['frame_ms']:>10.2f}")
     if "rebuild_ms_mean" in res["raycast"]:
         print(f"raycast scene rebuild (95 k robot triangles + the static boxes): "
               f"{res['raycast']['rebuild_ms_mean']:.1f} ms per moved pose")
-    print("frame: capture_dataset wall time / frames (three images, grey, depth, PNG/PFM files, world built once); "
+    print("trino: three cameras rendered + grey per rig pose (the online loop's view); "
+          "frame: capture_dataset wall time / frames (three images, grey, depth, PNG/PFM files, world built once); "
+          "(loop): capture_dataset's frames/s after the world is built; "
           "CPU: all threads of the process (on a busy machine wall >> CPU)")
     print(json.dumps({"benchmark": "capture", "image_px": [cam.width_px, cam.height_px], "frames": args.frames,
                       "renderers": res, "baseline": "tiny",
-                      "speedup_frames_per_s_vs_tiny": res["raycast"]["frames_per_s"] / base["frames_per_s"]}))
+                      "speedup_frames_per_s_vs_tiny": res["raycast"]["frames_per_s"] / base["frames_per_s"],
+                      "speedup_trinocular_render_vs_tiny": base["trinocular_render_ms"] / res["raycast"]["trinocular_render_ms"]}))
 
 
 if __name__ == "__main__":

@@ -163,6 +163,7 @@ def capture_dataset(scene: SceneConfig, robot: RobotConfig, cfg: CaptureConfig, 
     t0 = time.perf_counter()
     with DatasetWriter(out_dir, rig.to_json(), meta, overwrite=overwrite) as writer:
         world = build_world(scene)
+        t_built = time.perf_counter()
         try:
             for i, w_from_rig in enumerate(tqdm(poses, desc="capture", unit="frame", disable=not progress)):
                 images, w_from_cam, depth = {}, {}, None
@@ -184,12 +185,14 @@ def capture_dataset(scene: SceneConfig, robot: RobotConfig, cfg: CaptureConfig, 
         finally:
             world.close()
         elapsed = time.perf_counter() - t0
+        loop_s = time.perf_counter() - t_built
         from ..formats.atomic import atomic_write_text
 
         atomic_write_text(writer.path("scene.yaml"), yaml.safe_dump(to_dict(scene), sort_keys=False))
         write_config(cfg, writer.path("config.yaml"))
         atomic_write_json(writer.path("summary.json"), {
             "num_frames": len(poses), "elapsed_s": elapsed, "frames_per_s": len(poses) / max(elapsed, 1e-9),
+            "world_build_s": t_built - t0, "frames_per_s_after_build": len(poses) / max(loop_s, 1e-9),
             "image_size_px": [rig.camera.width_px, rig.camera.height_px], "cameras": list(CAMERAS),
             "renderer": cfg.renderer,
             "baseline_m": rig.baseline_m, "top_offset_m": rig.top_offset_m})
