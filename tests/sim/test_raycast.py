@@ -129,3 +129,32 @@ def test_parts_outside_the_view_are_culled_without_changing_the_image():
         assert np.array_equal(render_view(cid, CAM, T, s)[0], rgb) and r.stats["builds"] == builds
     finally:
         w.close()
+
+
+@pytest.mark.parametrize("renderer", ["raycast", "tiny"])
+def test_render_views_async_gives_the_images_of_the_moment_of_the_call(renderer):
+    """The rig's three views in one call equal three render_view calls; the background render
+    is not affected by the simulation moving the robot right after the call."""
+    import pybullet as p
+
+    from voxwalk.sim.camera import render_views, render_views_async
+
+    w = build_world(SceneConfig(floor=Floor(enabled=True), robots=(StaticRobot(xy_m=(0.0, 0.0)),)))
+    try:
+        cid, bid = w.client_id, w.robot_ids["robot0"]
+        s = RenderSettings(renderer=renderer)
+        poses = [look_at([2.5, y, 1.2], [0.0, 0.0, 0.9]) for y in (0.0, -0.144, 0.07)]
+        one_by_one = [render_view(cid, CAM, T, s) for T in poses]
+        together = render_views(cid, CAM, poses, s)
+        fut = render_views_async(cid, CAM, poses, s)
+        names = {p.getJointInfo(bid, j, physicsClientId=cid)[1].decode(): j
+                 for j in range(p.getNumJoints(bid, physicsClientId=cid))}
+        p.resetJointState(bid, names["arm_left_1_joint"], -1.2, physicsClientId=cid)  # moves after the call
+        later = fut.result()
+        moved = render_view(cid, CAM, poses[0], s)[1]
+        for (rgb0, z0), (rgb1, z1), (rgb2, z2) in zip(one_by_one, together, later):
+            assert np.array_equal(rgb0, rgb1) and np.array_equal(z0, z1)
+            assert np.array_equal(rgb0, rgb2) and np.array_equal(z0, z2)
+        assert not np.array_equal(moved, one_by_one[0][1])  # the arm did move in view
+    finally:
+        w.close()

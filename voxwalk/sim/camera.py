@@ -104,6 +104,53 @@ def render_view(client_id: int, camera: CameraSpec, world_from_cam: np.ndarray,
     return render_view_tiny(client_id, camera, T, settings)
 
 
+def render_views(client_id: int, camera: CameraSpec, poses, settings: RenderSettings | None = None
+                 ) -> list[tuple[np.ndarray, np.ndarray]]:
+    """:func:`render_view` for several cameras of one moment (e.g. the rig's three): with
+    ``raycast`` one scene build serves them all (parts culled against all their frustums)."""
+    return render_views_async(client_id, camera, poses, settings, background=False).result()
+
+
+_EXECUTOR = None
+
+
+def render_views_async(client_id: int, camera: CameraSpec, poses, settings: RenderSettings | None = None,
+                       background: bool = True):
+    """:func:`render_views` as a ``concurrent.futures.Future``. With ``raycast`` the scene is read
+    from PyBullet now (link poses, in the calling thread) and the rays are cast and shaded in a
+    worker thread (Embree and NumPy release the GIL), so the caller can step the simulation
+    meanwhile: the images are those of the moment of the call, the same as :func:`render_views`
+    would give then. ``tiny`` reads PyBullet while drawing, so it renders now and returns a
+    finished future."""
+    from concurrent.futures import Future, ThreadPoolExecutor
+
+    settings = RenderSettings() if settings is None else settings
+    Ts = [np.asarray(T, dtype=np.float64) for T in poses]
+    for T in Ts:
+        if T.shape != (4, 4):
+            raise VoxwalkError(f"world_from_cam: expected a 4x4 matrix, got shape {T.shape}")
+    K, size = camera.K, (camera.width_px, camera.height_px)
+    if settings.renderer == "raycast":
+        r = raycaster(client_id)
+        snap = r.snapshot([(T, K, size) for T in Ts], settings.near_m, settings.far_m)
+        r.stats["renders"] += len(Ts)
+
+        def work():
+            return [snap.render(K, size[0], size[1], T, settings.near_m, settings.far_m, settings.light_direction,
+                                settings.ambient, settings.diffuse) for T in Ts]
+        if background:
+            global _EXECUTOR
+            if _EXECUTOR is None:
+                _EXECUTOR = ThreadPoolExecutor(max_workers=1, thread_name_prefix="voxwalk-render")
+            return _EXECUTOR.submit(work)
+        out = work()
+    else:
+        out = [render_view_tiny(client_id, camera, T, settings) for T in Ts]
+    fut: Future = Future()
+    fut.set_result(out)
+    return fut
+
+
 def render_view_tiny(client_id: int, camera: CameraSpec, world_from_cam: np.ndarray,
                      settings: RenderSettings | None = None) -> tuple[np.ndarray, np.ndarray]:
     """:func:`render_view` with PyBullet's TinyRenderer."""

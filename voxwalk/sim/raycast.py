@@ -184,13 +184,9 @@ class RaycastRenderer:
         self._bodies_key: tuple[int, ...] | None = None
         self._dyn: list[tuple[int, list[_Part]]] = []
         self._known: dict[tuple, list[_Part]] = {}
-        self._cache: dict[tuple, tuple] = {}  # the last SCENE_CACHE builds, by culled set and poses
-        self._serial = 0
-        self._pose_key: bytes | None = None
-        self._scene = None
-        self._normals = np.zeros((0, 3), np.float32)
-        self._shade_key: tuple | None = None
-        self._shade = np.ones(1, np.float32)
+        self._cache: dict[tuple, RaycastSnapshot] = {}  # the last SCENE_CACHE builds, by culled set and poses
+        self._pose_key: tuple | None = None
+        self._current: RaycastSnapshot | None = None
         self._dirs: dict[tuple, object] = {}
         self.world = None  # the voxwalk.sim.world.World it was made for (voxwalk.sim.camera.raycaster)
         self.stats = {"builds": 0, "build_s": 0.0, "renders": 0}
@@ -241,19 +237,18 @@ class RaycastRenderer:
                 out[l] = _pose(s[4], s[5])
         return out
 
-    def update(self, world_from_cam: np.ndarray | None = None, K: np.ndarray | None = None,
-               size_px: tuple[int, int] | None = None, near_m: float = 0.0, far_m: float = np.inf) -> bool:
+    def update(self, cameras=None, near_m: float = 0.0, far_m: float = np.inf) -> bool:
         """Rebuild the ray-casting scene if a body moved, appeared or went since the last build
-        (True if it did). With a camera (pose, K, size, near/far), only the parts whose bounding
-        sphere meets its view frustum go in (the others cannot be hit by any of its rays): the
-        scene is rebuilt when that set or one of its poses changes, so the three cameras of one
-        view, which see the same parts, share one build. :meth:`render` calls it."""
+        (True if it did). ``cameras``: [(world_from_cam, K, (width, height)), ...]; given, only the
+        parts whose bounding sphere meets one of their view frustums go in (the others cannot be
+        hit by any of their rays), and the scene is rebuilt when that set or one of its poses
+        changes (the three cameras of one view, which see the same parts, share one build)."""
         import time
 
         import open3d as o3d
 
         self._discover()
-        planes = None if world_from_cam is None else _frustum_planes(world_from_cam, K, size_px, near_m, far_m)
+        planes = None if not cameras else [_frustum_planes(T, K, size, near_m, far_m) for T, K, size in cameras]
         chosen, key = [], []
         for bi, (body, parts) in enumerate(self._dyn):
             links = sorted({prt.link for prt in parts})
@@ -262,16 +257,15 @@ class RaycastRenderer:
                 T = poses[prt.link]
                 if planes is not None:
                     c = T[:3, :3] @ prt.center + T[:3, 3]
-                    if np.any(planes[:, :3] @ c + planes[:, 3] < -prt.radius):
-                        continue  # entirely outside the frustum
+                    if all(np.any(pl[:, :3] @ c + pl[:, 3] < -prt.radius) for pl in planes):
+                        continue  # entirely outside every frustum
                 chosen.append((prt, T))
                 key.append((bi, pi, T.tobytes()))
         k = tuple(key)
-        if self._scene is not None and k == self._pose_key:
+        if self._current is not None and k == self._pose_key:
             return False
         if k in self._cache:  # e.g. the three cameras alternating between two culled sets
-            self._scene, self._table, self._stride, self._offset, self._normals, self._serial = self._cache[k]
-            self._pose_key = k
+            self._current, self._pose_key = self._cache[k], k
             return False
         t0 = time.perf_counter()
         verts, tris, normals, n = [self._s_verts], [self._s_tris], [self._s_normals], len(self._s_verts)
@@ -283,60 +277,100 @@ class RaycastRenderer:
             n += len(prt.vertices)
         nt = [len(prt.triangles) for prt, _ in chosen]
         n_dyn = int(sum(nt))
-        # per-triangle tables in scene order, plus the background sentinel at index T
-        self._table = np.concatenate([self._s_table, np.zeros((6, n_dyn + 1), np.float32)], 1)
-        self._stride = np.concatenate([self._s_stride, np.ones(n_dyn + 1, np.intp)])
-        self._offset = np.concatenate([self._s_offset, np.repeat(np.asarray([prt.texel for prt, _ in chosen], np.intp),
-                                                                 nt).astype(np.intp), [len(self._pool) - 1]])
-        self._normals = np.concatenate(normals)
         scene = o3d.t.geometry.RaycastingScene()
         if n:
             scene.add_triangles(o3d.core.Tensor(np.concatenate(verts).astype(np.float32)),
                                 o3d.core.Tensor(np.concatenate(tris).astype(np.uint32)))
-        self._scene, self._pose_key = scene, k
-        self.stats["builds"] += 1
-        self._serial = self.stats["builds"]
-        self._cache[k] = (scene, self._table, self._stride, self._offset, self._normals, self._serial)
+        # per-triangle tables in scene order, plus the background sentinel at index T
+        snap = RaycastSnapshot(
+            scene=scene,
+            table=np.concatenate([self._s_table, np.zeros((6, n_dyn + 1), np.float32)], 1),
+            stride=np.concatenate([self._s_stride, np.ones(n_dyn + 1, np.intp)]),
+            offset=np.concatenate([self._s_offset, np.repeat(np.asarray([prt.texel for prt, _ in chosen], np.intp),
+                                                             nt).astype(np.intp), [len(self._pool) - 1]]),
+            normals=np.concatenate(normals), pool=self._pool, directions=self._directions)
+        self._current, self._pose_key = snap, k
+        self._cache[k] = snap
         while len(self._cache) > self.SCENE_CACHE:
             self._cache.pop(next(iter(self._cache)))
+        self.stats["builds"] += 1
         self.stats["build_s"] += time.perf_counter() - t0
-        self.stats["triangles"] = len(self._normals)
+        self.stats["triangles"] = len(snap.normals)
         return True
 
-    # --- rendering --------------------------------------------------------------------------
-    def _directions(self, K: np.ndarray, w: int, h: int) -> np.ndarray:
-        """float32 (H*W, 1, 3): the ray of each pixel centre in the camera frame, camera z = 1."""
-        key = (w, h, *np.asarray(K, np.float64).ravel().tolist())
-        if key not in self._dirs:
-            u, v = np.meshgrid(np.arange(w, dtype=np.float64), np.arange(h, dtype=np.float64))
-            d = np.stack([(u - K[0, 2]) / K[0, 0], (v - K[1, 2]) / K[1, 1], np.ones_like(u)], -1)
-            self._dirs[key] = np.ascontiguousarray(d.reshape(-1, 1, 3).astype(np.float32))
-        return self._dirs[key]
+    def snapshot(self, cameras, near_m: float, far_m: float) -> "RaycastSnapshot":
+        """The scene as PyBullet holds it now, for ``cameras`` (see :meth:`update`): an immutable
+        :class:`RaycastSnapshot` that renders without touching PyBullet, so it may run in another
+        thread while the simulation goes on (the images are those of the moment of the call)."""
+        self.update(cameras, near_m, far_m)
+        return self._current
+
+    @property
+    def _scene(self):
+        return self._current.scene
+
+    def render(self, K: np.ndarray, width_px: int, height_px: int, world_from_cam: np.ndarray,
+               near_m: float, far_m: float, light_direction, ambient: float, diffuse: float
+               ) -> tuple[np.ndarray, np.ndarray]:
+        """(uint8 (H, W, 3) RGB, float32 (H, W) z-depth [m], inf = nothing within [near, far])."""
+        snap = self.snapshot([(world_from_cam, K, (width_px, height_px))], near_m, far_m)
+        self.stats["renders"] += 1
+        return snap.render(K, width_px, height_px, world_from_cam, near_m, far_m, light_direction, ambient, diffuse)
 
     def rays(self, K: np.ndarray, width_px: int, height_px: int, world_from_cam: np.ndarray,
              near_m: float) -> np.ndarray:
-        """float32 (H*W, 6) rays: origin on the near plane, direction R d (camera z = 1)."""
-        import cv2
+        return _rays(self._directions(K, width_px, height_px), world_from_cam, near_m)
 
-        T = np.asarray(world_from_cam, np.float64)
-        M = np.zeros((6, 4))
-        M[:3, :3], M[:3, 3] = near_m * T[:3, :3], T[:3, 3]   # origin = c + near R d
-        M[3:, :3] = T[:3, :3]                                # direction = R d
-        # one OpenCV call (numpy's (N, 3) @ (3, 3) and strided updates are slow on a busy machine)
-        return cv2.transform(self._directions(K, width_px, height_px), M).reshape(-1, 6)
+    def _directions(self, K: np.ndarray, w: int, h: int) -> np.ndarray:
+        """float32 (H*W, 1, 3): the ray of each pixel centre in the camera frame, camera z = 1."""
+        key = (w, h, *np.asarray(K, np.float64).ravel().tolist())
+        d = self._dirs.get(key)
+        if d is None:
+            u, v = np.meshgrid(np.arange(w, dtype=np.float64), np.arange(h, dtype=np.float64))
+            d = np.stack([(u - K[0, 2]) / K[0, 0], (v - K[1, 2]) / K[1, 1], np.ones_like(u)], -1)
+            d = self._dirs[key] = np.ascontiguousarray(d.reshape(-1, 1, 3).astype(np.float32))
+        return d
+
+
+def _rays(directions: np.ndarray, world_from_cam: np.ndarray, near_m: float) -> np.ndarray:
+    """float32 (N, 6) rays: origin on the near plane, direction R d (camera z = 1)."""
+    import cv2
+
+    T = np.asarray(world_from_cam, np.float64)
+    M = np.zeros((6, 4))
+    M[:3, :3], M[:3, 3] = near_m * T[:3, :3], T[:3, 3]   # origin = c + near R d
+    M[3:, :3] = T[:3, :3]                                # direction = R d
+    # one OpenCV call (numpy's (N, 3) @ (3, 3) and strided updates are slow on a busy machine)
+    return cv2.transform(directions, M).reshape(-1, 6)
+
+
+@dataclass
+class RaycastSnapshot:
+    """One build of the ray-casting scene with its per-triangle tables (see
+    :class:`RaycastRenderer`); renders without PyBullet, safe to use from another thread."""
+
+    scene: object             # open3d.t.geometry.RaycastingScene
+    table: np.ndarray         # (6, T + 1) float32 texel column/row coefficients
+    stride: np.ndarray        # (T + 1,) texture row stride
+    offset: np.ndarray        # (T + 1,) first texel in the pool
+    normals: np.ndarray       # (T, 3) unit face normals
+    pool: np.ndarray          # texels, packed RGBX uint32
+    directions: object        # (K, w, h) -> camera-frame pixel rays
+    _shade: dict | None = None
 
     def _shading(self, light_direction, ambient: float, diffuse: float) -> np.ndarray:
         """float32 (T + 1,): TinyRenderer's light factor ambient + diffuse * max(0, n . l) of every
-        triangle of the current build (flat normals), 1 for the background sentinel."""
-        key = (self._serial, tuple(map(float, light_direction)), float(ambient), float(diffuse))
-        if key != self._shade_key:
+        triangle (flat normals), 1 for the background sentinel."""
+        key = (tuple(map(float, light_direction)), float(ambient), float(diffuse))
+        cache = self._shade if self._shade is not None else {}
+        self._shade = cache
+        if key not in cache:
             ld = np.asarray(light_direction, np.float64)
             ld = (ld / max(float(np.linalg.norm(ld)), 1e-12)).astype(np.float32)
-            n = self._normals
+            n = self.normals
             lam = np.maximum(n[:, 0] * ld[0] + n[:, 1] * ld[1] + n[:, 2] * ld[2], 0.0)
-            self._shade = np.append(np.float32(ambient) + np.float32(diffuse) * lam, np.float32(1.0))
-            self._shade_key = key
-        return self._shade
+            cache[key] = np.append(np.float32(ambient) + np.float32(diffuse) * lam, np.float32(1.0))
+        return cache[key]
 
     def render(self, K: np.ndarray, width_px: int, height_px: int, world_from_cam: np.ndarray,
                near_m: float, far_m: float, light_direction, ambient: float, diffuse: float
@@ -344,31 +378,29 @@ class RaycastRenderer:
         """(uint8 (H, W, 3) RGB, float32 (H, W) z-depth [m], inf = nothing within [near, far])."""
         import open3d as o3d
 
-        self.update(world_from_cam, K, (width_px, height_px), near_m, far_m)
-        self.stats["renders"] += 1
-        rays = self.rays(K, width_px, height_px, world_from_cam, near_m)
-        ans = self._scene.cast_rays(o3d.core.Tensor.from_numpy(rays))
+        rays = _rays(self.directions(K, width_px, height_px), world_from_cam, near_m)
+        ans = self.scene.cast_rays(o3d.core.Tensor.from_numpy(rays))
         t = ans["t_hit"].numpy()
         miss = ~(t <= np.float32(far_m - near_m))  # inf (no hit) or beyond the far plane
         z = t + np.float32(near_m)
         z[miss] = np.inf
         # triangle of every pixel; misses -> the sentinel "triangle" (background texel, light 1)
         prim = ans["primitive_ids"].numpy().astype(np.intp)
-        prim[miss] = len(self._normals)
+        prim[miss] = len(self.normals)
         ab = ans["primitive_uvs"].numpy()
         a, b = ab[:, 0], ab[:, 1]
-        tab = self._table  # (6, T + 1): texel column / row = c0 + c1 a + c2 b, c3 + c4 a + c5 b
+        tab = self.table  # (6, T + 1): texel column / row = c0 + c1 a + c2 b, c3 + c4 a + c5 b
         x = np.take(tab[1], prim) * a
         x += np.take(tab[2], prim) * b
         x += np.take(tab[0], prim)
         y = np.take(tab[4], prim) * a
         y += np.take(tab[5], prim) * b
         y += np.take(tab[3], prim)
-        idx = y.astype(np.intp) * np.take(self._stride, prim)
+        idx = y.astype(np.intp) * np.take(self.stride, prim)
         idx += x.astype(np.intp)
-        idx += np.take(self._offset, prim)
-        np.clip(idx, 0, len(self._pool) - 1, out=idx)
-        texel = np.take(self._pool, idx).view(np.uint8).reshape(-1, 4)[:, :3]
+        idx += np.take(self.offset, prim)
+        np.clip(idx, 0, len(self.pool) - 1, out=idx)
+        texel = np.take(self.pool, idx).view(np.uint8).reshape(-1, 4)[:, :3]
         # lighting as TinyRenderer: int(c * (ambient + diffuse * max(0, n . l))), no shadow, no specular
         shade = np.take(self._shading(light_direction, ambient, diffuse), prim)
         rgb = texel * shade[:, None]
