@@ -113,7 +113,7 @@ texture: {seed: 3}
     "raycast",
     pytest.param("tiny", marks=pytest.mark.xfail(strict=True, reason=(
         "TinyRenderer samples each pixel half a pixel off its centre (u - 0.5, v + 0.5 in the "
-        "K of the dataset): up to ~1 cm of depth on a floor seen at a grazing angle"))),
+        "K of the dataset): on this floor its depth is 5 mm off at the median, 3 cm at most"))),
 ])
 def test_depth_is_exact_at_every_pixel_centre(tmp_path, renderer):
     """The z-depth of pixel (u, v) is that of the floor point on the ray through the pixel's centre
