@@ -6,6 +6,8 @@ TinyRenderer, the baseline, measured in the same run):
 * one image: ``render_view`` of the left camera from the start pose (mean of --repeats);
 * one image with the robot's own body in view (a static Talos 2 m ahead), the scene rebuilt for
   a moved robot before every image (raycast: the worst case, one rebuild per image);
+* own-head view: the online loop's case, the rig's three cameras on a standing Talos's head, its
+  neck moved before every view (``render_views``: one scene build per view);
 * trinocular render: the three cameras of every rig pose of the straight path (--frames poses)
   rendered and converted to grey, as the online loop does per view (no files, world built before);
 * trinocular frame: ``capture_dataset`` with --frames frames of the straight path (three images,
@@ -46,6 +48,41 @@ def _image_ms(world, camera, T, settings, repeats: int, move=None) -> tuple[floa
         wall += time.perf_counter() - t0
         cpu += time.process_time() - c0
     return 1e3 * wall / repeats, 1e3 * cpu / repeats
+
+
+def _own_head_views(scene, robot, settings, repeats: int) -> tuple[float, float, int, float]:
+    """The online loop's case: a Talos standing at the start, the rig's three cameras on its head,
+    the neck pitched anew before every view (its links move: raycast rebuilds once per view).
+    Returns (wall ms, CPU ms) per view, raycast's triangles in the scene and mean rebuild ms."""
+    import pybullet as p
+
+    from voxwalk.robot.model import load_model
+    from voxwalk.sim.camera import raycaster, render_views
+    from voxwalk.sim.world import add_posed_robot, build_world
+
+    world = build_world(scene)
+    cid = world.client_id
+    bid = add_posed_robot(cid, robot.name, (0.0, 0.0), 0.0)
+    model = load_model(robot)
+    neck = next(j for j in range(p.getNumJoints(bid, physicsClientId=cid))
+                if p.getJointInfo(bid, j, physicsClientId=cid)[1].decode() == robot.joints.neck_pitch)
+    wall = cpu = 0.0
+    try:
+        for k in range(repeats + 1):
+            pitch = 0.2 + 0.02 * k
+            p.resetJointState(bid, neck, pitch, physicsClientId=cid)
+            w_from_rig = model.world_from_rig(model.standard_q({robot.joints.neck_pitch: pitch}))
+            poses = [w_from_rig @ robot.rig.rig_from_cam(c) for c in ("left", "right", "top")]
+            t0, c0 = time.perf_counter(), time.process_time()
+            render_views(cid, robot.rig.camera, poses, settings)
+            if k:  # the first view is the warm-up
+                wall += time.perf_counter() - t0
+                cpu += time.process_time() - c0
+        st = raycaster(cid).stats if settings.renderer == "raycast" else {}
+        return (1e3 * wall / repeats, 1e3 * cpu / repeats, int(st.get("triangles", 0)),
+                1e3 * st.get("build_s", 0.0) / max(st.get("builds", 1), 1))
+    finally:
+        world.close()
 
 
 def main() -> None:
@@ -92,8 +129,9 @@ def main() -> None:
                 p.resetJointState(bid, arm, -0.1 - 0.05 * k, physicsClientId=cid)
 
             robot_ms, robot_cpu = _image_ms(world, cam, look_at([0.0, 0.0, 1.5], [2.0, 0.0, 0.9]), s, args.repeats, move)
-            rc = raycaster(cid).stats if name == "raycast" else None
+            rc = dict(raycaster(cid).stats) if name == "raycast" else None
             world.close()
+            own_ms, own_cpu, own_tris, own_build = _own_head_views(scene, robot, s, args.repeats)
             cfg = CaptureConfig(trajectory="straight", frames=args.frames, renderer=name)
             t0, c0 = time.perf_counter(), time.process_time()
             capture_dataset(scene, robot, cfg, tmp / name, progress=False)
@@ -101,6 +139,7 @@ def main() -> None:
             fps = json.loads((tmp / name / "summary.json").read_text())["frames_per_s_after_build"]
             res[name] = {"image_ms": single, "image_cpu_ms": single_cpu, "image_with_robot_moved_ms": robot_ms,
                          "image_with_robot_moved_cpu_ms": robot_cpu,
+                         "own_head_view_ms": own_ms, "own_head_view_cpu_ms": own_cpu,
                          "trinocular_render_ms": 1e3 * tri_s, "trinocular_render_cpu_ms": 1e3 * tri_cpu_s,
                          "trinocular_renders_per_s": 1.0 / tri_s,
                          "frame_ms": 1e3 * total_s / args.frames, "frame_cpu_ms": 1e3 * total_cpu_s / args.frames,
@@ -108,6 +147,8 @@ def main() -> None:
                          "frames_per_s_after_world_build": fps}
             if rc is not None:
                 res[name]["rebuild_ms_mean"] = 1e3 * rc["build_s"] / max(rc["builds"], 1)
+                res[name]["own_head_scene_triangles"] = own_tris
+                res[name]["own_head_rebuild_ms_mean"] = own_build
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
     base = res["tiny"]
@@ -119,9 +160,14 @@ def main() -> None:
               f"{r['trinocular_render_cpu_ms']:>8.1f}{r['trinocular_renders_per_s']:>9.2f}{r['frame_ms']:>10.1f}"
               f"{r['frame_cpu_ms']:>8.1f}{r['frames_per_s']:>10.2f}{r['frames_per_s_after_world_build']:>8.2f}"
               f"{base['frame_ms'] / r['frame_ms']:>10.2f}")
+    print(f"{'renderer':<10}{'own-head view ms':>18}{'(CPU)':>8}   (three cameras from Talos's head, the neck moved before each view)")
+    for name, r in res.items():
+        print(f"{name:<10}{r['own_head_view_ms']:>18.1f}{r['own_head_view_cpu_ms']:>8.1f}")
     if "rebuild_ms_mean" in res["raycast"]:
-        print(f"raycast scene rebuild (95 k robot triangles + the static boxes): "
-              f"{res['raycast']['rebuild_ms_mean']:.1f} ms per moved pose")
+        rr = res["raycast"]
+        print(f"raycast scene rebuild: {rr['rebuild_ms_mean']:.1f} ms per moved pose with the whole robot in view "
+              f"(95 k triangles); {rr['own_head_rebuild_ms_mean']:.1f} ms from its own head "
+              f"({rr['own_head_scene_triangles']} triangles left after culling)")
     print("trino: three cameras rendered + grey per rig pose (the online loop's view); "
           "frame: capture_dataset wall time / frames (three images, grey, depth, PNG/PFM files, world built once); "
           "(loop): capture_dataset's frames/s after the world is built; "
