@@ -12,12 +12,20 @@ One ray per pixel centre from the camera through the pinhole model K of the rig 
   (ambient + diffuse * max(0, n . l), no shadows, no specular).
 
 Geometry: the world's static textured bodies (floor, gate boards, boxes, chessboards) come from
-``World.meshes``; every other body in the PyBullet client (robots, static or walking) is read once
-from ``getVisualShapeData`` (its link meshes, i.e. the pre-mirrored STL copies of
-:func:`voxwalk.robot.model.pybullet_urdf`, boxes, cylinders, spheres) and posed from
-``getLinkStates`` on every render. The ray-casting scene is rebuilt only when a link pose changed
-since the last render (the three cameras of one view share one build): the static triangles are
-few (12 per box), so a rebuild costs about the robot's ~95 k triangles.
+``World.meshes``; every other body in the PyBullet client (robots, static or walking, bodies
+loaded later) is read once from ``getVisualShapeData`` (its link meshes, i.e. the pre-mirrored STL
+copies of :func:`voxwalk.robot.model.pybullet_urdf`, boxes, cylinders, spheres) and posed from
+``getLinkStates`` at every render. Only the parts whose bounding sphere meets the camera's view
+frustum go into the scene (a part outside it cannot be hit by any of its rays), and the scene is
+rebuilt only when that set or one of its link poses changed: the three cameras of one view share
+one build (:func:`voxwalk.sim.camera.render_views` culls against all three frustums at once).
+From Talos's own head ~7.5 k of its 95 k triangles remain (a rebuild: ~8 ms); a whole moving
+Talos in view costs a full rebuild (~50-65 ms) per image, which makes small images of a walking
+robot (e.g. a 320x240 video frame) slower than TinyRenderer.
+
+Limits: visual meshes must come from files (a mesh built in memory raises :class:`VoxwalkError`:
+use renderer "tiny"); textures of robot meshes are not drawn (plain colours, as Talos's STL
+meshes have no texture coordinates); no specular light, no shadows (the capture uses neither).
 """
 
 from __future__ import annotations
