@@ -166,7 +166,7 @@ def main() -> None:
     if "rebuild_ms_mean" in res["raycast"]:
         rr = res["raycast"]
         print(f"raycast scene rebuild: {rr['rebuild_ms_mean']:.1f} ms per moved pose with the whole robot in view "
-              f"(95 k triangles); {rr['own_head_rebuild_ms_mean']:.1f} ms from its own head "
+              f"(160 k triangles); {rr['own_head_rebuild_ms_mean']:.1f} ms from its own head "
               f"({rr['own_head_scene_triangles']} triangles left after culling)")
     print("trino: three cameras rendered + grey per rig pose (the online loop's view); "
           "frame: capture_dataset wall time / frames (three images, grey, depth, PNG/PFM files, world built once); "

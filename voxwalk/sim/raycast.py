@@ -19,7 +19,7 @@ copies of :func:`voxwalk.robot.model.pybullet_urdf`, boxes, cylinders, spheres) 
 frustum go into the scene (a part outside it cannot be hit by any of its rays), and the scene is
 rebuilt only when that set or one of its link poses changed: the three cameras of one view share
 one build (:func:`voxwalk.sim.camera.render_views` culls against all three frustums at once).
-From Talos's own head ~7.5 k of its 95 k triangles remain (a rebuild: ~8 ms); a whole moving
+From Talos's own head ~7.5 k of its 160 k triangles remain (a rebuild: ~8 ms); a whole moving
 Talos in view costs a full rebuild (~50-65 ms) per image, which makes small images of a walking
 robot (e.g. a 320x240 video frame) slower than TinyRenderer.
 
@@ -52,8 +52,10 @@ class _Part:
     texel: int = -1          # index of its colour in the texel pool
     center: np.ndarray | None = None  # bounding sphere in the link frame (frustum culling)
     radius: float = 0.0
+    normals: np.ndarray | None = None  # (T, 3) unit face normals in the link frame
 
     def __post_init__(self):
+        self.normals = _face_normals(self.vertices, self.triangles)
         lo, hi = self.vertices.min(0), self.vertices.max(0)
         self.center = ((lo + hi) / 2).astype(np.float64)
         self.radius = float(np.linalg.norm(self.vertices - self.center, axis=1).max()) + 1e-4
@@ -281,7 +283,7 @@ class RaycastRenderer:
             v = _transform(prt.vertices, T)
             verts.append(v)
             tris.append(prt.triangles + n)
-            normals.append(_face_normals(v, prt.triangles))
+            normals.append(_transform(prt.normals, T, translate=False))
             n += len(prt.vertices)
         nt = [len(prt.triangles) for prt, _ in chosen]
         n_dyn = int(sum(nt))
@@ -447,10 +449,12 @@ def _pack(rgb: np.ndarray) -> np.ndarray:
     return out.view(np.uint32).ravel()
 
 
-def _transform(v: np.ndarray, T: np.ndarray) -> np.ndarray:
-    """float32 (V, 3) points ``v`` moved by the 4x4 ``T`` (element-wise: numpy's small matmuls
-    are slow when BLAS threads compete for the cores)."""
-    R, t = T[:3, :3].astype(np.float32), T[:3, 3].astype(np.float32)
+def _transform(v: np.ndarray, T: np.ndarray, translate: bool = True) -> np.ndarray:
+    """float32 (V, 3) points ``v`` moved by the 4x4 ``T`` (directions: rotated only, with
+    ``translate=False``); element-wise: numpy's small matmuls are slow when BLAS threads compete
+    for the cores."""
+    R = T[:3, :3].astype(np.float32)
+    t = T[:3, 3].astype(np.float32) if translate else np.zeros(3, np.float32)
     x, y, z = v[:, 0], v[:, 1], v[:, 2]
     return np.stack([x * R[0, 0] + y * R[0, 1] + z * R[0, 2] + t[0],
                      x * R[1, 0] + y * R[1, 1] + z * R[1, 2] + t[1],
