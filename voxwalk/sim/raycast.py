@@ -291,6 +291,8 @@ class RaycastRenderer:
         if n:
             scene.add_triangles(o3d.core.Tensor(np.concatenate(verts).astype(np.float32)),
                                 o3d.core.Tensor(np.concatenate(tris).astype(np.uint32)))
+            # Embree builds its BVH at the first query: do it here, so that build_s counts it
+            scene.cast_rays(o3d.core.Tensor(np.array([[0, 0, 0, 0, 0, 1]], np.float32)))
         # per-triangle tables in scene order, plus the background sentinel at index T
         snap = RaycastSnapshot(
             scene=scene,
