@@ -48,6 +48,8 @@ def _one(name: str, max_cycles: int, out: Path) -> dict:
     gates = summary.get("gates", [])
     return {
         "wall_s": wall_s, "cpu_s": cpu_s, "simulated_walk_s": sim_s,
+        # the walk's own video/snapshot frames (voxwalk.walking.plots.Recorder, TinyRenderer), part of other_s
+        "walk_video_render_s": float(walk.get("render_s", 0.0)),
         "real_time_factor": sim_s / max(wall_s, 1e-9),
         "views": summary["views"], "steps": summary["steps"], "end_x_m": summary["end_x_m"],
         "time_per_view_s": per_view,
@@ -79,6 +81,9 @@ def main() -> None:
               + "".join(f"{1e3 * r['time_per_view_s'][s]:>11.1f}" for s in stages))
     print("RTF: simulated walk s / wall s of the whole run; stage times per view (other: the walk between views, "
           "world building, outputs)")
+    for name, r in res.items():
+        print(f"{name}: the walk's video/snapshot frames took {r['walk_video_render_s']:.1f} s of the "
+              f"{r['wall_s']:.1f} s (voxwalk.walking.plots.Recorder, TinyRenderer)")
     for name, r in res.items():
         print(f"{name}: {r['steps']} steps to x = {r['end_x_m']:.2f} m, gates passed {r['gates_passed']}, "
               f"stop: {(r['stop'] or {}).get('reason')}, fell {r['fell']}, collisions {r['collisions']}")
