@@ -7,10 +7,14 @@ Two renderers (``RenderSettings.renderer``):
   exact z-depth.
 * ``"tiny"``: PyBullet's ``getCameraImage`` with ``ER_TINY_RENDERER`` (the reference and
   fallback), driven from an OpenCV-convention ``world_from_cam`` and the rig's intrinsics: the
-  OpenGL frustum is symmetric with the vertical field of view, so the principal point is the
-  image centre ((W - 1) / 2, (H - 1) / 2 in pixel-centre coordinates) and
-  f = (H / 2) / tan(vfov / 2). Depth comes from the depth buffer, linearised with
-  z = far * near / (far - (far - near) * d); background pixels (d = 1) are ``inf``.
+  OpenGL frustum is symmetric with the vertical field of view, f = (H / 2) / tan(vfov / 2) and
+  the principal point is the image centre ((W - 1) / 2, (H - 1) / 2 in pixel-centre
+  coordinates), but TinyRenderer samples pixel (u, v) at (u - 0.5, v + 0.5) of that K (measured:
+  ``tests/sim/test_raycast.py``), half a pixel off the centre. Depth comes from the depth buffer,
+  linearised with z = far * near / (far - (far - near) * d); background pixels (d = 1) are ``inf``.
+
+``render_views`` renders several cameras of one moment (the rig's three: one ray-casting scene
+build), ``render_views_async`` the same in a worker thread from a snapshot taken at the call.
 """
 
 from __future__ import annotations
