@@ -12,7 +12,9 @@ measured in the same run) it runs :func:`voxwalk.online.pipeline.run_online` wit
   change it.
 
 Prints a table, then one JSON line. On a shared machine the wall times are noisy: compare the
-renderers within one run. One run takes minutes (two closed loops).
+renderers within one run, and run both orders (--renderers tiny,raycast) when the machine's load
+changes: the whole-run figures are dominated by the walk, which load shifts more than the
+renderer does. One run takes minutes (two closed loops).
 
     .venv/bin/python benchmarks/run.py [--renderers raycast,tiny] [--max-cycles 200]
 """
@@ -62,7 +64,8 @@ def _one(name: str, max_cycles: int, out: Path) -> dict:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__)
-    ap.add_argument("--renderers", default="raycast,tiny", help="comma-separated, baseline last (default raycast,tiny)")
+    ap.add_argument("--renderers", default="raycast,tiny",
+                    help="comma-separated, run in this order (tiny is the baseline; default raycast,tiny)")
     ap.add_argument("--max-cycles", type=int, default=200)
     args = ap.parse_args()
     names = [n.strip() for n in args.renderers.split(",") if n.strip()]
@@ -87,8 +90,10 @@ def main() -> None:
     for name, r in res.items():
         print(f"{name}: {r['steps']} steps to x = {r['end_x_m']:.2f} m, gates passed {r['gates_passed']}, "
               f"stop: {(r['stop'] or {}).get('reason')}, fell {r['fell']}, collisions {r['collisions']}")
-    base = res[names[-1]]
-    out = {"benchmark": "run", "scene": "gates", "closed_loop": True, "baseline": names[-1], "renderers": res}
+    base_name = "tiny" if "tiny" in res else names[-1]
+    base = res[base_name]
+    out = {"benchmark": "run", "scene": "gates", "closed_loop": True, "baseline": base_name, "order": names,
+           "renderers": res}
     if len(names) > 1:
         out["speedup_wall_vs_baseline"] = {n: base["wall_s"] / r["wall_s"] for n, r in res.items()}
         out["same_outcome_as_baseline"] = {n: all(r[k] == base[k] for k in ("steps", "end_x_m", "gates_passed", "fell"))
