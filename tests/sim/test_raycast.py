@@ -113,14 +113,13 @@ def test_parts_outside_the_view_are_culled_without_changing_the_image():
         r = raycaster(cid)
         rgb, z = render_view(cid, CAM, T, s)
         culled = r.stats["triangles"]
-        r.update()  # every part, no camera
+        full = r.snapshot(None, s.near_m, s.far_m)  # every part, no culling
         assert r.stats["triangles"] > culled + 10_000
-        import open3d as o3d  # render() would cull again: cast into the full scene by hand
-
-        ans = r._scene.cast_rays(o3d.core.Tensor.from_numpy(r.rays(CAM.K, CAM.width_px, CAM.height_px, T, s.near_m)))
-        z_full = (ans["t_hit"].numpy() + np.float32(s.near_m)).reshape(z.shape)
-        assert np.isfinite(z).mean() > 0.5 and np.array_equal(np.isfinite(z), np.isfinite(z_full))
-        assert np.array_equal(z[np.isfinite(z)], z_full[np.isfinite(z)])
+        rgb_f, z_f = full.render(CAM.K, CAM.width_px, CAM.height_px, T, s.near_m, s.far_m, s.light_direction,
+                                 s.ambient, s.diffuse)
+        assert np.isfinite(z).mean() > 0.5 and np.array_equal(np.isfinite(z), np.isfinite(z_f))
+        assert np.max(np.abs(z[np.isfinite(z)] - z_f[np.isfinite(z)])) < 1e-5
+        assert np.mean(np.all(rgb == rgb_f, -1)) > 0.999
         render_view(cid, CAM, T, s)
         builds = r.stats["builds"]
         names = {p.getJointInfo(bid, j, physicsClientId=cid)[1].decode(): j
@@ -129,6 +128,35 @@ def test_parts_outside_the_view_are_culled_without_changing_the_image():
         assert np.array_equal(render_view(cid, CAM, T, s)[0], rgb) and r.stats["builds"] == builds
     finally:
         w.close()
+
+
+@pytest.mark.parametrize("instance_min_triangles", [0, 10 ** 9])
+def test_instanced_parts_give_the_rebuilt_scenes_images(gates_with_robot, instance_min_triangles):
+    """Many visible moving triangles are cast in each part's own frame (no rebuild); few are
+    merged into one rebuilt scene: the images agree (depth to float rounding), and both agree
+    with TinyRenderer as in test_raycast_reproduces_tinyrenderer_images."""
+    w = gates_with_robot
+    r = raycaster(w.client_id)
+    T = look_at([0.0, 0.0, 1.5], [2.0, 0.3, 0.9])
+    s = RenderSettings()
+    old = r.INSTANCE_MIN_TRIANGLES
+    try:
+        r.INSTANCE_MIN_TRIANGLES = 10 ** 9
+        r._cache.clear()
+        rgb0, z0 = render_view(w.client_id, CAM, T, s)
+        r.INSTANCE_MIN_TRIANGLES = instance_min_triangles
+        r._cache.clear()
+        r._current = None
+        rgb1, z1 = render_view(w.client_id, CAM, T, s)
+    finally:
+        r.INSTANCE_MIN_TRIANGLES = old
+        r._cache.clear()
+        r._current = None
+    hit0, hit1 = np.isfinite(z0), np.isfinite(z1)
+    assert np.mean(hit0 != hit1) < 1e-4 and (hit0 & (z0 < 3.0)).sum() > 1000  # the robot is in view
+    both = hit0 & hit1
+    assert np.max(np.abs(z0[both] - z1[both])) < 1e-4
+    assert np.mean(np.all(rgb0 == rgb1, -1)) > 0.999
 
 
 @pytest.mark.parametrize("renderer", ["raycast", "tiny"])

@@ -30,6 +30,7 @@ meshes have no texture coordinates); no specular light, no shadows (the capture 
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -165,6 +166,9 @@ class RaycastRenderer:
 
     BACKGROUND_RGB = (255, 255, 255)  # what TinyRenderer draws where nothing is hit
     SCENE_CACHE = 3  # builds kept (the cameras of one view may see different subsets of the parts)
+    # more visible moving triangles than this: cast into each part's own BVH (built once, in its
+    # link frame) with the rays moved into the part's frame, instead of rebuilding one BVH
+    INSTANCE_MIN_TRIANGLES = 30_000
 
     def __init__(self, client_id: int, static: dict[int, tuple[TexturedMesh, np.ndarray]]):
         self.cid = client_id
@@ -197,6 +201,8 @@ class RaycastRenderer:
         self._cache: dict[tuple, RaycastSnapshot] = {}  # the last SCENE_CACHE builds, by culled set and poses
         self._pose_key: tuple | None = None
         self._current: RaycastSnapshot | None = None
+        self._static_scene = None  # the static bodies alone (the instanced path's base scene)
+        self._part_scenes: dict[int, object] = {}
         self._dirs: dict[tuple, object] = {}
         self.world = None  # the voxwalk.sim.world.World it was made for (voxwalk.sim.camera.raycaster)
         self.stats = {"builds": 0, "build_s": 0.0, "renders": 0}
@@ -278,21 +284,32 @@ class RaycastRenderer:
             self._current, self._pose_key = self._cache[k], k
             return False
         t0 = time.perf_counter()
+        nt = [len(prt.triangles) for prt, _ in chosen]
+        n_dyn = int(sum(nt))
+        instanced = n_dyn > self.INSTANCE_MIN_TRIANGLES
         verts, tris, normals, n = [self._s_verts], [self._s_tris], [self._s_normals], len(self._s_verts)
+        instances, first = [], len(self._s_tris)
         for prt, T in chosen:
+            normals.append(_transform(prt.normals, T, translate=False))
+            if instanced:  # no rebuild: the part's own BVH in its link frame, the rays moved there
+                instances.append((self._part_scene(prt), T, first, prt.center, prt.radius))
+                first += len(prt.triangles)
+                continue
             v = _transform(prt.vertices, T)
             verts.append(v)
             tris.append(prt.triangles + n)
-            normals.append(_transform(prt.normals, T, translate=False))
             n += len(prt.vertices)
-        nt = [len(prt.triangles) for prt, _ in chosen]
-        n_dyn = int(sum(nt))
-        scene = o3d.t.geometry.RaycastingScene()
-        if n:
-            scene.add_triangles(o3d.core.Tensor(np.concatenate(verts).astype(np.float32)),
-                                o3d.core.Tensor(np.concatenate(tris).astype(np.uint32)))
-            # Embree builds its BVH at the first query: do it here, so that build_s counts it
-            scene.cast_rays(o3d.core.Tensor(np.array([[0, 0, 0, 0, 0, 1]], np.float32)))
+        if instanced and self._static_scene is not None:
+            scene = self._static_scene
+        else:
+            scene = o3d.t.geometry.RaycastingScene()
+            if n:
+                scene.add_triangles(o3d.core.Tensor(np.concatenate(verts).astype(np.float32)),
+                                    o3d.core.Tensor(np.concatenate(tris).astype(np.uint32)))
+                # Embree builds its BVH at the first query: do it here, so that build_s counts it
+                scene.cast_rays(o3d.core.Tensor(np.array([[0, 0, 0, 0, 0, 1]], np.float32)))
+            if instanced:
+                self._static_scene = scene
         # per-triangle tables in scene order, plus the background sentinel at index T
         snap = RaycastSnapshot(
             scene=scene,
@@ -300,7 +317,7 @@ class RaycastRenderer:
             stride=np.concatenate([self._s_stride, np.ones(n_dyn + 1, np.intp)]),
             offset=np.concatenate([self._s_offset, np.repeat(np.asarray([prt.texel for prt, _ in chosen], np.intp),
                                                              nt).astype(np.intp), [len(self._pool) - 1]]),
-            normals=np.concatenate(normals), pool=self._pool, directions=self._directions)
+            normals=np.concatenate(normals), pool=self._pool, directions=self._directions, instances=instances)
         self._current, self._pose_key = snap, k
         self._cache[k] = snap
         while len(self._cache) > self.SCENE_CACHE:
@@ -309,6 +326,20 @@ class RaycastRenderer:
         self.stats["build_s"] += time.perf_counter() - t0
         self.stats["triangles"] = len(snap.normals)
         return True
+
+    def _part_scene(self, prt: _Part):
+        """A part's own ray-casting scene in its link frame (built once)."""
+        import open3d as o3d
+
+        sc = self._part_scenes.get(id(prt))
+        if sc is None:
+            sc = o3d.t.geometry.RaycastingScene()
+            sc.add_triangles(o3d.core.Tensor(prt.vertices.astype(np.float32)),
+                             o3d.core.Tensor(prt.triangles.astype(np.uint32)))
+            sc.cast_rays(o3d.core.Tensor(np.array([[0, 0, 0, 0, 0, 1]], np.float32)))  # build its BVH now
+            self._part_scenes[id(prt)] = (sc, prt)  # keep prt alive: id() stays unique
+            return sc
+        return sc[0]
 
     def snapshot(self, cameras, near_m: float, far_m: float) -> "RaycastSnapshot":
         """The scene as PyBullet holds it now, for ``cameras`` (see :meth:`update`): an immutable
@@ -368,6 +399,8 @@ class RaycastSnapshot:
     normals: np.ndarray       # (T, 3) unit face normals
     pool: np.ndarray          # texels, packed RGBX uint32
     directions: object        # (K, w, h) -> camera-frame pixel rays
+    # parts cast in their own frame: (scene, world_from_link, first triangle, sphere centre, radius)
+    instances: list = dataclasses.field(default_factory=list)
     _shade: dict | None = None
 
     def _shading(self, light_direction, ambient: float, diffuse: float) -> np.ndarray:
@@ -384,6 +417,35 @@ class RaycastSnapshot:
             cache[key] = np.append(np.float32(ambient) + np.float32(diffuse) * lam, np.float32(1.0))
         return cache[key]
 
+    def _cast_instances(self, rays, K, w, h, world_from_cam, near_m, t, prim, ab) -> None:
+        """Cast the rays of the pixels that may see each instanced part into the part's own scene
+        (the rays moved into its link frame: distances are unchanged) and keep the nearer hits."""
+        import cv2
+        import open3d as o3d
+
+        T = np.asarray(world_from_cam, np.float64)
+        Rc, oc = T[:3, :3], T[:3, 3]
+        for scene, Tl, first, center, radius in self.instances:
+            c = Tl[:3, :3] @ center + Tl[:3, 3]
+            box = _pixel_box(Rc.T @ (c - oc), radius, K, w, h, near_m)
+            if box is None:
+                continue
+            u0, u1, v0, v1 = box
+            idx = (np.arange(v0, v1)[:, None] * w + np.arange(u0, u1)[None, :]).ravel()
+            inv = np.linalg.inv(Tl)
+            M = np.zeros((6, 7))
+            M[:3, :3], M[:3, 6] = inv[:3, :3], inv[:3, 3]   # origin into the link frame
+            M[3:, 3:6] = inv[:3, :3]                        # direction rotated
+            sub = cv2.transform(rays[idx].reshape(-1, 1, 6), M).reshape(-1, 6)
+            ans = scene.cast_rays(o3d.core.Tensor.from_numpy(np.ascontiguousarray(sub)))
+            tl = ans["t_hit"].numpy()
+            near = tl < t[idx]
+            if np.any(near):
+                j = idx[near]
+                t[j] = tl[near]
+                prim[j] = ans["primitive_ids"].numpy()[near].astype(np.intp) + first
+                ab[j] = ans["primitive_uvs"].numpy()[near]
+
     def render(self, K: np.ndarray, width_px: int, height_px: int, world_from_cam: np.ndarray,
                near_m: float, far_m: float, light_direction, ambient: float, diffuse: float
                ) -> tuple[np.ndarray, np.ndarray]:
@@ -393,13 +455,16 @@ class RaycastSnapshot:
         rays = _rays(self.directions(K, width_px, height_px), world_from_cam, near_m)
         ans = self.scene.cast_rays(o3d.core.Tensor.from_numpy(rays))
         t = ans["t_hit"].numpy()
+        prim = ans["primitive_ids"].numpy().astype(np.intp)
+        ab = ans["primitive_uvs"].numpy()
+        if self.instances:
+            t, ab = t.copy(), ab.copy()
+            self._cast_instances(rays, K, width_px, height_px, world_from_cam, near_m, t, prim, ab)
         miss = ~(t <= np.float32(far_m - near_m))  # inf (no hit) or beyond the far plane
         z = t + np.float32(near_m)
         z[miss] = np.inf
         # triangle of every pixel; misses -> the sentinel "triangle" (background texel, light 1)
-        prim = ans["primitive_ids"].numpy().astype(np.intp)
         prim[miss] = len(self.normals)
-        ab = ans["primitive_uvs"].numpy()
         a, b = ab[:, 0], ab[:, 1]
         tab = self.table  # (6, T + 1): texel column / row = c0 + c1 a + c2 b, c3 + c4 a + c5 b
         x = np.take(tab[1], prim) * a
@@ -418,6 +483,25 @@ class RaycastSnapshot:
         rgb = texel * shade[:, None]
         np.minimum(rgb, 255.0, out=rgb)
         return rgb.astype(np.uint8).reshape(height_px, width_px, 3), z.reshape(height_px, width_px)
+
+
+def _pixel_box(center_cam: np.ndarray, radius: float, K: np.ndarray, w: int, h: int, near_m: float):
+    """(u0, u1, v0, v1) pixel ranges that hold the projection of a sphere (camera frame), a
+    conservative box (from the sphere's bounding box), the whole image if it crosses the near
+    plane, None if it is behind it or off the image."""
+    x, y, z = center_cam
+    if z + radius < near_m:
+        return None
+    if z - radius <= near_m:
+        return 0, w, 0, h
+    zs = (z - radius, z + radius)
+    xs = [(x + sx) / zz for sx in (-radius, radius) for zz in zs]
+    ys = [(y + sy) / zz for sy in (-radius, radius) for zz in zs]
+    u0 = max(0, int(np.floor(K[0, 0] * min(xs) + K[0, 2])) - 1)
+    u1 = min(w, int(np.ceil(K[0, 0] * max(xs) + K[0, 2])) + 2)
+    v0 = max(0, int(np.floor(K[1, 1] * min(ys) + K[1, 2])) - 1)
+    v1 = min(h, int(np.ceil(K[1, 1] * max(ys) + K[1, 2])) + 2)
+    return None if u0 >= u1 or v0 >= v1 else (u0, u1, v0, v1)
 
 
 def _frustum_planes(world_from_cam: np.ndarray, K: np.ndarray, size_px: tuple[int, int], near_m: float,
