@@ -19,9 +19,11 @@ copies of :func:`voxwalk.robot.model.pybullet_urdf`, boxes, cylinders, spheres) 
 frustum go into the scene (a part outside it cannot be hit by any of its rays), and the scene is
 rebuilt only when that set or one of its link poses changed: the three cameras of one view share
 one build (:func:`voxwalk.sim.camera.render_views` culls against all three frustums at once).
-From Talos's own head ~7.5 k of its 160 k triangles remain (a rebuild: ~8 ms); a whole moving
-Talos in view costs a full rebuild (~50-65 ms) per image, which makes small images of a walking
-robot (e.g. a 320x240 video frame) slower than TinyRenderer.
+From Talos's own head ~7.5 k of its 160 k triangles remain: they are merged into one rebuilt
+scene (~3 ms). With more than ``INSTANCE_MIN_TRIANGLES`` visible moving triangles (e.g. a whole
+Talos in view) nothing is rebuilt: each part keeps its own BVH, built once in its link frame, and
+the rays of the pixels its bounding sphere may cover are moved into that frame and cast there
+(distances are unchanged by a rigid motion), the nearest hit winning.
 
 Limits: visual meshes must come from files (a mesh built in memory raises :class:`VoxwalkError`:
 use renderer "tiny"); textures of robot meshes are not drawn (plain colours, as Talos's STL
