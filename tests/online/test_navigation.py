@@ -85,3 +85,14 @@ def test_odometry_drift_is_applied_and_reported(tmp_path):
     believed = s["goal_distance_m"]
     assert abs(math.hypot(last.x_m - 1.2, last.y_m + 0.6) - believed) < 0.5
     assert d["true_goal_distance_m"] != pytest.approx(believed, abs=1e-4)
+
+
+def test_example_script_builds_a_scene_in_code_and_navigates(tmp_path, repo_root):
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("navigate_in_code", repo_root / "examples" / "navigate_in_code.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    s = mod.main(["--out", str(tmp_path / "ex"), "--quick", "--goal", "2.0", "-1.0"])
+    assert s["stop"]["kind"] == "goal_reached" and s["reached"]
+    assert (tmp_path / "ex" / "topview.png").is_file()
