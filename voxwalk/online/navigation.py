@@ -48,7 +48,7 @@ class NavRunConfig:
     planner: NavConfig = field(NavConfig(), "the navigation planner")
     map_margin_m: float = field(2.0, "the walking map covers the start and the goal and this much around them [m]")
     map_top_m: float = field(2.0, "height of the walking map's top [m] (above it counts as free)")
-    band_min_m: float = field(0.5, "accumulate voxels from this far in front of the camera [m] (the gates "
+    band_min_m: float = field(0.3, "accumulate voxels from this far in front of the camera [m] (the gates "
                                    "defaults use 2 m; navigation needs the near field: what is nearer than the "
                                    "stereo range is still crossed by rays to farther surfaces)")
     band_max_m: float = field(5.0, "... up to this far [m]")
