@@ -57,6 +57,11 @@ class NavRunConfig:
         "(neck pitch down, neck yaw left) [deg] of the views before the first step")
     gaze_distance_m: float | None = field(None, "with nothing to look at, aim at the path this far ahead [m]; "
                                                 "null = D of eq. (8)-(10)")
+    start_sector_radius_m: float = field(1.5, "at the start, columns this close in front of the robot are free a "
+                                              "priori where nothing was observed (the near floor is under the "
+                                              "cameras' view; the paper gives 3.5 m ahead) [m]")
+    start_sector_half_angle_deg: float = field(60.0, "... within this angle of the start heading (the initial scan "
+                                                     "sees the upper part of anything there) [deg]")
     observe_distance_m: float = field(0.8, "while the plan waits for unobserved space, steps end at least this far "
                                            "from it (from nearer it is below the view) [m]")
     traversed_radius_m: float = field(0.20, "columns within this of a body pose the robot has stood on are free "
@@ -99,6 +104,15 @@ def nav_map_config(base: MapConfig, nav: NavRunConfig, start_xy, goal_xy) -> Map
                               band_max_m=nav.band_max_m)
     check_memory(cfg.grid_spec(), cfg.max_memory_mb)
     return cfg
+
+
+def start_sector(spec, start, radius_m: float, half_angle_rad: float) -> np.ndarray:
+    """(nx, ny) bool: map columns within ``radius_m`` of the start and ``half_angle_rad`` of its
+    heading: free a priori where nothing was observed (the near field under the cameras' view)."""
+    xs, ys = spec.axis_centers(0), spec.axis_centers(1)
+    dx, dy = xs[:, None] - start[0], ys[None, :] - start[1]
+    az = np.abs(wrap(np.arctan2(dy, dx) - start[2]))
+    return (np.hypot(dx, dy) <= radius_m) & (az <= half_angle_rad)
 
 
 def nav_state_after(plan: Plan, n: int) -> NavState:
@@ -265,11 +279,14 @@ class NavigationRun:
         self.body = self.nav.body
         self.gaze = _Gaze(cfg.nav, self.env, self.pm, robot)
         self.state = NavState.standing(*self.start, self.env.feet_spread_m, self.env.standard_waist_height_m)
+        self.start_prior = start_sector(self.spec, self.start, cfg.nav.start_sector_radius_m,
+                                        math.radians(cfg.nav.start_sector_half_angle_deg))
         self.executed: list[Step] = []
         self.poses: list[tuple[float, float, float]] = [self.state.body_pose]
         self.cycles: list[dict] = []
         self.timing = {"render_s": 0.0, "stereo_s": 0.0, "map_s": 0.0, "plan_s": 0.0}
         self.last_plan: Plan | None = None
+        self.cam_pose = None  # (neck pitch, yaw) -> world_from_cam of the last view's robot posture
         self.self_pixels = 0
         # odometry drift: est_from_true (x, y, yaw); the map and the planner live in the estimate
         self.drift = np.zeros(3)
@@ -308,6 +325,7 @@ class NavigationRun:
             qq[g.neck_q], qq[g.yaw_q] = p, y
             return T_body @ g.pm.robot.world_from_rig(qq) @ left
 
+        self.cam_pose = cam_pose
         pitch, yaw, why = g.angles(view, q, head0, heading, self.state.waist_height_m or
                                    self.env.standard_waist_height_m, self.last_plan, cam_pose)
         q[g.neck_q], q[g.yaw_q] = pitch, yaw
@@ -370,7 +388,7 @@ class NavigationRun:
     def replan(self) -> Plan:
         t0 = time.perf_counter()
         gm = self.acc.to_gridmap()
-        trav = _traversed_mask(self.spec, self.poses, self.cfg.nav.traversed_radius_m)
+        trav = _traversed_mask(self.spec, self.poses, self.cfg.nav.traversed_radius_m) | self.start_prior
         fs = self.nav.free_space(gm, self.start[:2], trav)
         fresh = self.last_plan is None or len(self.cycles) % self.cfg.nav.research_every_views == 0
         prev = None if fresh else self.last_plan.extra.get("path")
@@ -393,8 +411,12 @@ class NavigationRun:
             return [], True
         real = steps[:-1] if steps and plan.extra.get("closing_step") else steps  # the closing step waits
         take = real[:n]
-        if kind == StopKind.UNOBSERVED and plan.stop.y_m is not None:
-            # stop short of the unobserved space while it can still be seen (not from beneath it)
+        targets = plan.extra.get("view_targets_m") or []
+        seeable = bool(targets) and self.cam_pose is not None and \
+            self.gaze.best_view(self.cam_pose, np.asarray(targets, float)) is not None
+        if kind == StopKind.UNOBSERVED and plan.stop.y_m is not None and seeable:
+            # stop short of the unobserved space while it can be seen from here (not from beneath it);
+            # what cannot be seen from here may be seen from nearer
             keep = 0
             for k in range(1, len(take) + 1):
                 x, y, _ = nav_state_after(plan, k).body_pose
@@ -536,7 +558,7 @@ def _write_outputs(run: NavigationRun, stop: Stop, walk_result, elapsed: float, 
     out_dir.mkdir(parents=True, exist_ok=True)
     result.save(out_dir / "plan.json")
     gm.save(out_dir / "map.npz")
-    trav = _traversed_mask(run.spec, run.poses, cfg.nav.traversed_radius_m)
+    trav = _traversed_mask(run.spec, run.poses, cfg.nav.traversed_radius_m) | run.start_prior
     fs = run.nav.free_space(gm, run.start[:2], trav)
     xs, ys = run.spec.axis_centers(0), run.spec.axis_centers(1)
     png = topview_png(fs.unpadded("known"), (float(xs[0]), float(xs[-1]), float(ys[0]), float(ys[-1])),
