@@ -28,16 +28,16 @@ from pathlib import Path
 
 import numpy as np
 
-from ..config import check, field, write_config
+from ..config import check, field
 from ..errors import VoxwalkError
-from ..formats.atomic import atomic_write_bytes, atomic_write_json
 from ..formats.dataset import CAMERAS, DatasetWriter
 from ..formats.plan import Plan, Pose2D, Step, Stop, StopKind
 from ..geometry import make_transform, rot_z
 from ..mapping.config import MapConfig, check_memory
 from ..planning.navigate import Goal, NavConfig, NavState, navigator
 from ..planning.search import wrap
-from ..planning.view import neck_pitch_rad
+from .frames import apply2d, compose2d, inverse2d, lift2d, step_in
+from .gaze import Gaze
 
 FINAL_KINDS = (StopKind.NO_PATH, StopKind.UNREACHABLE_GOAL)   # no point in looking again
 SELF_DEPTH_M = 1e-3  # depth given to pixels that see the robot itself: in front of every voxel
@@ -131,109 +131,6 @@ def nav_state_after(plan: Plan, n: int) -> NavState:
     return NavState(feet["left"], feet["right"], swing, h, u)
 
 
-def gaze(head_xyz: np.ndarray, heading_rad: float, target_xyz: np.ndarray, pitch_lim, yaw_lim) -> tuple[float, float]:
-    """(neck pitch down, neck yaw left) [rad] that aim the optical axis from ``head_xyz`` at
-    ``target_xyz`` for a torso facing ``heading_rad``, clipped to the limits."""
-    d = np.asarray(target_xyz, float) - np.asarray(head_xyz, float)
-    yaw = wrap(math.atan2(d[1], d[0]) - heading_rad)
-    pitch = math.atan2(-d[2], max(math.hypot(d[0], d[1]), 1e-6))
-    return float(np.clip(pitch, *pitch_lim)), float(np.clip(yaw, *yaw_lim))
-
-
-GAZE_PITCH_STEPS = 6   # candidate neck pitches between the limits
-GAZE_YAW_STEPS = 9     # candidate neck yaws between the limits
-GAZE_BAND_FACTOR = 1.1  # a target counts as seeable from this factor of band_min_m on
-
-
-class _Gaze:
-    """Where the next view looks (see the module docstring)."""
-
-    def __init__(self, nav_cfg: NavRunConfig, env, pm, robot):
-        self.cfg, self.env, self.pm = nav_cfg, env, pm
-        self.neck_q = pm.robot.idx_q(robot.joints.neck_pitch)
-        self.yaw_q = pm.robot.idx_q(robot.joints.neck_yaw)
-        m = 0.02
-        self.pitch_lim = (pm.lo[self.neck_q] + m, pm.hi[self.neck_q] - m)
-        self.yaw_lim = (pm.lo[self.yaw_q] + m, pm.hi[self.yaw_q] - m)
-
-    def best_view(self, cam_pose, pts: np.ndarray):
-        """(pitch, yaw, weight, count): of candidate neck angles, the one whose left camera
-        (``cam_pose(pitch, yaw)`` -> world_from_cam, from the robot's kinematics) sees the largest
-        weight of ``pts`` ([x, y, z, weight] rows) inside the image and the depth band; None if
-        none sees any."""
-        cam = self.pm.cfg.rig.camera
-        K = cam.K
-        w = pts[:, 3] if pts.shape[1] > 3 else np.ones(len(pts))
-        P = np.c_[pts[:, :3], np.ones(len(pts))]
-        best = None
-        for p in np.linspace(*self.pitch_lim, GAZE_PITCH_STEPS):
-            for y in np.linspace(*self.yaw_lim, GAZE_YAW_STEPS):
-                pc = (np.linalg.inv(cam_pose(float(p), float(y))) @ P.T)[:3]
-                z = pc[2]
-                with np.errstate(divide="ignore", invalid="ignore"):
-                    u = K[0, 0] * pc[0] / z + K[0, 2]
-                    v = K[1, 1] * pc[1] / z + K[1, 2]
-                seen = ((z >= GAZE_BAND_FACTOR * self.cfg.band_min_m) & (z <= self.cfg.band_max_m) & (u >= 0)
-                        & (u < cam.width_px) & (v >= 0) & (v < cam.height_px))
-                n = float(w[seen].sum())
-                if n > 0 and (best is None or n > best[2] + 1e-9 or (abs(n - best[2]) <= 1e-9 and abs(y) < abs(best[1]))):
-                    best = (float(p), float(y), n, int(seen.sum()))
-        return best
-
-    def angles(self, view: int, q: np.ndarray, world_from_head: np.ndarray, heading: float, waist_m: float,
-               last_plan: Plan | None, cam_pose) -> tuple[float, float, str]:
-        init = self.cfg.initial_gaze_deg
-        if view < len(init):
-            p, y = (math.radians(v) for v in init[view])
-            return float(np.clip(p, *self.pitch_lim)), float(np.clip(y, *self.yaw_lim)), "initial scan"
-        head = world_from_head[:3, 3]
-        targets = [] if last_plan is None else last_plan.extra.get("view_targets_m") or []
-        if targets:
-            best = self.best_view(cam_pose, np.asarray(targets, float))
-            if best is not None:
-                return best[0], best[1], f"unobserved space ({best[3]} of {len(targets)} points in view)"
-        qn, D = neck_pitch_rad(self.env.standard_height_m, self.env.camera_height_at(waist_m), self.env.vfov_rad,
-                               self.pitch_lim)
-        D = self.cfg.gaze_distance_m or (D if math.isfinite(D) else 3.0)
-        path = [] if last_plan is None else last_plan.extra.get("path") or []
-        yaw = 0.0
-        if len(path) > 1:
-            P = np.asarray(path, float)
-            d = np.hypot(P[:, 0] - head[0], P[:, 1] - head[1])
-            k = int(np.argmin(np.abs(d - D)))
-            yaw = float(np.clip(wrap(math.atan2(P[k, 1] - head[1], P[k, 0] - head[0]) - heading), *self.yaw_lim))
-        return float(qn), yaw, "path ahead (eq. 8-10)"
-
-
-
-
-def _compose(a, b) -> np.ndarray:
-    """2-D rigid transforms (x, y, yaw): a o b."""
-    c, s = math.cos(a[2]), math.sin(a[2])
-    return np.array([a[0] + c * b[0] - s * b[1], a[1] + s * b[0] + c * b[1], wrap(a[2] + b[2])])
-
-
-def _inverse(a) -> np.ndarray:
-    c, s = math.cos(a[2]), math.sin(a[2])
-    return np.array([-(c * a[0] + s * a[1]), -(-s * a[0] + c * a[1]), -a[2]])
-
-
-def _apply(a, pose) -> tuple[float, float, float]:
-    p = _compose(a, pose)
-    return float(p[0]), float(p[1]), float(p[2])
-
-
-def _lift(a) -> np.ndarray:
-    """The 4x4 transform of a 2-D one (rotation about z)."""
-    return make_transform(rot_z(float(a[2])), (float(a[0]), float(a[1]), 0.0))
-
-
-def _step_in(a, s: Step) -> Step:
-    """A step expressed in another 2-D frame (``a`` o step)."""
-    x, y, yaw = _apply(a, (s.foot.x_m, s.foot.y_m, s.foot.yaw_rad))
-    return dataclasses.replace(s, foot=Pose2D(round(x, 6), round(y, 6), round(yaw, 6)))
-
-
 def _moved(a, b) -> bool:
     """Whether the body pose or the posture changed between two (pose, waist, width level)."""
     (pa, ha, ua), (pb, hb, ub) = a, b
@@ -241,7 +138,7 @@ def _moved(a, b) -> bool:
             or abs((hb or 0) - (ha or 0)) > 1e-4 or ua != ub)
 
 
-def _traversed_mask(spec, poses: list[tuple[float, float, float]], r: float) -> np.ndarray:
+def traversed_mask(spec, poses: list[tuple[float, float, float]], r: float) -> np.ndarray:
     xs, ys = spec.axis_centers(0), spec.axis_centers(1)
     m = np.zeros((len(xs), len(ys)), bool)
     for (x, y, _) in poses:
@@ -277,7 +174,7 @@ class NavigationRun:
         self.matcher = StereoMatcher(cfg.stereo, self.f_px, self.B, rig.top_offset_m) if cfg.depth == "stereo" else None
         self.nav = navigator(robot, self.env, self.spec.resolution_m, cfg.nav.planner, cfg.plan.envelope)
         self.body = self.nav.body
-        self.gaze = _Gaze(cfg.nav, self.env, self.pm, robot)
+        self.gaze = Gaze(cfg.nav, self.env, self.pm, robot)
         self.state = NavState.standing(*self.start, self.env.feet_spread_m, self.env.standard_waist_height_m)
         self.start_prior = start_sector(self.spec, self.start, cfg.nav.start_sector_radius_m,
                                         math.radians(cfg.nav.start_sector_half_angle_deg))
@@ -305,7 +202,7 @@ class NavigationRun:
         post = Posture(self.state.waist_height_m, last.torso_yaw_rad if last else 0.0, None,
                        last.arms if last else "standard")
         q, _ = self.pm.pose(post)
-        x, y, yaw = _apply(_inverse(self.drift), self.state.body_pose)  # where the robot really is
+        x, y, yaw = apply2d(inverse2d(self.drift), self.state.body_pose)  # where the robot really is
         return q, make_transform(rot_z(yaw), (x, y, 0.0))
 
     def perceive(self, view: int, walker, world, writer) -> tuple[float, str, float]:
@@ -314,7 +211,7 @@ class NavigationRun:
 
         q, T_body = self.head_q(walker)
         g = self.gaze
-        heading = _apply(_inverse(self.drift), self.state.body_pose)[2] + \
+        heading = apply2d(inverse2d(self.drift), self.state.body_pose)[2] + \
             float(q[g.pm.robot.idx_q(self.robot.joints.waist_yaw)])
         q[g.neck_q], q[g.yaw_q] = 0.0, 0.0
         head0 = T_body @ g.pm.robot.world_from_rig(q)
@@ -345,7 +242,7 @@ class NavigationRun:
             depth, density = res.depth_m(self.f_px, self.B), res.density_pct
         else:
             depth, density = depth_gt, 100.0 * float(np.isfinite(depth_gt).mean())
-        est_from_true = _lift(self.drift)
+        est_from_true = lift2d(self.drift)
         depth = self.self_filter(depth, est_from_true @ poses["left"])
         t2 = time.perf_counter()
         self.acc.integrate(depth, self.K, est_from_true @ poses["left"])
@@ -388,7 +285,7 @@ class NavigationRun:
     def replan(self) -> Plan:
         t0 = time.perf_counter()
         gm = self.acc.to_gridmap()
-        trav = _traversed_mask(self.spec, self.poses, self.cfg.nav.traversed_radius_m) | self.start_prior
+        trav = traversed_mask(self.spec, self.poses, self.cfg.nav.traversed_radius_m) | self.start_prior
         fs = self.nav.free_space(gm, self.start[:2], trav)
         fresh = self.last_plan is None or len(self.cycles) % self.cfg.nav.research_every_views == 0
         prev = None if fresh else self.last_plan.extra.get("path")
@@ -427,10 +324,10 @@ class NavigationRun:
 
     def execute(self, plan: Plan, take: list[Step], walker, final: bool) -> None:
         n0 = len(self.walked)
-        true_from_est = _inverse(self.drift)
+        true_from_est = inverse2d(self.drift)
         for s in take:
             self.executed.append(dataclasses.replace(s, index=len(self.executed)))
-            self.walked.append(_step_in(true_from_est, dataclasses.replace(s, index=len(self.walked))))
+            self.walked.append(step_in(true_from_est, dataclasses.replace(s, index=len(self.walked))))
         if take:
             before = self.state.body_pose
             self.state = nav_state_after(plan, len(take))
@@ -440,7 +337,7 @@ class NavigationRun:
             if d > 0 and (cfg.drift_xy_per_m > 0 or cfg.drift_yaw_per_m > 0):
                 e = self.rng.normal(0.0, 1.0, 3) * np.array([cfg.drift_xy_per_m, cfg.drift_xy_per_m,
                                                             cfg.drift_yaw_per_m]) * math.sqrt(d)
-                self.drift = _compose(e, self.drift)
+                self.drift = compose2d(e, self.drift)
         if walker is not None:  # the final commit comes with the closing step (close_feet)
             walker.commit(self.walked[n0:], Pose2D(*self.start), round(self.env.standard_waist_height_m, 4), False)
 
@@ -450,7 +347,7 @@ class NavigationRun:
         d0 = math.hypot(self.goal.x_m - self.start[0], self.goal.y_m - self.start[1])
         bar = tqdm(total=round(d0, 2), desc="to goal", unit="m", disable=not self.progress,
                    bar_format="{l_bar}{bar}| {n:.2f}/{total:.2f} m [{elapsed}] {postfix}")
-        idle, stop = 0, None
+        idle = 0
         try:
             for view in range(self.cfg.nav.max_views):
                 before = (self.state.body_pose, self.state.waist_height_m, self.state.u_level)
@@ -499,7 +396,7 @@ class NavigationRun:
         close, self.state = self.nav.closing_step(self.state, self.executed[-1] if self.executed else None)
         if close is not None:
             self.executed.append(dataclasses.replace(close, index=len(self.executed)))
-            self.walked.append(_step_in(_inverse(self.drift), dataclasses.replace(close, index=len(self.walked))))
+            self.walked.append(step_in(inverse2d(self.drift), dataclasses.replace(close, index=len(self.walked))))
         if walker is not None and not walker.fell:
             walker.commit(self.walked[-1:] if close is not None else [], Pose2D(*self.start),
                           round(self.env.standard_waist_height_m, 4), True)
@@ -531,79 +428,6 @@ def run_navigation(scene, robot, cfg, out_dir: str | Path, overwrite: bool = Fal
         walk_result = walker.finish() if walker is not None else None
     finally:
         world.close()
-    return _write_outputs(run, stop, walk_result, elapsed, out_dir, progress)
+    from .nav_outputs import write_nav_outputs
 
-
-def _reached(run: NavigationRun) -> tuple[bool, float, float]:
-    x, y, yaw = run.state.body_pose
-    d = math.hypot(run.goal.x_m - x, run.goal.y_m - y)
-    dyaw = 0.0 if run.goal.yaw_rad is None else abs(wrap(run.goal.yaw_rad - yaw))
-    tol = run.cfg.nav.planner
-    return bool(d <= tol.goal_tol_m + 1e-6 and dyaw <= tol.goal_yaw_tol_rad + 1e-6), d, dyaw
-
-
-def _write_outputs(run: NavigationRun, stop: Stop, walk_result, elapsed: float, out_dir: Path, progress: bool) -> dict:
-    from ..planning.topview import topview_png
-
-    cfg = run.cfg
-    gm = run.acc.to_gridmap()
-    last = run.last_plan
-    extra = {"envelope": run.env.summary(), "scene": run.scene.name, "planner": "navigate",
-             "goal": {"x_m": run.goal.x_m, "y_m": run.goal.y_m, "yaw_rad": run.goal.yaw_rad},
-             "path": [[round(p[0], 4), round(p[1], 4), round(p[2], 4)] for p in run.poses],
-             "last_plan_path": (last.extra.get("path") if last is not None else None),
-             "online": {"views": len(run.cycles)}, "nav_state": run.state.to_json()}
-    result = Plan(robot=run.env.robot, start=Pose2D(*run.start), initial_waist_height_m=round(
-        run.env.standard_waist_height_m, 4), steps=tuple(run.walked), stop=stop, extra=extra)
-    out_dir.mkdir(parents=True, exist_ok=True)
-    result.save(out_dir / "plan.json")
-    gm.save(out_dir / "map.npz")
-    trav = _traversed_mask(run.spec, run.poses, cfg.nav.traversed_radius_m) | run.start_prior
-    fs = run.nav.free_space(gm, run.start[:2], trav)
-    xs, ys = run.spec.axis_centers(0), run.spec.axis_centers(1)
-    png = topview_png(fs.unpadded("known"), (float(xs[0]), float(xs[-1]), float(ys[0]), float(ys[-1])),
-                      run.executed, scene=run.scene, path_xy_m=np.asarray(run.poses)[:, :2],
-                      goal_xy_m=(run.goal.x_m, run.goal.y_m), blocked_kind=StopKind(stop.kind).value,
-                      title=f"voxwalk run --goal: {run.env.robot} on {run.scene.name} ({cfg.depth})")
-    atomic_write_bytes(out_dir / "topview.png", png)
-    write_config(cfg, out_dir / "config.yaml")
-    reached, d, dyaw = _reached(run)
-    drift = None
-    if cfg.nav.drift_xy_per_m > 0 or cfg.nav.drift_yaw_per_m > 0:
-        from ..evaluation.map_eval import evaluate_map
-
-        true_end = _apply(_inverse(run.drift), run.state.body_pose)
-        dt = math.hypot(run.goal.x_m - true_end[0], run.goal.y_m - true_end[1])
-        ev = evaluate_map(gm, run.scene)
-        drift = {"xy_per_m": cfg.nav.drift_xy_per_m, "yaw_per_m": cfg.nav.drift_yaw_per_m, "seed": cfg.nav.drift_seed,
-                 "final_error_m": round(math.hypot(run.drift[0], run.drift[1]), 4),
-                 "final_error_rad": round(float(run.drift[2]), 4),
-                 "true_goal_distance_m": round(dt, 4), "reached_in_truth": bool(dt <= cfg.nav.planner.goal_tol_m),
-                 "map_vs_scene": {k: ev.get(k) for k in ("precision", "recall", "iou", "surface_recall")}}
-    ex = run.executed
-    length = float(np.sum(np.hypot(np.diff(np.asarray(run.poses)[:, 0]), np.diff(np.asarray(run.poses)[:, 1]))))
-    summary = {
-        "scene": run.scene.name, "robot": run.env.robot, "depth": cfg.depth, "mode": "navigate",
-        "goal": extra["goal"], "reached": reached, "goal_distance_m": round(d, 4), "goal_yaw_error_rad": round(dyaw, 4),
-        "stop": {"kind": StopKind(stop.kind).value, "x_m": stop.x_m, "y_m": stop.y_m, "reason": stop.reason},
-        "views": len(run.cycles), "steps": len(ex), "path_length_m": round(length, 4),
-        "min_waist_height_m": min((s.waist_height_m for s in ex), default=None),
-        "max_torso_yaw_rad": max((abs(s.torso_yaw_rad) for s in ex), default=None),
-        "folded_arms_steps": sum(s.arms == "folded" for s in ex),
-        "min_body_clearance_m": min((s.body_clearance_m for s in ex if s.body_clearance_m is not None), default=None),
-        "odometry_drift": drift,
-        "map": {"bounds_min_m": list(run.map_cfg.bounds_min_m), "bounds_max_m": list(run.map_cfg.bounds_max_m),
-                "counts": gm.counts()},
-        "elapsed_s": round(elapsed, 2),
-        "time_per_view_s": {k: round(v / max(len(run.cycles), 1), 4) for k, v in run.timing.items()},
-        "cycles": run.cycles,
-    }
-    if walk_result is not None:
-        keys = ("fell", "fall_time_s", "fall_cause", "distance_m", "collisions", "min_clearance_m",
-                "zmp_inside_share", "real_time_factor")
-        summary["walk"] = {k: walk_result.get(k) for k in keys}
-        summary["walk"]["closed_loop"] = True
-        sim_s = sum(s.single_support_s + s.double_support_s for s in ex)
-        summary["real_time_factor"] = round(sim_s / max(elapsed, 1e-9), 3)
-    atomic_write_json(out_dir / "summary.json", summary)
-    return summary
+    return write_nav_outputs(run, stop, walk_result, elapsed, out_dir)

@@ -171,7 +171,6 @@ def _primitives(p: SearchParams, dtheta: float) -> list[tuple[str, float, float,
 def search(fs: FreeSpace, checker: PoseChecker, start: tuple[float, float, float],
            goal: tuple[float, float, float | None], p: SearchParams) -> SearchResult:
     """A* from ``start`` to within ``goal_tol_m`` (and ``goal_yaw_tol_rad`` when the goal has a yaw)."""
-    body = checker.body
     dth = 2 * math.pi / p.heading_bins
     hfield = heuristic_field(fs, checker, goal[:2])
 
