@@ -44,7 +44,8 @@ def check_steps(nav, plan):
     for s in plan.steps:
         other = feet["right" if s.swing_foot == "left" else "left"]
         d = math.hypot(s.foot.x_m - other.x_m, s.foot.y_m - other.y_m)
-        assert 0.10 <= d <= 0.40, (s, d)
+        reach = math.hypot(nav.env.step_length_limit_m(s.waist_height_m), nav.env.feet_spread_m)
+        assert 0.10 <= d <= min(0.40, reach) + 1e-6, (s, d)
         feet[s.swing_foot] = s.foot
         if s.body_clearance_m is not None:
             assert s.body_clearance_m >= -1e-6, s

@@ -44,6 +44,7 @@ class StepLimits:
     max_side_m: float         # extra lateral spread beyond the nominal feet spread
     min_spread_m: float       # feet never closer than this (centre to centre, laterally)
     max_turn_rad: float       # swing foot yaw relative to the stance foot
+    max_distance_m: float = math.inf  # landing to support foot, the walker's cap (max_step_length_m)
 
 
 @dataclass(frozen=True)
@@ -122,10 +123,14 @@ def mid_pose(a: Pose2D, b: Pose2D) -> tuple[float, float, float]:
     return (0.5 * (a.x_m + b.x_m), 0.5 * (a.y_m + b.y_m), wrap(a.yaw_rad + 0.5 * wrap(b.yaw_rad - a.yaw_rad)))
 
 
-def reachable(stance: Pose2D, land: Pose2D, swing: str, lim: StepLimits, fwd_max_m: float, spread_m: float) -> bool:
-    """Whether the swing foot can land at ``land`` from ``stance`` (in the stance foot's frame)."""
+def reachable(stance: Pose2D, land: Pose2D, swing: str, lim: StepLimits, fwd_max_m: float, spread_m: float,
+              max_dist_m: float = math.inf) -> bool:
+    """Whether the swing foot can land at ``land`` from ``stance`` (in the stance foot's frame, and
+    at most ``max_dist_m`` from it: the walker's own check)."""
     c, s = math.cos(stance.yaw_rad), math.sin(stance.yaw_rad)
     dx, dy = land.x_m - stance.x_m, land.y_m - stance.y_m
+    if math.hypot(dx, dy) > max_dist_m + 1e-9:
+        return False
     fx, fy = c * dx + s * dy, -s * dx + c * dy
     lat = fy if swing == "left" else -fy
     if not (-lim.max_backward_m - 1e-9 <= fx <= fwd_max_m + 1e-9):
@@ -263,11 +268,14 @@ class _Placer:
         """The furthest reachable landing (j, foot, body pose, body index) for posture (hc, uc)."""
         stance = "right" if swing == "left" else "left"
         L = self.step_len(min(h, hc))
+        # the walker refuses a landing farther from the support foot than the envelope's longest
+        # step at the waist height (as a distance between the feet), capped
+        dmax = min(self.lim.max_distance_m, math.hypot(self.env.step_length_limit_m(min(h, hc)), self.spread))
         c0, c1 = self.classes(h, ul, hc, uc)
         cands = []
         for j in range(idx[swing] + 1, self.N):
             land = foot_at(self.dense[j], swing, self.spread)
-            if reachable(feet[stance], land, swing, self.lim, L, self.spread):
+            if reachable(feet[stance], land, swing, self.lim, L, self.spread, dmax):
                 cands.append(j)
             elif self.s[j] - self.s[idx[stance]] > L + self.lim.max_side_m + 0.5:
                 break

@@ -77,6 +77,9 @@ class NavConfig:
     max_backward_step_m: float = field(0.05, "largest step backwards [m]")
     min_feet_spread_m: float = field(0.15, "feet never closer than this, centre to centre [m]")
     max_turn_step_rad: float = field(0.30, "largest foot yaw change in one step [rad]")
+    max_step_distance_m: float = field(0.40, "largest distance from the landing foot to the support foot (the "
+                                             "walker's max_step_length_m; below it the envelope's reach at the "
+                                             "waist height) [m]")
     single_support_s: float = field(0.8, "single-support duration [s]")
     double_support_s: float = field(0.2, "double-support duration [s]")
     max_steps: int = field(400, "steps planned in one call at most")
@@ -88,7 +91,7 @@ class NavConfig:
     def __post_init__(self):
         for k in ("stride_m", "short_stride_m", "side_step_m", "key_res_m", "goal_tol_m", "goal_yaw_tol_rad",
                   "turn_cost_s", "nominal_step_length_m", "min_step_length_m", "max_waist_change_m", "lookahead_m",
-                  "min_feet_spread_m", "max_turn_step_rad", "single_support_s"):
+                  "min_feet_spread_m", "max_turn_step_rad", "single_support_s", "max_step_distance_m"):
             v = getattr(self, k)
             check(isinstance(v, (int, float)) and math.isfinite(v) and v > 0, k, "a positive finite number", v)
         for k in ("unknown_penalty", "side_cost_factor", "duck_cost", "twist_cost", "fold_cost", "max_side_step_m",
@@ -187,7 +190,7 @@ class Navigator:
             tpm.append((cfg.single_support_s + cfg.double_support_s) / self.step_length_m(c.waist_height_m))
         self.class_cost, self.time_per_m = np.array(cost), np.array(tpm)
         self.limits = StepLimits(cfg.nominal_step_length_m, cfg.max_backward_step_m, cfg.max_side_step_m,
-                                 cfg.min_feet_spread_m, cfg.max_turn_step_rad)
+                                 cfg.min_feet_spread_m, cfg.max_turn_step_rad, cfg.max_step_distance_m)
         self.rules = PostureRules(cfg.max_waist_change_m, cfg.lookahead_m, cfg.nominal_step_length_m,
                                   cfg.step_reach_fraction, cfg.min_step_length_m)
         self.params = SearchParams(cfg.stride_m, cfg.short_stride_m, cfg.side_step_m, cfg.key_res_m, cfg.goal_tol_m,
