@@ -41,6 +41,8 @@ from .gaze import Gaze
 
 FINAL_KINDS = (StopKind.NO_PATH, StopKind.UNREACHABLE_GOAL)   # no point in looking again
 SELF_DEPTH_M = 1e-3  # depth given to pixels that see the robot itself: in front of every voxel
+RENDER_NEAR_M = 0.2  # near plane of the head cameras: nothing of the head itself (the ray caster also hits
+                     # back faces, so a camera pitched inside its own head mesh saw only the head)
 
 
 @dataclass(frozen=True)
@@ -231,7 +233,7 @@ class NavigationRun:
         images, poses, depth_gt = {}, {}, None
         for cam in CAMERAS:
             T = world_from_rig @ self.robot.rig.rig_from_cam(cam)
-            rgb, z = render_view(world.client_id, self.robot.rig.camera, T, RenderSettings())
+            rgb, z = render_view(world.client_id, self.robot.rig.camera, T, RenderSettings(near_m=RENDER_NEAR_M))
             images[cam], poses[cam] = cv2.cvtColor(rgb, cv2.COLOR_RGB2GRAY), T
             if cam == "left":
                 depth_gt = z
