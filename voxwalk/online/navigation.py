@@ -34,6 +34,7 @@ from ..formats.dataset import CAMERAS, DatasetWriter
 from ..formats.plan import Plan, Pose2D, Step, Stop, StopKind
 from ..geometry import make_transform, rot_z
 from ..mapping.config import MapConfig, check_memory
+from ..planning.footsteps import foot_at
 from ..planning.navigate import Goal, NavConfig, NavState, navigator
 from ..planning.search import wrap
 from .frames import apply2d, compose2d, inverse2d, lift2d, step_in
@@ -41,6 +42,9 @@ from .gaze import Gaze
 
 FINAL_KINDS = (StopKind.NO_PATH, StopKind.UNREACHABLE_GOAL)   # no point in looking again
 SELF_DEPTH_M = 1e-3  # depth given to pixels that see the robot itself: in front of every voxel
+OCCLUSION_SAMPLES = 12     # points along a line of sight checked against the robot's own body
+MAX_TURNS_TO_LOOK = 12     # turns in place in a row to look (a full turn at 0.3 rad... twice over)
+TURN_TO_LOOK_MIN_RAD = 0.5  # turn the body to look when what must be seen is this far off the heading
 RENDER_NEAR_M = 0.2  # near plane of the head cameras: nothing of the head itself (the ray caster also hits
                      # back faces, so a camera pitched inside its own head mesh saw only the head)
 
@@ -185,6 +189,9 @@ class NavigationRun:
         self.cycles: list[dict] = []
         self.timing = {"render_s": 0.0, "stereo_s": 0.0, "map_s": 0.0, "plan_s": 0.0}
         self.last_plan: Plan | None = None
+        self.last_fs = None
+        self.turns_in_row = 0
+        self.idle = 0
         self.cam_pose = None  # (neck pitch, yaw) -> world_from_cam of the last view's robot posture
         self.self_pixels = 0
         # odometry drift: est_from_true (x, y, yaw); the map and the planner live in the estimate
@@ -225,6 +232,7 @@ class NavigationRun:
             return T_body @ g.pm.robot.world_from_rig(qq) @ left
 
         self.cam_pose = cam_pose
+        g.occluded = self.occluded_by_self
         pitch, yaw, why = g.angles(view, q, head0, heading, self.state.waist_height_m or
                                    self.env.standard_waist_height_m, self.last_plan, cam_pose)
         q[g.neck_q], q[g.yaw_q] = pitch, yaw
@@ -253,6 +261,32 @@ class NavigationRun:
         self.timing["stereo_s"] += t2 - t1
         self.timing["map_s"] += t3 - t2
         return density, why, pitch
+
+    def _own_image(self) -> np.ndarray:
+        """The core body image of the current posture (heading frame)."""
+        core = self.nav.core
+        h = self.state.waist_height_m or self.env.standard_waist_height_m
+        wl = int(np.argmin(np.abs(core.waist_levels_m - h)))
+        return core.images[core.class_index(wl, min(int(self.state.u_level), len(core.u_levels) - 1))]
+
+    def occluded_by_self(self, pts: np.ndarray) -> np.ndarray:
+        """(N,) bool: points whose line of sight from the head cameras passes through the robot's
+        own body (its core body image at the current pose), sampled along the segment."""
+        if self.cam_pose is None:
+            return np.zeros(len(pts), bool)
+        eye = self.cam_pose(0.0, 0.0)[:3, 3]
+        img, core = self._own_image(), self.nav.core
+        x, y, yaw = apply2d(inverse2d(self.drift), self.state.body_pose)
+        c, s = math.cos(yaw), math.sin(yaw)
+        t = np.linspace(0.1, 0.9, OCCLUSION_SAMPLES)[None, :, None]
+        q = eye[None, None, :] + t * (pts[:, None, :] - eye[None, None, :])  # (N, S, 3)
+        dx, dy = q[..., 0] - x, q[..., 1] - y
+        i = np.round((c * dx + s * dy) / core.res_m).astype(np.int64) + core.half_x
+        j = np.round((-s * dx + c * dy) / core.res_m).astype(np.int64) + core.half_y
+        ok = (i >= 0) & (i < img.shape[0]) & (j >= 0) & (j < img.shape[1])
+        top = np.zeros(q.shape[:2], np.float32)
+        top[ok] = img[i[ok], j[ok]]
+        return ((q[..., 2] <= top) & ok).any(axis=1)
 
     def self_filter(self, depth: np.ndarray, world_from_cam: np.ndarray) -> np.ndarray:
         """Depth with the robot's own body removed (robot self-filter): pixels whose 3-D point
@@ -289,6 +323,7 @@ class NavigationRun:
         gm = self.acc.to_gridmap()
         trav = traversed_mask(self.spec, self.poses, self.cfg.nav.traversed_radius_m) | self.start_prior
         fs = self.nav.free_space(gm, self.start[:2], trav)
+        self.last_fs = fs
         fresh = self.last_plan is None or len(self.cycles) % self.cfg.nav.research_every_views == 0
         prev = None if fresh else self.last_plan.extra.get("path")
         plan = self.nav.plan(gm, self.state, self.goal, fs, previous_path=prev)
@@ -322,7 +357,47 @@ class NavigationRun:
                 if math.hypot(plan.stop.x_m - x, plan.stop.y_m - y) >= self.cfg.nav.observe_distance_m:
                     keep = k
             take = take[:keep]
+        if kind == StopKind.UNOBSERVED and not take and targets and (not seeable or self.idle >= 2) and \
+                self.turns_in_row < MAX_TURNS_TO_LOOK:
+            turn = self.turn_to_look(np.asarray(targets, float))
+            if turn is not None:
+                self.turns_in_row += 1
+                return turn, False
+        if take:
+            self.turns_in_row = 0
         return take, False
+
+    def turn_to_look(self, targets: np.ndarray):
+        """When what the plan needs observed is out of the neck's reach, a turn in place towards it
+        (one step pair, at most the walker's turn per step), if the turned body fits the known map:
+        a Plan of the two steps (for :func:`nav_state_after`), else None."""
+        from ..planning.search import PoseChecker
+
+        x, y, yaw = self.state.body_pose
+        c = targets[:, :3].mean(axis=0)
+        az = wrap(math.atan2(c[1] - y, c[0] - x) - yaw)
+        if abs(az) < TURN_TO_LOOK_MIN_RAD or self.last_fs is None:
+            return None
+        lim = self.cfg.nav.planner.max_turn_step_rad
+        new = (x, y, wrap(yaw + float(np.clip(az, -lim, lim))))
+        nav = self.nav
+        ck = PoseChecker(self.last_fs, nav.body, nav.class_cost, nav.time_per_m, 0.0, nav.core)
+        cls, unk = ck.best(*new)
+        if cls < 0 or unk:
+            return None
+        last = self.executed[-1] if self.executed else None
+        h = self.state.waist_height_m or self.env.standard_waist_height_m
+        first = "left" if az > 0 else "right"
+        steps = []
+        for k, side in enumerate((first, "right" if first == "left" else "left")):
+            f = foot_at(new, side, self.env.feet_spread_m)
+            base = last if last is not None else Step(0, side, f, nav.cfg.single_support_s, nav.cfg.double_support_s, h)
+            steps.append(dataclasses.replace(base, index=k, swing_foot=side, foot=Pose2D(round(f.x_m, 6), round(f.y_m, 6),
+                                                                                         round(f.yaw_rad, 6)),
+                                             step_length_m=0.0, posture_class=cls))
+        st = dataclasses.replace(self.state, next_swing=first)
+        return Plan(self.env.robot, Pose2D(x, y, yaw), h, tuple(steps), None,
+                    {"start_state": st.to_json(), "u_levels": [self.state.u_level] * 2, "turn_to_look": True})
 
     def execute(self, plan: Plan, take: list[Step], walker, final: bool) -> None:
         n0 = len(self.walked)
@@ -359,7 +434,11 @@ class NavigationRun:
                 tp = time.perf_counter() - tp
                 self.last_plan = plan
                 take, final = self.decide(plan, view)
-                self.execute(plan, take, walker, final)
+                if isinstance(take, Plan):  # a turn in place to look
+                    self.execute(take, list(take.steps), walker, False)
+                    take = list(take.steps)
+                else:
+                    self.execute(plan, take, walker, final)
                 if walker is not None and walker.fell:
                     x, y, _ = self.state.body_pose
                     return Stop(round(x, 4), "the robot fell in the simulation (see walk/result.json)",
@@ -382,6 +461,7 @@ class NavigationRun:
                                                                         StopKind.GOAL_REACHED, round(y, 4))
                 moved = _moved(before, (self.state.body_pose, self.state.waist_height_m, self.state.u_level))
                 idle = 0 if moved or view < len(self.cfg.nav.initial_gaze_deg) else idle + 1
+                self.idle = idle
                 if idle >= self.cfg.max_idle_views:
                     kind = plan.stop.kind if plan.stop else StopKind.BLOCKED
                     if kind == StopKind.UNOBSERVED:
