@@ -32,7 +32,6 @@ class Gaze:
 
     def __init__(self, nav_cfg, env, pm, robot):
         self.cfg, self.env, self.pm = nav_cfg, env, pm
-        self.occluded = None  # points -> bool mask: hidden from the cameras by the robot's own body
         self.neck_q = pm.robot.idx_q(robot.joints.neck_pitch)
         self.yaw_q = pm.robot.idx_q(robot.joints.neck_yaw)
         m = 0.02
@@ -46,10 +45,6 @@ class Gaze:
         none sees any."""
         cam = self.pm.cfg.rig.camera
         K = cam.K
-        if self.occluded is not None and len(pts):
-            pts = pts[~self.occluded(pts[:, :3])]
-            if not len(pts):
-                return None
         w = pts[:, 3] if pts.shape[1] > 3 else np.ones(len(pts))
         P = np.c_[pts[:, :3], np.ones(len(pts))]
         best = None

@@ -42,7 +42,6 @@ from .gaze import Gaze
 
 FINAL_KINDS = (StopKind.NO_PATH, StopKind.UNREACHABLE_GOAL)   # no point in looking again
 SELF_DEPTH_M = 1e-3  # depth given to pixels that see the robot itself: in front of every voxel
-OCCLUSION_SAMPLES = 12     # points along a line of sight checked against the robot's own body
 MAX_TURNS_TO_LOOK = 12     # turns in place in a row to look (a full turn at 0.3 rad... twice over)
 TURN_TO_LOOK_MIN_RAD = 0.5  # turn the body to look when what must be seen is this far off the heading
 RENDER_NEAR_M = 0.2  # near plane of the head cameras: nothing of the head itself (the ray caster also hits
@@ -232,7 +231,6 @@ class NavigationRun:
             return T_body @ g.pm.robot.world_from_rig(qq) @ left
 
         self.cam_pose = cam_pose
-        g.occluded = self.occluded_by_self
         pitch, yaw, why = g.angles(view, q, head0, heading, self.state.waist_height_m or
                                    self.env.standard_waist_height_m, self.last_plan, cam_pose)
         q[g.neck_q], q[g.yaw_q] = pitch, yaw
@@ -261,32 +259,6 @@ class NavigationRun:
         self.timing["stereo_s"] += t2 - t1
         self.timing["map_s"] += t3 - t2
         return density, why, pitch
-
-    def _own_image(self) -> np.ndarray:
-        """The core body image of the current posture (heading frame)."""
-        core = self.nav.core
-        h = self.state.waist_height_m or self.env.standard_waist_height_m
-        wl = int(np.argmin(np.abs(core.waist_levels_m - h)))
-        return core.images[core.class_index(wl, min(int(self.state.u_level), len(core.u_levels) - 1))]
-
-    def occluded_by_self(self, pts: np.ndarray) -> np.ndarray:
-        """(N,) bool: points whose line of sight from the head cameras passes through the robot's
-        own body (its core body image at the current pose), sampled along the segment."""
-        if self.cam_pose is None:
-            return np.zeros(len(pts), bool)
-        eye = self.cam_pose(0.0, 0.0)[:3, 3]
-        img, core = self._own_image(), self.nav.core
-        x, y, yaw = apply2d(inverse2d(self.drift), self.state.body_pose)
-        c, s = math.cos(yaw), math.sin(yaw)
-        t = np.linspace(0.1, 0.9, OCCLUSION_SAMPLES)[None, :, None]
-        q = eye[None, None, :] + t * (pts[:, None, :] - eye[None, None, :])  # (N, S, 3)
-        dx, dy = q[..., 0] - x, q[..., 1] - y
-        i = np.round((c * dx + s * dy) / core.res_m).astype(np.int64) + core.half_x
-        j = np.round((-s * dx + c * dy) / core.res_m).astype(np.int64) + core.half_y
-        ok = (i >= 0) & (i < img.shape[0]) & (j >= 0) & (j < img.shape[1])
-        top = np.zeros(q.shape[:2], np.float32)
-        top[ok] = img[i[ok], j[ok]]
-        return ((q[..., 2] <= top) & ok).any(axis=1)
 
     def self_filter(self, depth: np.ndarray, world_from_cam: np.ndarray) -> np.ndarray:
         """Depth with the robot's own body removed (robot self-filter): pixels whose 3-D point
