@@ -83,9 +83,9 @@ class NavConfig:
     single_support_s: float = field(0.8, "single-support duration [s]")
     double_support_s: float = field(0.2, "double-support duration [s]")
     max_steps: int = field(400, "steps planned in one call at most")
-    start_free_radius_m: float = field(0.9, "a disk this large around the start is free a priori where the map "
-                                             "has seen no obstacle [m] (the robot, its arms and its first step: "
-                                             "beside the robot its own arms hide them from its cameras)")
+    start_free_radius_m: float = field(0.7, "a disk this large around the start is free a priori where the map "
+                                             "has seen no obstacle [m] (the robot and its arms; beside the robot "
+                                             "its own arms hide that space from its cameras)")
     view_control: bool = field(True, "neck pitch from eq. (8)-(10) when nothing needs looking at; false = level")
 
     def __post_init__(self):
