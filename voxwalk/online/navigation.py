@@ -318,7 +318,8 @@ class NavigationRun:
         real = steps[:-1] if steps and plan.extra.get("closing_step") else steps  # the closing step waits
         take = real[:n]
         targets = plan.extra.get("view_targets_m") or []
-        seeable = bool(targets) and self.cam_pose is not None and \
+        # whether the cameras can see them from here: asked only when the plan waits for them
+        seeable = kind == StopKind.UNOBSERVED and bool(targets) and self.cam_pose is not None and \
             self.gaze.best_view(self.cam_pose, np.asarray(targets, float)) is not None
         if kind == StopKind.UNOBSERVED and plan.stop.y_m is not None and seeable:
             # stop short of the unobserved space while it can be seen from here (not from beneath it);

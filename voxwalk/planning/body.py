@@ -250,12 +250,15 @@ class BodyModel:
     def first_fit(self, free: np.ndarray, i: int, j: int, hbin: int, order: np.ndarray) -> int:
         """The first class of ``order`` that fits at padded column (i, j) with heading bin ``hbin``
         on a (layers, rows, cols) free-height map (-1 if none), compiled
-        (:func:`voxwalk.planning.fitcheck.first_fit`); :meth:`first_fit_numpy` is its reference."""
-        from .fitcheck import first_fit
+        (:func:`voxwalk.planning.fitcheck.first_fit_both` with no second body);
+        :meth:`first_fit_numpy` is its reference."""
+        from .fitcheck import first_fit_both, no_tables
 
         _, rows, cols = free.shape
-        t = self.csr_table(hbin, rows, cols)
-        return first_fit(free.reshape(-1), i * cols + j, *t, np.asarray(order, np.int64))
+        a = self.csr_table(hbin, rows, cols)
+        flat = free.reshape(-1)
+        return first_fit_both(flat, flat, i * cols + j, *a, *no_tables(len(self.classes)),
+                              np.asarray(order, np.int64))
 
     def first_fit_with(self, free: np.ndarray, other: "BodyModel", free_other: np.ndarray, i: int, j: int,
                        hbin: int, order: np.ndarray) -> int:

@@ -64,8 +64,6 @@ class PlacedStep:
     u_level: int
     body_class: int
     body_pose: tuple[float, float, float]
-    sweep: tuple[int, int]          # dense indices the body passed
-    clearance_m: float | None = None
 
 
 @dataclass
@@ -74,9 +72,6 @@ class Placement:
     stop_kind: StopKind | None
     stop_reason: str
     stop_index: int                 # dense index where placement stopped
-    dense: np.ndarray               # (N, 3)
-    fits_known: np.ndarray          # (N, K)
-    fits_opt: np.ndarray            # (N, K)
     final_feet: dict = field(default_factory=dict)
 
 
@@ -140,22 +135,6 @@ def reachable(stance: Pose2D, land: Pose2D, swing: str, lim: StepLimits, fwd_max
     return abs(wrap(land.yaw_rad - stance.yaw_rad)) <= lim.max_turn_rad + 1e-9
 
 
-def _allow_tables(fits: np.ndarray, body: BodyModel) -> tuple[np.ndarray, np.ndarray]:
-    """Per dense pose: the highest fitting waist level index (-1 none; 0 = standard) and, per
-    waist level, the widest fitting width level (large = none)."""
-    nw, nu = len(body.waist_levels_m), len(body.u_levels)
-    # ladder order in BodyModel: waist from standard (high) down, width inner
-    grid = np.zeros((fits.shape[0], nw, nu), bool)
-    for c in body.classes:
-        wl = nw - 1 - int(np.searchsorted(body.waist_levels_m, c.waist_height_m - 1e-9))
-        ul = int(np.searchsorted(body.u_levels, c.u - 1e-9))
-        grid[:, wl, ul] = fits[:, c.index]
-    any_u = grid.any(axis=2)
-    hl = np.where(any_u.any(axis=1), np.argmax(any_u, axis=1), -1)
-    ul = np.where(any_u, np.argmax(grid, axis=2), 10 ** 6)
-    return hl, ul
-
-
 class _Ladder:
     """Waist levels (0 = standard, increasing = lower) and width levels of a body model."""
 
@@ -168,6 +147,15 @@ class _Ladder:
             wl = self.nw - 1 - int(np.searchsorted(body.waist_levels_m, c.waist_height_m - 1e-9))
             ul = int(np.searchsorted(body.u_levels, c.u - 1e-9))
             self.cls[wl, ul] = c.index
+
+    def allow_tables(self, fits: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Per dense pose of ``fits`` (N, K): the highest fitting waist level (-1 none; 0 =
+        standard) and, per waist level, the widest fitting width level (large = none)."""
+        grid = np.where(self.cls >= 0, fits[:, self.cls], False)  # (N, waist levels, width levels)
+        any_u = grid.any(axis=2)
+        hl = np.where(any_u.any(axis=1), np.argmax(any_u, axis=1), -1)
+        ul = np.where(any_u, np.argmax(grid, axis=2), 10 ** 6)
+        return hl, ul
 
     def level_at_or_above(self, h: float) -> int:
         """The waist level whose height is the lowest one >= h (its body is at least as tall)."""
@@ -189,8 +177,8 @@ class _Placer:
         self.target_cls = target_cls
         self.lim, self.rules, self.checker = lim, rules, checker
         self.lad = _Ladder(body)
-        self.hl_tab, self.ul_tab = _allow_tables(fits_known, body)
-        self.hl_opt, _ = _allow_tables(fits_opt, body)
+        self.hl_tab, self.ul_tab = self.lad.allow_tables(fits_known)
+        self.hl_opt, _ = self.lad.allow_tables(fits_opt)
         self.spread = env.feet_spread_m
         self.N = len(dense)
         self.s = _progress(dense, self.spread / 2)
@@ -341,7 +329,7 @@ def place_steps(dense: np.ndarray, fits_known: np.ndarray, fits_opt: np.ndarray,
     in_place = 0  # steps in place in a row at the end of ``out``
     for _ in range(max_steps):
         if idx["left"] == N - 1 and idx["right"] == N - 1:
-            return Placement(out, None, "", b, dense, fits_known, fits_opt, dict(feet))
+            return Placement(out, None, "", b, dict(feet))
         h_pref, ul_pref = P.preferred(b, h, ul)
         placed, post = None, None
         for hc, uc in P.candidates(h, ul, h_pref, ul_pref):
@@ -366,14 +354,13 @@ def place_steps(dense: np.ndarray, fits_known: np.ndarray, fits_opt: np.ndarray,
             kind, reason = P.stop_at(b, h, ul)
             # posture changes in place that did not lead to progress are dropped (the feet did not move)
             del out[len(out) - in_place:]
-            return Placement(out, kind, reason, b, dense, fits_known, fits_opt, dict(feet))
+            return Placement(out, kind, reason, b, dict(feet))
         in_place = 0 if progress else in_place + 1
         j, land, bp, b_new, cls = placed
         h, ul = round(post[0], 6), post[1]
-        out.append(PlacedStep(swing, land, h, ul, cls, bp, (b, b_new)))
+        out.append(PlacedStep(swing, land, h, ul, cls, bp))
         feet[swing] = land
         idx[swing] = j
         b = b_new
         swing = "right" if swing == "left" else "left"
-    return Placement(out, StopKind.MAX_STEPS, f"max_steps = {max_steps} reached", b, dense, fits_known,
-                     fits_opt, dict(feet))
+    return Placement(out, StopKind.MAX_STEPS, f"max_steps = {max_steps} reached", b, dict(feet))

@@ -348,12 +348,12 @@ class Navigator:
         for i in range(i0, len(dense)):
             x, y, yaw = dense[i]
             if last is not None:
-                s += math.hypot(x - dense[last][0], y - dense[last][1])
-                if s > VIEW_HORIZON_M:
+                d = math.hypot(x - dense[last][0], y - dense[last][1])
+                if s + d > VIEW_HORIZON_M:
                     break
-                if math.hypot(x - dense[last][0], y - dense[last][1]) < VIEW_POSE_STEP_M and i != i0:
-                    s -= math.hypot(x - dense[last][0], y - dense[last][1])
+                if d < VIEW_POSE_STEP_M:
                     continue
+                s += d
             last = i
             cls, unk = checker.best(x, y, yaw)
             if cls < 0 or not unk:
