@@ -46,6 +46,8 @@ def check_steps(nav, plan):
         d = math.hypot(s.foot.x_m - other.x_m, s.foot.y_m - other.y_m)
         reach = math.hypot(nav.env.step_length_limit_m(s.waist_height_m), nav.env.feet_spread_m)
         assert 0.10 <= d <= min(0.40, reach) + 1e-6, (s, d)
+        ahead = math.cos(other.yaw_rad) * (s.foot.x_m - other.x_m) + math.sin(other.yaw_rad) * (s.foot.y_m - other.y_m)
+        assert s.step_length_m == pytest.approx(ahead, abs=1e-5), s
         feet[s.swing_foot] = s.foot
         if s.body_clearance_m is not None:
             assert s.body_clearance_m >= -1e-6, s

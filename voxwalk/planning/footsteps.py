@@ -64,6 +64,7 @@ class PlacedStep:
     u_level: int
     body_class: int
     body_pose: tuple[float, float, float]
+    step_length_m: float = 0.0      # the landing ahead of the support foot, in its frame
 
 
 @dataclass
@@ -358,7 +359,9 @@ def place_steps(dense: np.ndarray, fits_known: np.ndarray, fits_opt: np.ndarray,
         in_place = 0 if progress else in_place + 1
         j, land, bp, b_new, cls = placed
         h, ul = round(post[0], 6), post[1]
-        out.append(PlacedStep(swing, land, h, ul, cls, bp))
+        sup = feet["right" if swing == "left" else "left"]
+        ahead = math.cos(sup.yaw_rad) * (land.x_m - sup.x_m) + math.sin(sup.yaw_rad) * (land.y_m - sup.y_m)
+        out.append(PlacedStep(swing, land, h, ul, cls, bp, round(ahead, 6)))
         feet[swing] = land
         idx[swing] = j
         b = b_new

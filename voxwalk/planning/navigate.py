@@ -334,7 +334,7 @@ class Navigator:
                     single_support_s=cfg.single_support_s, double_support_s=cfg.double_support_s,
                     waist_height_m=round(ps.waist_height_m, 6), torso_yaw_rad=round(wp.torso_yaw_rad, 6),
                     torso_pitch_rad=round(env.standard_torso_pitch_rad, 6), arms=wp.arms,
-                    neck_pitch_rad=round(qn, 6), step_length_m=0.0, free_height_m=fin(free_h), free_width_m=None,
+                    neck_pitch_rad=round(qn, 6), step_length_m=ps.step_length_m, free_height_m=fin(free_h), free_width_m=None,
                     robot_height_m=round(c.height_m, 4), robot_width_m=round(c.width_m, 4),
                     posture_class=int(ps.body_class), body_clearance_m=fin(clear))
 
