@@ -12,7 +12,6 @@ from ..formats.atomic import atomic_write_bytes, atomic_write_json
 from ..formats.plan import Plan, Pose2D, Stop, StopKind
 from ..planning.search import wrap
 from .frames import apply2d, inverse2d
-from .navigation import traversed_mask
 
 
 def reached(run) -> tuple[bool, float, float]:
@@ -41,8 +40,7 @@ def write_nav_outputs(run, stop: Stop, walk_result, elapsed: float, out_dir: Pat
     out_dir.mkdir(parents=True, exist_ok=True)
     result.save(out_dir / "plan.json")
     gm.save(out_dir / "map.npz")
-    trav = traversed_mask(run.spec, run.poses, cfg.nav.traversed_radius_m) | run.start_prior
-    fs = run.nav.free_space(gm, run.start[:2], trav)
+    fs = run.nav.free_space(gm, run.start[:2], run.traversed(), run.looked_over())
     xs, ys = run.spec.axis_centers(0), run.spec.axis_centers(1)
     png = topview_png(fs.unpadded("known"), (float(xs[0]), float(xs[-1]), float(ys[0]), float(ys[-1])),
                       run.executed, scene=run.scene, path_xy_m=np.asarray(run.poses)[:, :2],

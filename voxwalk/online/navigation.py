@@ -58,8 +58,10 @@ class NavRunConfig:
                                    "stereo range is still crossed by rays to farther surfaces)")
     band_max_m: float = field(5.0, "... up to this far [m]")
     initial_gaze_deg: tuple[tuple[float, float], ...] = field(
-        ((20.0, 0.0), (20.0, 28.0), (20.0, -28.0), (40.0, 0.0), (40.0, 45.0), (40.0, -45.0)),
-        "(neck pitch down, neck yaw left) [deg] of the views before the first step")
+        ((20.0, 0.0), (20.0, 35.0), (20.0, -35.0), (20.0, 90.0), (20.0, -90.0), (40.0, 0.0), (40.0, 50.0),
+         (40.0, -50.0)),
+        "(neck pitch down, neck yaw left) [deg] of the views before the first step, clipped to the neck's limits "
+        "(90 = as far as it turns: the walls beside the robot)")
     gaze_distance_m: float | None = field(None, "with nothing to look at, aim at the path this far ahead [m]; "
                                                 "null = D of eq. (8)-(10)")
     start_sector_radius_m: float = field(1.5, "at the start, columns this close in front of the robot are free a "
@@ -143,14 +145,26 @@ def _moved(a, b) -> bool:
             or abs((hb or 0) - (ha or 0)) > 1e-4 or ua != ub)
 
 
-def traversed_mask(spec, poses: list[tuple[float, float, float]], r: float) -> np.ndarray:
+def traversed_mask(spec, poses: list[tuple[float, float, float]], r: float, body=None,
+                   classes: list[int] | None = None) -> np.ndarray:
+    """(nx, ny) bool: the columns the robot's own body has occupied: within ``r`` of each body
+    pose, and with ``body`` (the core :class:`~voxwalk.planning.body.BodyModel`) the cells of the
+    posture class ``classes[k]`` at pose ``k`` (an obstacle there would have been in contact)."""
     xs, ys = spec.axis_centers(0), spec.axis_centers(1)
     m = np.zeros((len(xs), len(ys)), bool)
-    for (x, y, _) in poses:
+    res = spec.resolution_m
+    for k, (x, y, yaw) in enumerate(poses):
         i0, i1 = np.searchsorted(xs, [x - r, x + r])
         j0, j1 = np.searchsorted(ys, [y - r, y + r])
         if i1 > i0 and j1 > j0:
             m[i0:i1, j0:j1] |= (xs[i0:i1, None] - x) ** 2 + (ys[None, j0:j1] - y) ** 2 <= r * r
+        if body is not None and classes is not None:
+            di, dj, tops, _ = body.table(body.heading_bin(yaw))
+            has = tops[classes[k]] > 0
+            ci = int(math.floor((x - xs[0]) / res + 0.5)) + di[has]
+            cj = int(math.floor((y - ys[0]) / res + 0.5)) + dj[has]
+            ok = (ci >= 0) & (ci < len(xs)) & (cj >= 0) & (cj < len(ys))
+            m[ci[ok], cj[ok]] = True
     return m
 
 
@@ -185,6 +199,7 @@ class NavigationRun:
                                         math.radians(cfg.nav.start_sector_half_angle_deg))
         self.executed: list[Step] = []
         self.poses: list[tuple[float, float, float]] = [self.state.body_pose]
+        self.pose_classes: list[int] = [self.body_class()]
         self.cycles: list[dict] = []
         self.timing = {"render_s": 0.0, "stereo_s": 0.0, "map_s": 0.0, "plan_s": 0.0}
         self.last_plan: Plan | None = None
@@ -268,11 +283,7 @@ class NavigationRun:
         from ..geometry import backproject, transform_points
 
         body = self.body
-        h = self.state.waist_height_m or self.env.standard_waist_height_m
-        lad_h = body.waist_levels_m[np.argmin(np.abs(body.waist_levels_m - h))]
-        cls = body.class_index(int(np.searchsorted(body.waist_levels_m, lad_h - 1e-9)),
-                               min(int(self.state.u_level), len(body.u_levels) - 1))
-        img = body.images[cls]
+        img = body.images[self.body_class()]
         d = np.where(np.isfinite(depth), depth, 0.0).astype(np.float32)
         pts = transform_points(world_from_cam, backproject(self.K, d).reshape(-1, 3))
         x, y, yaw = self.state.body_pose
@@ -290,11 +301,31 @@ class NavigationRun:
         out[inside] = SELF_DEPTH_M
         return out.reshape(depth.shape)
 
+    def body_class(self) -> int:
+        """The posture class of the body ladder nearest the current waist height and width level."""
+        body = self.body
+        h = self.state.waist_height_m or self.env.standard_waist_height_m
+        lad_h = body.waist_levels_m[np.argmin(np.abs(body.waist_levels_m - h))]
+        return body.class_index(int(np.searchsorted(body.waist_levels_m, lad_h - 1e-9)),
+                                min(int(self.state.u_level), len(body.u_levels) - 1))
+
+    def traversed(self) -> np.ndarray:
+        """Columns the body has occupied (free a priori everywhere)."""
+        return traversed_mask(self.spec, self.poses, self.cfg.nav.traversed_radius_m, self.nav.core,
+                              self.pose_classes)
+
+    def looked_over(self) -> np.ndarray:
+        """Columns free a priori where the cameras have looked over them: the start sector, and
+        the cameras' blind disk around the robot now (its floor is below their view from here;
+        after a turn it was never in view)."""
+        x, y, _ = self.state.body_pose
+        r = self.nav.cfg.start_seen_radius_m
+        return self.start_prior | start_sector(self.spec, (x, y, 0.0), r, math.pi)
+
     def replan(self) -> Plan:
         t0 = time.perf_counter()
         gm = self.acc.to_gridmap()
-        trav = traversed_mask(self.spec, self.poses, self.cfg.nav.traversed_radius_m) | self.start_prior
-        fs = self.nav.free_space(gm, self.start[:2], trav)
+        fs = self.nav.free_space(gm, self.start[:2], self.traversed(), self.looked_over())
         self.last_fs = fs
         fresh = self.last_plan is None or len(self.cycles) % self.cfg.nav.research_every_views == 0
         prev = None if fresh else self.last_plan.extra.get("path")
@@ -330,7 +361,9 @@ class NavigationRun:
                 if math.hypot(plan.stop.x_m - x, plan.stop.y_m - y) >= self.cfg.nav.observe_distance_m:
                     keep = k
             take = take[:keep]
-        if kind == StopKind.UNOBSERVED and not take and targets and (not seeable or self.idle >= 2) and \
+        # what the plan needs observed is out of the neck's reach (beside or behind): turn towards it
+        # before stepping on (stepping closer hides it further); stuck in front of it: turn as well
+        if kind == StopKind.UNOBSERVED and targets and (not seeable or (not take and self.idle >= 2)) and \
                 self.turns_in_row < MAX_TURNS_TO_LOOK:
             turn = self.turn_to_look(np.asarray(targets, float))
             if turn is not None:
@@ -382,6 +415,7 @@ class NavigationRun:
             before = self.state.body_pose
             self.state = nav_state_after(plan, len(take))
             self.poses.append(self.state.body_pose)
+            self.pose_classes.append(self.body_class())
             d = math.hypot(self.state.body_pose[0] - before[0], self.state.body_pose[1] - before[1])
             cfg = self.cfg.nav
             if d > 0 and (cfg.drift_xy_per_m > 0 or cfg.drift_yaw_per_m > 0):
@@ -416,8 +450,10 @@ class NavigationRun:
                     x, y, _ = self.state.body_pose
                     return Stop(round(x, 4), "the robot fell in the simulation (see walk/result.json)",
                                 StopKind.FELL, round(y, 4))
-                x, y, _ = self.state.body_pose
-                self.cycles.append({"view": view, "x_m": round(x, 4), "y_m": round(y, 4), "gaze": why,
+                x, y, yaw_now = self.state.body_pose
+                self.cycles.append({"view": view, "x_m": round(x, 4), "y_m": round(y, 4),
+                                    "yaw_rad": round(yaw_now, 4), "gaze": why,
+                                    "view_targets": len(plan.extra.get("view_targets_m") or []),
                                     "neck_pitch_rad": round(pitch, 4), "steps_executed": len(take),
                                     "plan_s": round(tp, 3), "self_pixels": self.self_pixels,
                                     "search_expansions": (plan.extra.get("search") or {}).get("expansions"),

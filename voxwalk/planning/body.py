@@ -173,6 +173,14 @@ class BodyModel:
         self._tables: dict = {}
         self.radius_cells = int(math.ceil(math.hypot(self.half_x, self.half_y))) + 1
 
+    def reach_m(self) -> float:
+        """The largest horizontal distance of any body cell of any class from the feet centre
+        (plus half a cell): the radius the body sweeps turning in place."""
+        _, ii, jj = np.nonzero(self.images > 0)
+        if len(ii) == 0:
+            return 0.0
+        return float(np.hypot(ii - self.half_x, jj - self.half_y).max() * self.res_m + 0.5 * self.res_m)
+
     # --- posture lookup ------------------------------------------------------------------
     def class_index(self, waist_level: int, u_level: int) -> int:
         return self._class_at[(float(self.waist_levels_m[waist_level]), float(self.u_levels[u_level]))]

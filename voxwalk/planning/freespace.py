@@ -5,8 +5,8 @@ floor, under three readings of what was not observed.
   view's VACANT); anything else blocks. Steps are executed on this one.
 * ``optimistic``: all space not observed enough is free (HIDDEN voxels too: behind a wall is where a
   corridor turns). The path search looks through unexplored space on it (with a cost penalty),
-  and it is the known reading inside the regions free a priori (where the robot stands at the
-  start, and the volume its body has already swept).
+  and it is the known reading inside the regions free a priori (the near field the cameras
+  look over at the start, and the volume the robot's body has already swept).
 
 Heights are in metres above the floor (the bottom face of the first blocking voxel); ``inf`` =
 free up to the map's top (with ``free_above_map``). The maps are padded by ``pad`` cells of 0
@@ -89,23 +89,47 @@ def _heights(gm: GridMap, cfg: MovableConfig, levels_m) -> np.ndarray:
     return out
 
 
+def seen_columns(gm: GridMap, cfg: MovableConfig, mask: np.ndarray) -> np.ndarray:
+    """(nx, ny) bool: the columns of ``mask`` in which some voxel above the ground clearance was
+    observed vacant at least once (a ray passed through it: the cameras have looked over it)."""
+    out = np.zeros(mask.shape, bool)
+    if not mask.any():
+        return out
+    ii, jj = np.nonzero(mask)
+    i0, i1, j0, j1 = ii.min(), ii.max() + 1, jj.min(), jj.max() + 1
+    k_floor = int(np.searchsorted(gm.spec.axis_centers(2), cfg.ground_clearance_m - 1e-9))
+    seen = (gm.cnt_vacant[i0:i1, j0:j1, k_floor:] > 0).any(axis=2)
+    out[i0:i1, j0:j1] = seen & mask[i0:i1, j0:j1]
+    return out
+
+
 def free_space(gm: GridMap, cfg: MovableConfig, pad: int, levels_m: tuple[float, ...] = (0.0,),
-               prior_disks_m=(), prior_mask: np.ndarray | None = None) -> FreeSpace:
+               prior_disks_m=(), prior_mask: np.ndarray | None = None,
+               seen_prior_mask: np.ndarray | None = None, seen_prior_disks_m=()) -> FreeSpace:
     """The readings of ``gm`` (see the module docstring) on the layers ``levels_m``.
-    ``prior_disks_m``: (x, y, radius) regions free a priori wherever the map has not seen an
-    obstacle; ``prior_mask`` (nx, ny) bool, more such columns (e.g. the swept volume of executed
-    steps)."""
+
+    Regions free a priori take the optimistic reading on the known map (no obstacle seen there):
+    ``prior_disks_m`` (x, y, radius) and ``prior_mask`` (nx, ny) bool everywhere in them (where
+    the robot stands, the volume its own body has swept); ``seen_prior_disks_m`` and
+    ``seen_prior_mask`` only in the columns the cameras have looked over (:func:`seen_columns`:
+    the floor below their view is assumed free, a column never seen at all is not)."""
     if pad < 0:
         raise VoxwalkError(f"free_space: pad: expected >= 0, got {pad}")
     known = _heights(gm, dataclasses.replace(cfg, unobserved_is_free=False, hidden_blocks=False), levels_m)
     opt = _heights(gm, dataclasses.replace(cfg, unobserved_is_free=True, hidden_blocks=False), levels_m)
     spec = gm.spec
     xs, ys = spec.axis_centers(0), spec.axis_centers(1)
-    prior = np.zeros(known.shape[1:], bool) if prior_mask is None else np.asarray(prior_mask, bool).copy()
-    if prior.shape != known.shape[1:]:
-        raise VoxwalkError(f"free_space: prior_mask: expected shape {known.shape[1:]}, got {prior.shape}")
-    for (cx, cy, r) in prior_disks_m:
-        prior |= (xs[:, None] - cx) ** 2 + (ys[None, :] - cy) ** 2 <= r * r
+    shape = known.shape[1:]
+    masks = {}
+    for name, m in (("prior_mask", prior_mask), ("seen_prior_mask", seen_prior_mask)):
+        masks[name] = np.zeros(shape, bool) if m is None else np.asarray(m, bool).copy()
+        if masks[name].shape != shape:
+            raise VoxwalkError(f"free_space: {name}: expected shape {shape}, got {masks[name].shape}")
+    prior, seen_prior = masks["prior_mask"], masks["seen_prior_mask"]
+    for disks, m in ((prior_disks_m, prior), (seen_prior_disks_m, seen_prior)):
+        for (cx, cy, r) in disks:
+            m |= (xs[:, None] - cx) ** 2 + (ys[None, :] - cy) ** 2 <= r * r
+    prior |= seen_columns(gm, cfg, seen_prior & ~prior)
     if prior.any():
         known = np.where(prior[None], np.maximum(known, opt), known)
     padf = lambda a: np.pad(a, ((0, 0), (pad, pad), (pad, pad)), constant_values=0.0)  # noqa: E731

@@ -83,9 +83,14 @@ class NavConfig:
     single_support_s: float = field(0.8, "single-support duration [s]")
     double_support_s: float = field(0.2, "double-support duration [s]")
     max_steps: int = field(400, "steps planned in one call at most")
-    start_free_radius_m: float = field(0.7, "a disk this large around the start is free a priori where the map "
-                                             "has seen no obstacle [m] (the robot and its arms; beside the robot "
-                                             "its own arms hide that space from its cameras)")
+    start_free_radius_m: float | None = field(None, "a disk this large around the start is free a priori where the "
+                                                    "map has seen no obstacle [m] (the robot stands there and can turn "
+                                                    "in place; beside it its own arms hide that space from its "
+                                                    "cameras); null = the reach of the body itself (its turning radius)")
+    start_seen_radius_m: float | None = field(None, "... and out to this radius where the cameras have looked over "
+                                                    "the column (its floor is below their view) [m]; null = the "
+                                                    "cameras' blind radius (the nearest floor they can see at the "
+                                                    "standard posture, from the kinematics)")
     view_control: bool = field(True, "neck pitch from eq. (8)-(10) when nothing needs looking at; false = level")
 
     def __post_init__(self):
@@ -95,9 +100,13 @@ class NavConfig:
             v = getattr(self, k)
             check(isinstance(v, (int, float)) and math.isfinite(v) and v > 0, k, "a positive finite number", v)
         for k in ("unknown_penalty", "side_cost_factor", "duck_cost", "twist_cost", "fold_cost", "max_side_step_m",
-                  "max_backward_step_m", "double_support_s", "start_free_radius_m"):
+                  "max_backward_step_m", "double_support_s"):
             v = getattr(self, k)
             check(isinstance(v, (int, float)) and math.isfinite(v) and v >= 0, k, "a non-negative finite number", v)
+        for k in ("start_free_radius_m", "start_seen_radius_m"):
+            v = getattr(self, k)
+            check(v is None or (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0), k,
+                  "null or a non-negative length in metres", v)
         check(math.isfinite(self.heuristic_weight) and self.heuristic_weight >= 1, "heuristic_weight",
               "a factor >= 1", self.heuristic_weight)
         check(self.side_cost_factor >= 1, "side_cost_factor", "a factor >= 1", self.side_cost_factor)
@@ -171,6 +180,14 @@ def navigator(robot, env: Envelope, res_m: float, cfg: NavConfig = NavConfig(), 
     ec = env_cfg if env_cfg is not None else EnvelopeConfig()
     full = body_model(robot, env, res_m, cfg.body, ec)
     core = body_model(robot, env, res_m, dataclasses.replace(cfg.body, **CORE_BODY), ec)
+    if cfg.start_free_radius_m is None:
+        cfg = dataclasses.replace(cfg, start_free_radius_m=round(core.reach_m(), 3))
+    if cfg.start_seen_radius_m is None:
+        from ..robot.posture import PostureModel
+        from .view import nearest_floor_seen_m
+
+        r = nearest_floor_seen_m(PostureModel(robot, ec), env.standard_waist_height_m)
+        cfg = dataclasses.replace(cfg, start_seen_radius_m=round(r, 3) if math.isfinite(r) else 0.0)
     return Navigator(env, full, cfg, core)
 
 
@@ -178,6 +195,9 @@ class Navigator:
     """Plans on one robot and one map resolution; keeps the body models and the costs."""
 
     def __init__(self, env: Envelope, body: BodyModel, cfg: NavConfig = NavConfig(), core: BodyModel | None = None):
+        if cfg.start_free_radius_m is None or cfg.start_seen_radius_m is None:
+            raise VoxwalkError("Navigator: start_free_radius_m, start_seen_radius_m: expected radii in metres "
+                               "(navigator() resolves null from the body and the cameras)")
         self.env, self.body, self.cfg = env, body, cfg
         self.core = core if core is not None else body
         h_std, h_min = env.standard_waist_height_m, env.lowest_waist_height_m
@@ -204,12 +224,18 @@ class Navigator:
 
     # ------------------------------------------------------------------------------------
     def free_space(self, gm: GridMap, start_xy: tuple[float, float] | None = None,
-                   prior_mask: np.ndarray | None = None) -> FreeSpace:
+                   prior_mask: np.ndarray | None = None, seen_prior_mask: np.ndarray | None = None) -> FreeSpace:
+        """The map's free space (:func:`~.freespace.free_space`) with the start disk of
+        ``cfg.start_free_radius_m`` free a priori, and out to ``cfg.start_seen_radius_m`` where the
+        cameras have looked over it."""
         if abs(gm.spec.resolution_m - self.body.res_m) > 1e-9:
             raise VoxwalkError(f"map resolution {gm.spec.resolution_m} m: expected the body model's "
                                f"{self.body.res_m} m")
-        disks = [] if start_xy is None else [(start_xy[0], start_xy[1], self.cfg.start_free_radius_m)]
-        return free_space(gm, self.cfg.movable, self.body.radius_cells + 2, self.body.cfg.levels_m, disks, prior_mask)
+        c = self.cfg
+        disks = [] if start_xy is None else [(start_xy[0], start_xy[1], c.start_free_radius_m)]
+        seen_disks = [] if start_xy is None else [(start_xy[0], start_xy[1], c.start_seen_radius_m)]
+        return free_space(gm, c.movable, self.body.radius_cells + 2, self.body.cfg.levels_m, disks, prior_mask,
+                          seen_prior_mask, seen_disks)
 
     def plan(self, gm: GridMap, state: NavState, goal: Goal, fs: FreeSpace | None = None,
              previous_path: np.ndarray | None = None) -> Plan:

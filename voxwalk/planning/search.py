@@ -153,7 +153,10 @@ def heuristic_field(fs: FreeSpace, checker: PoseChecker, goal_xy: tuple[float, f
 
 SWEEP_SAMPLE_M = 0.05  # a move's body is checked at least this often along it (the margins cover between)
 SWEEP_SAMPLE_RAD = 0.13  # ... and at least every 7.5 deg while it turns (one body-image bin)
-HEURISTIC_DISK_M = 0.10  # radius around a body centre that every posture's feet region covers
+HEURISTIC_DISK_M = 0.10
+# lateral shifts tried on a forward stride whose body does not fit (aligning the body with a gap
+# narrower than the side-step lattice resolves: a body that fits only 2 cm off the lattice)
+NUDGES_M = (0.02, -0.02, 0.04, -0.04, 0.06, -0.06)  # radius around a body centre that every posture's feet region covers
 
 
 def _primitives(p: SearchParams, dtheta: float) -> list[tuple[str, float, float, float]]:
@@ -219,19 +222,18 @@ def search(fs: FreeSpace, checker: PoseChecker, start: tuple[float, float, float
             dx, dy = goal[0] - x, goal[1] - y
             succ.append(("snap", c * dx + s * dy, -s * dx + c * dy, 0.0))
         c, s = math.cos(yaw), math.sin(yaw)
-        for name, fw, lf, turn in succ:
+        while succ:
+            name, fw, lf, turn = succ.pop(0)
             nx_, ny_ = x + c * fw - s * lf, y + s * fw + c * lf
             nyaw = wrap(yaw + turn)
             kk = key(nx_, ny_, nyaw)
             if kk in closed:
                 continue
             cls, unk = checker.best(nx_, ny_, nyaw)
-            if cls < 0:
-                continue
+            bad = cls < 0
             dist = math.hypot(fw, lf)
             n_mid = sweep_samples(dist, turn)
-            bad = False
-            for t in np.arange(1, n_mid) / max(n_mid, 1):  # the sweep between the two poses
+            for t in (np.arange(1, n_mid) / max(n_mid, 1)) if not bad else ():  # the sweep between the poses
                 mc, munk = checker.best(x + t * (c * fw - s * lf), y + t * (s * fw + c * lf), wrap(yaw + t * turn))
                 if mc < 0:
                     bad = True
@@ -240,6 +242,8 @@ def search(fs: FreeSpace, checker: PoseChecker, start: tuple[float, float, float
                     cls = mc
                 unk = unk or munk
             if bad:
+                if name == "forward":  # a tight gap: the same stride shifted sideways by a little
+                    succ.extend(("nudge", fw, lf + d, 0.0) for d in NUDGES_M)
                 continue
             cost = checker.class_cost[cls] * (
                 dist * checker.time_per_m[cls] * (p.side_cost_factor if abs(lf) > abs(fw) else 1.0)
