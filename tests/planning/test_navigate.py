@@ -191,3 +191,83 @@ def test_plan_json_version_2_roundtrip(nav, tmp_path):
     d["stop"]["kind"] = "teleported"
     with pytest.raises(VoxwalkError, match="stop.kind"):
         plan_from_json(d, "x.json")
+
+
+def _unobserve(gm, mask3):
+    gm.labels[mask3] = Label.OUT_OF_VIEW
+    gm.cnt_occupied[mask3] = 0
+    gm.cnt_vacant[mask3] = 0
+
+
+def test_start_disks_free_only_where_the_cameras_looked_over(nav):
+    """Within the body's reach the start is free a priori; out to the blind radius only in columns
+    whose upper part was observed free (a wall never looked at stays unknown)."""
+    from voxwalk.planning.freespace import seen_columns
+
+    gm = gt_map([])
+    spec = gm.spec
+    xs, ys, zs = spec.axis_centers(0), spec.axis_centers(1), spec.axis_centers(2)
+    r_free, r_seen = nav.cfg.start_free_radius_m, nav.cfg.start_seen_radius_m
+    assert 0.4 < r_free < r_seen < 2.0
+    X, Y = np.meshgrid(xs, ys, indexing="ij")
+    d = np.hypot(X, Y)
+    # near field: nothing below 0.5 m observed anywhere within 1.8 m; behind the robot nothing at all
+    _unobserve(gm, (d[..., None] < 1.8) & (zs[None, None, :] < 0.5))
+    behind = (X < -0.3)
+    _unobserve(gm, behind[..., None] & np.ones_like(zs, bool)[None, None, :])
+    fs = nav.free_space(gm, (0.0, 0.0))
+    known = fs.unpadded("known")
+    ring = (d > r_free + 0.05) & (d < r_seen - 0.05)
+    assert np.all(known[ring & ~behind] > 1.5), "looked-over columns in the blind ring are free"
+    assert np.all(known[ring & behind] < 0.1), "columns never looked at stay unknown"
+    assert np.all(known[(d < r_free - 0.05)] > 1.5), "the body's reach is free a priori"
+    assert np.all(known[(d > r_seen + 0.05) & (d < 1.75)] < 0.1), "beyond the blind radius nothing is assumed"
+    seen = seen_columns(gm, nav.cfg.movable, np.ones(known.shape, bool))
+    assert not seen[behind].any() and seen[~behind].all()
+
+
+def test_blind_radius_is_where_the_lowest_image_row_meets_the_floor():
+    """The blind radius from the kinematics: the floor point at that distance ahead projects onto
+    the image's last row with the neck pitched to its limit; 5 cm nearer it is below the image."""
+    from voxwalk.planning.view import GAZE_LIMIT_MARGIN_RAD, nearest_floor_seen_m
+    from voxwalk.robot.envelope import PostureModel, Posture
+
+    robot = load_robot("talos")
+    env = robot_envelope(robot)
+    pm = PostureModel(robot)
+    h = env.standard_waist_height_m
+    r = nearest_floor_seen_m(pm, h)
+    q, _ = pm.pose(Posture(h))
+    iq = pm.robot.idx_q(robot.joints.neck_pitch)
+    q[iq] = pm.hi[iq] - GAZE_LIMIT_MARGIN_RAD
+    T = pm.robot.world_from_rig(q) @ robot.rig.rig_from_cam("left")
+    cam = robot.rig.camera
+
+    def row(dist):
+        p = np.linalg.inv(T) @ np.array([dist, T[1, 3], 0.0, 1.0])
+        return cam.K[1, 1] * p[1] / p[2] + cam.K[1, 2]
+
+    assert 0.5 < r < 2.0
+    assert row(r) == pytest.approx(cam.height_px - 0.5, abs=2.0)
+    assert row(r - 0.05) > cam.height_px
+    assert nearest_floor_seen_m(pm, env.lowest_waist_height_m) < r  # a lower head sees nearer floor
+
+
+def test_nudged_strides_pass_a_gap_off_the_side_step_lattice(nav):
+    """A wall with an opening that the folded body fits only a few centimetres off the start's
+    lateral lattice (side steps of 0.1 m): the search shifts a stride sideways and passes."""
+    body = nav.body
+    folded = [c for c in body.classes if c.arms == "folded" and c.waist_height_m == max(body.waist_levels_m)][0]
+    img = body.images[folded.index]
+    jj = np.nonzero(img.max(axis=0) > 0)[0]
+    width = (jj.max() - jj.min() + 1) * RES
+    gap = width    # the folded body with its sway and margins: fits only 0.05..0.08 m to the left
+    centre = 0.05  # halfway between two lattice rows (0 and 0.1 m)
+    wall = lambda name, y0, y1: Box(name, (2.0, (y0 + y1) / 2, 1.0), (0.1, y1 - y0, 2.0))  # noqa: E731
+    boxes = [wall("l", centre + gap / 2, 1.6), wall("r", -1.6, centre - gap / 2)]
+    plan = nav.plan(gt_map(boxes), start_state(nav), Goal(3.5, 0.0))
+    assert plan.stop.kind == StopKind.GOAL_REACHED, plan.stop
+    path = np.asarray(plan.extra["path"])
+    at_wall = path[np.argmin(np.abs(path[:, 0] - 2.0))]
+    assert 0.045 < at_wall[1] < 0.085, at_wall
+    check_steps(nav, plan)

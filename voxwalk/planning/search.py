@@ -153,10 +153,10 @@ def heuristic_field(fs: FreeSpace, checker: PoseChecker, goal_xy: tuple[float, f
 
 SWEEP_SAMPLE_M = 0.05  # a move's body is checked at least this often along it (the margins cover between)
 SWEEP_SAMPLE_RAD = 0.13  # ... and at least every 7.5 deg while it turns (one body-image bin)
-HEURISTIC_DISK_M = 0.10
+HEURISTIC_DISK_M = 0.10  # radius around a body centre that every posture's feet region covers
 # lateral shifts tried on a forward stride whose body does not fit (aligning the body with a gap
 # narrower than the side-step lattice resolves: a body that fits only 2 cm off the lattice)
-NUDGES_M = (0.02, -0.02, 0.04, -0.04, 0.06, -0.06)  # radius around a body centre that every posture's feet region covers
+NUDGES_M = (0.02, -0.02, 0.04, -0.04, 0.06, -0.06)
 
 
 def _primitives(p: SearchParams, dtheta: float) -> list[tuple[str, float, float, float]]:
