@@ -17,8 +17,9 @@ from ..mapping.octomap_io import load_map
 from ..robot.envelope import Envelope, robot_envelope
 from ..scene import SceneConfig, gate_summary, load_scene
 from .movable import BLOCK_UNOBSERVED, movable_space
-from .planner import PlanConfig, PlannerState, _Tables, plan_steps
+from .planner import PlanConfig, PlannerState, plan_steps
 from .plots import fig13_png, step_body_x
+from .step_rules import SliceTables
 
 
 def movable_profile(gridmap: GridMap, env: Envelope, cfg: PlanConfig, plan: Plan) -> dict:
@@ -30,7 +31,7 @@ def movable_profile(gridmap: GridMap, env: Envelope, cfg: PlanConfig, plan: Plan
         plan.start.x_m + env.x_front_m + cfg.depth_margin_m if cfg.movable.prior_free_until_m is None
         else max(cfg.movable.prior_free_until_m, plan.start.x_m + env.x_front_m + cfg.depth_margin_m)))
     ms = movable_space(gridmap, mcfg, (min(plan.start.x_m, xs_map[0]), xs_map[-1]))
-    T = _Tables(ms, env, cfg, y0)
+    T = SliceTables(ms, env, cfg, y0)
     bx = step_body_x(plan)
     bh = np.array([s.robot_height_m for s in plan.steps], dtype=float)
     if len(bx):
