@@ -143,75 +143,74 @@ def _feet_centres(steps: Sequence[Step]) -> np.ndarray:
     return np.asarray(out).reshape(-1, 2)
 
 
-def topview_png(free_height_m: np.ndarray, extent_m: tuple[float, float, float, float],
-                steps: Sequence[Step], scene: SceneConfig | None = None,
-                path_xy_m: np.ndarray | Sequence[Sequence[float]] | None = None,
-                goal_xy_m: tuple[float, float] | None = None, blocked_kind: str | None = None,
-                title: str = "") -> bytes:
-    """Render the top view to PNG bytes (see the module doc). ``extent_m``: (x_min, x_max, y_min,
-    y_max) of the first and last cell centres of ``free_height_m`` (nx, ny); ``blocked_kind``: the
-    stop kind to mark at the last feet centre (e.g. ``no_path``), or None."""
-    import matplotlib
+def _fig_axes(fig, rect_in: Sequence[float], size_in: Sequence[float]):
+    """Axes at ``rect_in`` (left, bottom, width, height) [in] of a figure of ``size_in`` [in]."""
+    W, H = size_in
+    return fig.add_axes([rect_in[0] / W, rect_in[1] / H, rect_in[2] / W, rect_in[3] / H])
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    from matplotlib.colors import Normalize
-    from matplotlib.lines import Line2D
-    from matplotlib.patches import Patch, Polygon
 
-    steps = list(steps)
-    fh = np.asarray(free_height_m, dtype=np.float64)
-    if fh.ndim != 2:
-        raise ValueError(f"free_height_m: expected an (nx, ny) array, got shape {fh.shape}")
+def _plotted_area(fh: np.ndarray, extent_m: tuple[float, float, float, float]) -> tuple[float, float, float, float]:
+    """(x0, x1, y0, y1) of the cells' outer edges, from the first and last cell centres."""
     x0, x1, y0, y1 = map(float, extent_m)
     nx, ny = fh.shape
     dx = (x1 - x0) / max(nx - 1, 1) if nx > 1 else 0.02
     dy = (y1 - y0) / max(ny - 1, 1) if ny > 1 else 0.02
-    box_extent = (x0 - dx / 2, x1 + dx / 2, y0 - dy / 2, y1 + dy / 2)
+    return (x0 - dx / 2, x1 + dx / 2, y0 - dy / 2, y1 + dy / 2)
+
+
+def _draw_free_height(fig, ax, cax_in, size_in, fh: np.ndarray, box_extent) -> None:
+    """The free height per column in grey with its colourbar (white = inf, pink = NaN)."""
+    import matplotlib
+    from matplotlib.colors import Normalize
 
     finite = fh[np.isfinite(fh)]
     h_top = max(2.0, float(finite.max()) if finite.size else 2.0)
     cmap_free = matplotlib.colormaps["Greys_r"].with_extremes(over="white", bad="mistyrose")
     shown = np.where(np.isposinf(fh), h_top * 2, fh)  # inf -> "over" (white); NaN stays "bad"
-
-    L = figure_layout(box_extent)
-    fig = plt.figure(figsize=L["size_in"], dpi=DPI)
-    W, H = L["size_in"]
-    ax = fig.add_axes([L["ax_in"][0] / W, L["ax_in"][1] / H, L["ax_in"][2] / W, L["ax_in"][3] / H])
-    cb_free, cb_waist = L["cbar_in"] if len(steps) else L["cbar_in"][::-1]  # no steps: no gap
-    cax_free = fig.add_axes([cb_free[0] / W, cb_free[1] / H, cb_free[2] / W, cb_free[3] / H])
+    cax_free = _fig_axes(fig, cax_in, size_in)
     im = ax.imshow(shown.T, origin="lower", extent=box_extent, cmap=cmap_free,
                    norm=Normalize(0.0, h_top), interpolation="nearest", zorder=0)
     cb1 = fig.colorbar(im, cax=cax_free, extend="max")
     cb1.set_label("free height above the floor (map) [m]; white = unbounded", fontsize=8)
 
-    handles = []
-    if scene is not None:
-        seen = set()
-        for b in scene_boxes(scene):
-            hull, zlo, zhi = footprint(b)
-            if len(hull) < 3:
-                continue
-            band = height_band(zlo, zhi)
-            colour, ls, label = BANDS[band]
-            ax.add_patch(Polygon(hull, closed=True, fill=False, edgecolor=colour, linestyle=ls, lw=1.3,
-                                 zorder=3))
-            seen.add(band)
-        handles += [Line2D([], [], color=c, ls=ls, lw=1.3, label=lab) for band, (c, ls, lab) in BANDS.items()
-                    if band in seen]
 
+def _draw_scene(ax, scene: SceneConfig) -> list:
+    """The outlines of the scene's solids by height band; the legend handles of the bands drawn."""
+    from matplotlib.lines import Line2D
+    from matplotlib.patches import Polygon
+
+    seen = set()
+    for b in scene_boxes(scene):
+        hull, zlo, zhi = footprint(b)
+        if len(hull) < 3:
+            continue
+        band = height_band(zlo, zhi)
+        colour, ls, label = BANDS[band]
+        ax.add_patch(Polygon(hull, closed=True, fill=False, edgecolor=colour, linestyle=ls, lw=1.3,
+                             zorder=3))
+        seen.add(band)
+    return [Line2D([], [], color=c, ls=ls, lw=1.3, label=lab) for band, (c, ls, lab) in BANDS.items()
+            if band in seen]
+
+
+def _waist_range_m(steps: Sequence[Step]) -> tuple[float, float]:
+    """The waist-height colormap's range: the steps' (at least 2 cm apart, else widened by 5 cm)."""
     waist = np.array([s.waist_height_m for s in steps], dtype=np.float64)
-    if len(waist):
-        lo, hi = float(waist.min()), float(waist.max())
-        if hi - lo < 0.02:
-            lo, hi = lo - 0.05, hi + 0.05
-    else:
-        lo, hi = 0.7, 1.05
-    norm_w = Normalize(lo, hi)
-    cmap_w = matplotlib.colormaps["viridis"]
+    if not len(waist):
+        return 0.7, 1.05
+    lo, hi = float(waist.min()), float(waist.max())
+    if hi - lo < 0.02:
+        lo, hi = lo - 0.05, hi + 0.05
+    return lo, hi
+
+
+def _draw_steps(ax, steps: Sequence[Step], centres: np.ndarray, norm_w, cmap_w) -> tuple[bool, bool]:
+    """Each landing foot as an oriented rectangle filled by its waist height (hatched when the arms
+    are folded) and the torso heading where the waist twists; (any folded, any twisted)."""
+    from matplotlib.patches import Polygon
+
     hl, hw = FOOT_LENGTH_M / 2, FOOT_WIDTH_M / 2
     local = np.array([[-hl, -hw], [hl, -hw], [hl, hw], [-hl, hw]])
-    centres = _feet_centres(steps)
     any_folded = any_twist = False
     for k, s in enumerate(steps):
         c, sn = math.cos(s.foot.yaw_rad), math.sin(s.foot.yaw_rad)
@@ -228,17 +227,14 @@ def topview_png(free_height_m: np.ndarray, extent_m: tuple[float, float, float, 
             p = centres[k]
             ax.plot([p[0], p[0] + 0.18 * math.cos(a)], [p[1], p[1] + 0.18 * math.sin(a)],
                     color="tab:purple", lw=1.4, zorder=5)
-    if steps:
-        sm = plt.cm.ScalarMappable(norm=norm_w, cmap=cmap_w)
-        cax_w = fig.add_axes([cb_waist[0] / W, cb_waist[1] / H, cb_waist[2] / W, cb_waist[3] / H])
-        cb2 = fig.colorbar(sm, cax=cax_w)
-        cb2.set_label("waist height of the step [m]", fontsize=8)
-        handles.append(Patch(facecolor=cmap_w(0.7), edgecolor="black", lw=0.5, label="footstep (arms standard)"))
-    if any_folded:
-        handles.append(Patch(facecolor=cmap_w(0.3), edgecolor="tab:red", hatch="////", label="footstep, arms folded"))
-    if any_twist:
-        handles.append(Line2D([], [], color="tab:purple", lw=1.4, label="torso heading (waist twist)"))
+    return any_folded, any_twist
 
+
+def _draw_route(ax, centres: np.ndarray, scene: SceneConfig | None, path_xy_m, goal_xy_m,
+                blocked_kind: str | None) -> list:
+    """The path, the goal and the stop (at the last feet centre, else the scene's start); their
+    legend handles."""
+    handles = []
     if path_xy_m is not None:
         pth = np.asarray(path_xy_m, dtype=np.float64).reshape(-1, 2)
         if len(pth):
@@ -258,6 +254,51 @@ def topview_png(free_height_m: np.ndarray, extent_m: tuple[float, float, float, 
             ax.annotate(f"stop: {blocked_kind}", where, xytext=(6, 6), textcoords="offset points",
                         fontsize=8, color="tab:red", zorder=8)
             handles.append(st)
+    return handles
+
+
+def topview_png(free_height_m: np.ndarray, extent_m: tuple[float, float, float, float],
+                steps: Sequence[Step], scene: SceneConfig | None = None,
+                path_xy_m: np.ndarray | Sequence[Sequence[float]] | None = None,
+                goal_xy_m: tuple[float, float] | None = None, blocked_kind: str | None = None,
+                title: str = "") -> bytes:
+    """Render the top view to PNG bytes (see the module doc). ``extent_m``: (x_min, x_max, y_min,
+    y_max) of the first and last cell centres of ``free_height_m`` (nx, ny); ``blocked_kind``: the
+    stop kind to mark at the last feet centre (e.g. ``no_path``), or None."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib.colors import Normalize
+    from matplotlib.lines import Line2D
+    from matplotlib.patches import Patch
+
+    steps = list(steps)
+    fh = np.asarray(free_height_m, dtype=np.float64)
+    if fh.ndim != 2:
+        raise ValueError(f"free_height_m: expected an (nx, ny) array, got shape {fh.shape}")
+    box_extent = _plotted_area(fh, extent_m)
+    L = figure_layout(box_extent)
+    fig = plt.figure(figsize=L["size_in"], dpi=DPI)
+    ax = _fig_axes(fig, L["ax_in"], L["size_in"])
+    cb_free, cb_waist = L["cbar_in"] if len(steps) else L["cbar_in"][::-1]  # no steps: no gap
+    _draw_free_height(fig, ax, cb_free, L["size_in"], fh, box_extent)
+    handles = _draw_scene(ax, scene) if scene is not None else []
+
+    norm_w = Normalize(*_waist_range_m(steps))
+    cmap_w = matplotlib.colormaps["viridis"]
+    centres = _feet_centres(steps)
+    any_folded, any_twist = _draw_steps(ax, steps, centres, norm_w, cmap_w)
+    if steps:
+        sm = plt.cm.ScalarMappable(norm=norm_w, cmap=cmap_w)
+        cb2 = fig.colorbar(sm, cax=_fig_axes(fig, cb_waist, L["size_in"]))
+        cb2.set_label("waist height of the step [m]", fontsize=8)
+        handles.append(Patch(facecolor=cmap_w(0.7), edgecolor="black", lw=0.5, label="footstep (arms standard)"))
+    if any_folded:
+        handles.append(Patch(facecolor=cmap_w(0.3), edgecolor="tab:red", hatch="////", label="footstep, arms folded"))
+    if any_twist:
+        handles.append(Line2D([], [], color="tab:purple", lw=1.4, label="torso heading (waist twist)"))
+    handles += _draw_route(ax, centres, scene, path_xy_m, goal_xy_m, blocked_kind)
 
     ax.set_xlim(box_extent[0], box_extent[1])
     ax.set_ylim(box_extent[2], box_extent[3])
@@ -266,8 +307,8 @@ def topview_png(free_height_m: np.ndarray, extent_m: tuple[float, float, float, 
     ax.set_ylabel("y [m]")
     ax.grid(alpha=0.25, lw=0.5)
     if handles:
-        fig.legend(handles=handles, loc="lower left", bbox_to_anchor=(L["ax_in"][0] / W, 0.02), ncol=3,
-                   fontsize=7, frameon=False)
+        fig.legend(handles=handles, loc="lower left", bbox_to_anchor=(L["ax_in"][0] / L["size_in"][0], 0.02),
+                   ncol=3, fontsize=7, frameon=False)
     ax.set_title(title or "top view: movable space, footsteps and true obstacles", fontsize=10)
     buf = io.BytesIO()
     fig.savefig(buf, format="png")
