@@ -32,117 +32,13 @@ meshes have no texture coordinates); no specular light, no shadows (the capture 
 
 from __future__ import annotations
 
-import dataclasses
-from dataclasses import dataclass
-from pathlib import Path
-
 import numpy as np
 
-from ..errors import VoxwalkError
+from .raycast_snapshot import RaycastSnapshot, pixel_rays
 from .textures import TexturedMesh
+from .visual_parts import VisualPart, body_parts, face_normals, pose_matrix
 
 NO_TEXTURE = -1
-
-
-@dataclass
-class _Part:
-    """One visual shape of a body: vertices in its link frame, shared triangles, colour."""
-
-    link: int                # PyBullet link index, -1 = base
-    vertices: np.ndarray     # (V, 3) float32 in the link frame (visual frame and scale applied)
-    triangles: np.ndarray    # (T, 3) int64, local to ``vertices``
-    rgb: tuple[float, float, float]
-    texel: int = -1          # index of its colour in the texel pool
-    center: np.ndarray | None = None  # bounding sphere in the link frame (frustum culling)
-    radius: float = 0.0
-    normals: np.ndarray | None = None  # (T, 3) unit face normals in the link frame
-
-    def __post_init__(self):
-        self.normals = _face_normals(self.vertices, self.triangles)
-        lo, hi = self.vertices.min(0), self.vertices.max(0)
-        self.center = ((lo + hi) / 2).astype(np.float64)
-        self.radius = float(np.linalg.norm(self.vertices - self.center, axis=1).max()) + 1e-4
-
-
-def _quat_matrix(q) -> np.ndarray:
-    x, y, z, w = q
-    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-                     [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-                     [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
-
-
-def _pose(pos, quat) -> np.ndarray:
-    T = np.eye(4)
-    T[:3, :3] = _quat_matrix(quat)
-    T[:3, 3] = pos
-    return T
-
-
-_MESH_CACHE: dict[str, tuple[np.ndarray, np.ndarray]] = {}
-
-
-def _read_mesh(path: str) -> tuple[np.ndarray, np.ndarray]:
-    """(unique vertices (V, 3) float64, triangles (T, 3)) of a mesh file, cached by path."""
-    if path in _MESH_CACHE:
-        return _MESH_CACHE[path]
-    if path.lower().endswith(".stl"):
-        from ..robot.model import read_stl
-
-        tri = read_stl(Path(path)).astype(np.float64).reshape(-1, 3)
-        verts, inv = np.unique(tri, axis=0, return_inverse=True)
-        out = (verts, inv.reshape(-1, 3).astype(np.int64))
-    else:
-        import open3d as o3d
-
-        m = o3d.io.read_triangle_mesh(path)
-        out = (np.asarray(m.vertices, np.float64), np.asarray(m.triangles, np.int64))
-    if len(out[1]) == 0:
-        raise VoxwalkError(f"{path}: no triangles in the visual mesh (renderer 'raycast'; try renderer 'tiny')")
-    _MESH_CACHE[path] = out
-    return out
-
-
-def _primitive(kind: int, dims) -> tuple[np.ndarray, np.ndarray]:
-    import open3d as o3d
-    import pybullet as p
-
-    if kind == p.GEOM_BOX:  # getVisualShapeData reports the full extents
-        ext = np.asarray(dims[:3], np.float64)
-        m = o3d.geometry.TriangleMesh.create_box(*ext).translate(-ext / 2)
-    elif kind == p.GEOM_SPHERE:
-        m = o3d.geometry.TriangleMesh.create_sphere(float(dims[0]), 16)
-    elif kind == p.GEOM_CYLINDER:
-        m = o3d.geometry.TriangleMesh.create_cylinder(float(dims[1]), float(dims[0]), 24)
-    elif kind == p.GEOM_CAPSULE:
-        r, h = float(dims[1]), float(dims[0])
-        c = o3d.geometry.TriangleMesh.create_cylinder(r, h, 24)
-        for z in (-h / 2, h / 2):
-            c += o3d.geometry.TriangleMesh.create_sphere(r, 12).translate((0, 0, z))
-        m = c
-    else:
-        raise VoxwalkError(f"renderer 'raycast': visual geometry type {kind} not supported (try renderer 'tiny')")
-    return np.asarray(m.vertices, np.float64), np.asarray(m.triangles, np.int64)
-
-
-def _body_parts(cid: int, body: int) -> list[_Part]:
-    import pybullet as p
-
-    parts = []
-    for vs in p.getVisualShapeData(body, physicsClientId=cid):
-        link, kind, dims, fname, lpos, lorn, rgba = vs[1], vs[2], vs[3], vs[4], vs[5], vs[6], vs[7]
-        if kind == p.GEOM_MESH:
-            if not fname:
-                raise VoxwalkError(f"body {body}: a visual mesh built in memory cannot be ray-cast "
-                                   f"(renderer 'raycast'; try renderer 'tiny')")
-            v, t = _read_mesh(fname.decode())
-            v = v * np.asarray(dims[:3], np.float64)
-        elif kind == p.GEOM_PLANE:
-            continue  # PyBullet draws no visual for planes either
-        else:
-            v, t = _primitive(kind, dims)
-        T = _pose(lpos, lorn)  # visual frame in the link frame
-        parts.append(_Part(link, (v @ T[:3, :3].T + T[:3, 3]).astype(np.float32), t, tuple(rgba[:3])))
-    return parts
 
 
 def _texel_table(tri_uvs: np.ndarray, width: int, height: int) -> np.ndarray:
@@ -195,11 +91,11 @@ class RaycastRenderer:
         self._s_table = np.ascontiguousarray((np.concatenate(tables) if tables else np.zeros((0, 6), np.float32)).T)
         self._s_stride = (np.concatenate(strides) if strides else np.zeros(0, np.int64)).astype(np.intp)
         self._s_offset = (np.concatenate(offsets) if offsets else np.zeros(0, np.int64)).astype(np.intp)
-        self._s_normals = _face_normals(self._s_verts, self._s_tris)
+        self._s_normals = face_normals(self._s_verts, self._s_tris)
         self._s_pool = np.concatenate(pool) if pool else np.zeros(0, np.uint32)
         self._bodies_key: tuple[int, ...] | None = None
-        self._dyn: list[tuple[int, list[_Part]]] = []
-        self._known: dict[tuple, list[_Part]] = {}
+        self._dyn: list[tuple[int, list[VisualPart]]] = []
+        self._known: dict[tuple, list[VisualPart]] = {}
         self._cache: dict[tuple, RaycastSnapshot] = {}  # the last SCENE_CACHE builds, by culled set and poses
         self._pose_key: tuple | None = None
         self._current: RaycastSnapshot | None = None
@@ -222,7 +118,7 @@ class RaycastRenderer:
         if ids == self._bodies_key:
             return
         known = self._known
-        self._known = {e: known[e] if e in known else _body_parts(self.cid, e[0])
+        self._known = {e: known[e] if e in known else body_parts(self.cid, e[0])
                        for e in ids if e[0] not in self.static_ids}
         self._dyn = [(e[0], parts) for e, parts in self._known.items() if parts]
         self._bodies_key = ids
@@ -247,12 +143,12 @@ class RaycastRenderer:
             pos, orn = p.getBasePositionAndOrientation(body, physicsClientId=cid)
             dyn = p.getDynamicsInfo(body, -1, physicsClientId=cid)
             # the base pose is the inertial frame: world_from_link = world_from_inertial @ inv(link_from_inertial)
-            out[-1] = _pose(pos, orn) @ np.linalg.inv(_pose(dyn[3], dyn[4]))
+            out[-1] = pose_matrix(pos, orn) @ np.linalg.inv(pose_matrix(dyn[3], dyn[4]))
         others = [l for l in links if l >= 0]
         if others:
             states = p.getLinkStates(body, others, computeForwardKinematics=1, physicsClientId=cid)
             for l, s in zip(others, states):
-                out[l] = _pose(s[4], s[5])
+                out[l] = pose_matrix(s[4], s[5])
         return out
 
     def update(self, cameras=None, near_m: float = 0.0, far_m: float = np.inf) -> bool:
@@ -329,7 +225,7 @@ class RaycastRenderer:
         self.stats["triangles"] = len(snap.normals)
         return True
 
-    def _part_scene(self, prt: _Part):
+    def _part_scene(self, prt: VisualPart):
         """A part's own ray-casting scene in its link frame (built once)."""
         import open3d as o3d
 
@@ -364,7 +260,7 @@ class RaycastRenderer:
 
     def rays(self, K: np.ndarray, width_px: int, height_px: int, world_from_cam: np.ndarray,
              near_m: float) -> np.ndarray:
-        return _rays(self._directions(K, width_px, height_px), world_from_cam, near_m)
+        return pixel_rays(self._directions(K, width_px, height_px), world_from_cam, near_m)
 
     def _directions(self, K: np.ndarray, w: int, h: int) -> np.ndarray:
         """float32 (H*W, 1, 3): the ray of each pixel centre in the camera frame, camera z = 1."""
@@ -375,135 +271,6 @@ class RaycastRenderer:
             d = np.stack([(u - K[0, 2]) / K[0, 0], (v - K[1, 2]) / K[1, 1], np.ones_like(u)], -1)
             d = self._dirs[key] = np.ascontiguousarray(d.reshape(-1, 1, 3).astype(np.float32))
         return d
-
-
-def _rays(directions: np.ndarray, world_from_cam: np.ndarray, near_m: float) -> np.ndarray:
-    """float32 (N, 6) rays: origin on the near plane, direction R d (camera z = 1)."""
-    import cv2
-
-    T = np.asarray(world_from_cam, np.float64)
-    M = np.zeros((6, 4))
-    M[:3, :3], M[:3, 3] = near_m * T[:3, :3], T[:3, 3]   # origin = c + near R d
-    M[3:, :3] = T[:3, :3]                                # direction = R d
-    # one OpenCV call (numpy's (N, 3) @ (3, 3) and strided updates are slow on a busy machine)
-    return cv2.transform(directions, M).reshape(-1, 6)
-
-
-@dataclass
-class RaycastSnapshot:
-    """One build of the ray-casting scene with its per-triangle tables (see
-    :class:`RaycastRenderer`); renders without PyBullet, safe to use from another thread."""
-
-    scene: object             # open3d.t.geometry.RaycastingScene
-    table: np.ndarray         # (6, T + 1) float32 texel column/row coefficients
-    stride: np.ndarray        # (T + 1,) texture row stride
-    offset: np.ndarray        # (T + 1,) first texel in the pool
-    normals: np.ndarray       # (T, 3) unit face normals
-    pool: np.ndarray          # texels, packed RGBX uint32
-    directions: object        # (K, w, h) -> camera-frame pixel rays
-    # parts cast in their own frame: (scene, world_from_link, first triangle, sphere centre, radius)
-    instances: list = dataclasses.field(default_factory=list)
-    _shade: dict | None = None
-
-    def _shading(self, light_direction, ambient: float, diffuse: float) -> np.ndarray:
-        """float32 (T + 1,): TinyRenderer's light factor ambient + diffuse * max(0, n . l) of every
-        triangle (flat normals), 1 for the background sentinel."""
-        key = (tuple(map(float, light_direction)), float(ambient), float(diffuse))
-        cache = self._shade if self._shade is not None else {}
-        self._shade = cache
-        if key not in cache:
-            ld = np.asarray(light_direction, np.float64)
-            ld = (ld / max(float(np.linalg.norm(ld)), 1e-12)).astype(np.float32)
-            n = self.normals
-            lam = np.maximum(n[:, 0] * ld[0] + n[:, 1] * ld[1] + n[:, 2] * ld[2], 0.0)
-            cache[key] = np.append(np.float32(ambient) + np.float32(diffuse) * lam, np.float32(1.0))
-        return cache[key]
-
-    def _cast_instances(self, rays, K, w, h, world_from_cam, near_m, t, prim, ab) -> None:
-        """Cast the rays of the pixels that may see each instanced part into the part's own scene
-        (the rays moved into its link frame: distances are unchanged) and keep the nearer hits."""
-        import cv2
-        import open3d as o3d
-
-        T = np.asarray(world_from_cam, np.float64)
-        Rc, oc = T[:3, :3], T[:3, 3]
-        for scene, Tl, first, center, radius in self.instances:
-            c = Tl[:3, :3] @ center + Tl[:3, 3]
-            box = _pixel_box(Rc.T @ (c - oc), radius, K, w, h, near_m)
-            if box is None:
-                continue
-            u0, u1, v0, v1 = box
-            idx = (np.arange(v0, v1)[:, None] * w + np.arange(u0, u1)[None, :]).ravel()
-            inv = np.linalg.inv(Tl)
-            M = np.zeros((6, 7))
-            M[:3, :3], M[:3, 6] = inv[:3, :3], inv[:3, 3]   # origin into the link frame
-            M[3:, 3:6] = inv[:3, :3]                        # direction rotated
-            sub = cv2.transform(rays[idx].reshape(-1, 1, 6), M).reshape(-1, 6)
-            ans = scene.cast_rays(o3d.core.Tensor.from_numpy(np.ascontiguousarray(sub)))
-            tl = ans["t_hit"].numpy()
-            near = tl < t[idx]
-            if np.any(near):
-                j = idx[near]
-                t[j] = tl[near]
-                prim[j] = ans["primitive_ids"].numpy()[near].astype(np.intp) + first
-                ab[j] = ans["primitive_uvs"].numpy()[near]
-
-    def render(self, K: np.ndarray, width_px: int, height_px: int, world_from_cam: np.ndarray,
-               near_m: float, far_m: float, light_direction, ambient: float, diffuse: float
-               ) -> tuple[np.ndarray, np.ndarray]:
-        """(uint8 (H, W, 3) RGB, float32 (H, W) z-depth [m], inf = nothing within [near, far])."""
-        import open3d as o3d
-
-        rays = _rays(self.directions(K, width_px, height_px), world_from_cam, near_m)
-        ans = self.scene.cast_rays(o3d.core.Tensor.from_numpy(rays))
-        t = ans["t_hit"].numpy()
-        prim = ans["primitive_ids"].numpy().astype(np.intp)
-        ab = ans["primitive_uvs"].numpy()
-        if self.instances:
-            t, ab = t.copy(), ab.copy()
-            self._cast_instances(rays, K, width_px, height_px, world_from_cam, near_m, t, prim, ab)
-        miss = ~(t <= np.float32(far_m - near_m))  # inf (no hit) or beyond the far plane
-        z = t + np.float32(near_m)
-        z[miss] = np.inf
-        # triangle of every pixel; misses -> the sentinel "triangle" (background texel, light 1)
-        prim[miss] = len(self.normals)
-        a, b = ab[:, 0], ab[:, 1]
-        tab = self.table  # (6, T + 1): texel column / row = c0 + c1 a + c2 b, c3 + c4 a + c5 b
-        x = np.take(tab[1], prim) * a
-        x += np.take(tab[2], prim) * b
-        x += np.take(tab[0], prim)
-        y = np.take(tab[4], prim) * a
-        y += np.take(tab[5], prim) * b
-        y += np.take(tab[3], prim)
-        idx = y.astype(np.intp) * np.take(self.stride, prim)
-        idx += x.astype(np.intp)
-        idx += np.take(self.offset, prim)
-        np.clip(idx, 0, len(self.pool) - 1, out=idx)
-        texel = np.take(self.pool, idx).view(np.uint8).reshape(-1, 4)[:, :3]
-        # lighting as TinyRenderer: int(c * (ambient + diffuse * max(0, n . l))), no shadow, no specular
-        shade = np.take(self._shading(light_direction, ambient, diffuse), prim)
-        rgb = texel * shade[:, None]
-        np.minimum(rgb, 255.0, out=rgb)
-        return rgb.astype(np.uint8).reshape(height_px, width_px, 3), z.reshape(height_px, width_px)
-
-
-def _pixel_box(center_cam: np.ndarray, radius: float, K: np.ndarray, w: int, h: int, near_m: float):
-    """(u0, u1, v0, v1) pixel ranges that hold the projection of a sphere (camera frame), a
-    conservative box (from the sphere's bounding box), the whole image if it crosses the near
-    plane, None if it is behind it or off the image."""
-    x, y, z = center_cam
-    if z + radius < near_m:
-        return None
-    if z - radius <= near_m:
-        return 0, w, 0, h
-    zs = (z - radius, z + radius)
-    xs = [(x + sx) / zz for sx in (-radius, radius) for zz in zs]
-    ys = [(y + sy) / zz for sy in (-radius, radius) for zz in zs]
-    u0 = max(0, int(np.floor(K[0, 0] * min(xs) + K[0, 2])) - 1)
-    u1 = min(w, int(np.ceil(K[0, 0] * max(xs) + K[0, 2])) + 2)
-    v0 = max(0, int(np.floor(K[1, 1] * min(ys) + K[1, 2])) - 1)
-    v1 = min(h, int(np.ceil(K[1, 1] * max(ys) + K[1, 2])) + 2)
-    return None if u0 >= u1 or v0 >= v1 else (u0, u1, v0, v1)
 
 
 def _frustum_planes(world_from_cam: np.ndarray, K: np.ndarray, size_px: tuple[int, int], near_m: float,
@@ -520,14 +287,6 @@ def _frustum_planes(world_from_cam: np.ndarray, K: np.ndarray, size_px: tuple[in
     n_w = cam[:, :3] @ T[:3, :3].T                # normals into the world
     d_w = cam[:, 3] - n_w @ T[:3, 3]
     return np.concatenate([n_w, d_w[:, None]], 1)
-
-
-def _face_normals(V: np.ndarray, F: np.ndarray) -> np.ndarray:
-    """float32 (T, 3) unit normals (counter-clockwise winding), as Embree's geometric normals."""
-    v0 = V[F[:, 0]]
-    n = np.cross(V[F[:, 1]] - v0, V[F[:, 2]] - v0)
-    n /= np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-20)
-    return n.astype(np.float32)
 
 
 def _pack(rgb: np.ndarray) -> np.ndarray:
