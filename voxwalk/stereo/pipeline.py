@@ -18,15 +18,16 @@ from ..errors import VoxwalkError
 from ..formats import kitti
 from ..formats import middlebury as mb
 from ..formats.dataset import is_dataset
-from .benchmarks import run_kitti, run_middlebury
+from .benchmarks import KITTI_NUM_DISPARITIES, run_kitti, run_middlebury
 from .config import StereoConfig
 from .datasets import rig_geometry, run_dataset
-from .evaluate import evaluate, metrics_table
+from .evaluate import TABLE_COLUMNS, evaluate, metrics_table
 from .matcher import StereoMatcher, StereoResult, match, removed_counts
-from .outputs import colorize, write_cloud
+from .outputs import OUTPUT_FORMAT, OUTPUT_VERSION, colorize, write_cloud
 
-__all__ = ["StereoMatcher", "StereoResult", "colorize", "evaluate", "match", "metrics_table", "removed_counts",
-           "rig_geometry", "run_stereo", "write_cloud"]  # re-exported from the modules that hold them: one import
+__all__ = ["KITTI_NUM_DISPARITIES", "OUTPUT_FORMAT", "OUTPUT_VERSION", "TABLE_COLUMNS", "StereoMatcher", "StereoResult",
+           "colorize", "evaluate", "match", "metrics_table", "removed_counts", "rig_geometry", "run_stereo",
+           "write_cloud"]  # re-exported from the modules that hold them: one import for the stage
 
 
 def run_stereo(input_path: str | Path, out_dir: str | Path, cfg: StereoConfig | None = None, *,
