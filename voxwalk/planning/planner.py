@@ -24,6 +24,9 @@ state (feet, waist height, width posture):
    step brings the feet together.
 5. *View.* The neck pitch follows eq. (8)-(10) for the camera height of the chosen posture.
 
+Steps 1-4 of one step are :class:`voxwalk.planning.step_rules.StepRules`; this module walks them
+step by step, adds the closing step and the view.
+
 ``plan_steps`` is a pure function of (map, envelope, config, state), so an online loop can call it
 again whenever the map grows, from the state the last executed step left (``Plan.extra
 ["final_state"]`` or :class:`PlannerState`).
