@@ -40,3 +40,46 @@ def test_movable_space_same_for_both_backends():
         m1 = movable_space(gm, MovableConfig(backend="numpy", **kw), (-0.2, 1.2))
         m2 = movable_space(gm, MovableConfig(backend="taichi", **kw), (-0.2, 1.2))
         assert np.array_equal(m1.col_height_m, m2.col_height_m) and np.array_equal(m1.col_block, m2.col_block)
+
+
+@pytest.mark.parametrize("seed", range(6))
+@pytest.mark.parametrize("gap", [1, 2, 4])
+def test_unknown_gaps_closed_the_same_by_both_backends(seed, gap):
+    """Stereo holes: runs of UNKNOWN voxels between observed free voxels, closed up to ``gap``."""
+    rng = np.random.default_rng(100 + seed)
+    shape = (10, 9, 24)
+    labels = rng.choice([int(Label.OBSERVED), int(Label.UNKNOWN), int(Label.OUT_OF_VIEW)], size=shape,
+                        p=[0.6, 0.35, 0.05]).astype(np.uint8)
+    o = np.where(rng.random(shape) < 0.05, 3, 0).astype(np.uint16)  # a few occupied voxels
+    v = rng.integers(1, 6, shape).astype(np.uint16)
+    unknown = labels == int(Label.UNKNOWN)
+    o[unknown | (labels == int(Label.OUT_OF_VIEW))] = 0
+    v[unknown | (labels == int(Label.OUT_OF_VIEW))] = 0
+    gm = GridMap(GridSpec((0.0, 0.0, 0.0), 0.05, shape), labels, o, v, 0.5)
+    a = column_scan_window(gm, MovableConfig(backend="numpy", unknown_gap_voxels=gap), 0, shape[0], 1)
+    b = column_scan_window(gm, MovableConfig(backend="taichi", unknown_gap_voxels=gap), 0, shape[0], 1)
+    found = a[1] != 2
+    assert np.array_equal(a[1], b[1]) and np.array_equal(a[0][found], b[0][found])
+    base = column_scan_window(gm, MovableConfig(backend="taichi"), 0, shape[0], 1)
+    k_b = np.where(b[1] == 2, shape[2], b[0])
+    k_base = np.where(base[1] == 2, shape[2], base[0])
+    assert (k_b >= k_base).all() and (k_b > k_base).any()  # gaps closed: free runs only grow
+
+
+def test_unknown_gap_rule_by_hand():
+    """One column: free, 2 UNKNOWN, free, 3 UNKNOWN, free: gap 2 passes the first run only, and a
+    run of OUT_OF_VIEW (never in view) is never closed."""
+    col = [5, 5, 1, 1, 5, 1, 1, 1, 5, 5]
+    labels = np.array(col, np.uint8).reshape(1, 1, -1)
+    v = np.where(labels == 5, 2, 0).astype(np.uint16)
+    gm = GridMap(GridSpec((0.0, 0.0, 0.0), 0.05, labels.shape), labels, np.zeros_like(v), v, 0.5)
+    for backend in ("numpy", "taichi"):
+        k, kind = column_scan_window(gm, MovableConfig(backend=backend, unknown_gap_voxels=2), 0, 1, 1)
+        assert (int(k[0, 0]), int(kind[0, 0])) == (5 - 1, 1)
+        k, kind = column_scan_window(gm, MovableConfig(backend=backend, unknown_gap_voxels=3), 0, 1, 1)
+        assert int(kind[0, 0]) == 2  # to the map top
+        labels2 = labels.copy()
+        labels2[0, 0, 2:4] = int(Label.OUT_OF_VIEW)
+        gm2 = GridMap(gm.spec, labels2, gm.cnt_occupied, gm.cnt_vacant, 0.5)
+        k, kind = column_scan_window(gm2, MovableConfig(backend=backend, unknown_gap_voxels=3), 0, 1, 1)
+        assert (int(k[0, 0]), int(kind[0, 0])) == (1, 1)

@@ -43,6 +43,7 @@ from .gaze import Gaze
 FINAL_KINDS = (StopKind.NO_PATH, StopKind.UNREACHABLE_GOAL)   # no point in looking again
 SELF_DEPTH_M = 1e-3  # depth given to pixels that see the robot itself: in front of every voxel
 MAX_TURNS_TO_LOOK = 12     # turns in place in a row to look (a full turn at 0.3 rad... twice over)
+OBSERVE_TRIES = 2         # views from the same place before walking closer to space that stays unobserved
 TURN_TO_LOOK_MIN_RAD = 0.5  # turn the body to look when what must be seen is this far off the heading
 RENDER_NEAR_M = 0.2  # near plane of the head cameras: nothing of the head itself (the ray caster also hits
                      # back faces, so a camera pitched inside its own head mesh saw only the head)
@@ -136,6 +137,15 @@ def nav_state_after(plan: Plan, n: int) -> NavState:
         u = ul[k] if k < len(ul) else u
         swing = "right" if s.swing_foot == "left" else "left"
     return NavState(feet["left"], feet["right"], swing, h, u)
+
+
+def _mean_target(plan: Plan) -> list[float] | None:
+    """The weighted mean (x, y, z) of the plan's view targets (for the per-view log)."""
+    t = plan.extra.get("view_targets_m") or []
+    if not t:
+        return None
+    a = np.asarray(t, float)
+    return [round(float(v), 3) for v in np.average(a[:, :3], axis=0, weights=a[:, 3])]
 
 
 def _moved(a, b) -> bool:
@@ -352,9 +362,9 @@ class NavigationRun:
         # whether the cameras can see them from here: asked only when the plan waits for them
         seeable = kind == StopKind.UNOBSERVED and bool(targets) and self.cam_pose is not None and \
             self.gaze.best_view(self.cam_pose, np.asarray(targets, float)) is not None
-        if kind == StopKind.UNOBSERVED and plan.stop.y_m is not None and seeable:
+        if kind == StopKind.UNOBSERVED and plan.stop.y_m is not None and seeable and self.idle < OBSERVE_TRIES:
             # stop short of the unobserved space while it can be seen from here (not from beneath it);
-            # what cannot be seen from here may be seen from nearer
+            # what cannot be seen from here, or was not seen after OBSERVE_TRIES views, may be seen from nearer
             keep = 0
             for k in range(1, len(take) + 1):
                 x, y, _ = nav_state_after(plan, k).body_pose
@@ -363,7 +373,7 @@ class NavigationRun:
             take = take[:keep]
         # what the plan needs observed is out of the neck's reach (beside or behind): turn towards it
         # before stepping on (stepping closer hides it further); stuck in front of it: turn as well
-        if kind == StopKind.UNOBSERVED and targets and (not seeable or (not take and self.idle >= 2)) and \
+        if kind == StopKind.UNOBSERVED and targets and (not seeable or (not take and self.idle >= OBSERVE_TRIES)) and \
                 self.turns_in_row < MAX_TURNS_TO_LOOK:
             turn = self.turn_to_look(np.asarray(targets, float))
             if turn is not None:
@@ -454,6 +464,7 @@ class NavigationRun:
                 self.cycles.append({"view": view, "x_m": round(x, 4), "y_m": round(y, 4),
                                     "yaw_rad": round(yaw_now, 4), "gaze": why,
                                     "view_targets": len(plan.extra.get("view_targets_m") or []),
+                                    "view_targets_mean_m": _mean_target(plan),
                                     "neck_pitch_rad": round(pitch, 4), "steps_executed": len(take),
                                     "plan_s": round(tp, 3), "self_pixels": self.self_pixels,
                                     "search_expansions": (plan.extra.get("search") or {}).get("expansions"),
@@ -498,14 +509,14 @@ def run_navigation(scene, robot, cfg, out_dir: str | Path, overwrite: bool = Fal
     (also written to ``OUT/summary.json`` beside plan.json, map.npz, topview.png, plan.png, the
     views in ``OUT/capture/`` and, with a walk, ``OUT/walk/``)."""
     from ..sim.world import build_world
-    from .pipeline import _ClosedLoopWalker
+    from .closed_loop import ClosedLoopWalker
 
     out_dir = Path(out_dir)
     if out_dir.exists() and any(out_dir.iterdir()) and not overwrite:
         raise VoxwalkError(f"{out_dir}: not empty; pass --overwrite to replace its run")
     run = NavigationRun(scene, robot, cfg, out_dir, progress)
     world = build_world(scene)
-    walker = _ClosedLoopWalker(robot, scene, world, out_dir / "walk", progress) if cfg.closed_loop else None
+    walker = ClosedLoopWalker(robot, scene, world, out_dir / "walk", progress) if cfg.closed_loop else None
     t0 = time.perf_counter()
     try:
         with DatasetWriter(out_dir / "capture", robot.rig.to_json(),

@@ -30,10 +30,8 @@ from ..planning.planner import PlanConfig
 from ..robot.config import RobotConfig
 from ..scene import SceneConfig
 from ..stereo.config import StereoConfig
-from .closed_loop import ClosedLoopWalker
 from .navigation import NavRunConfig
 
-_ClosedLoopWalker = ClosedLoopWalker  # the name online/navigation.py imports it by
 UNOBSERVED_MARK = "not observed enough"  # the planner's wording for "the map ends here"
 WALK_WIDTH_MARGIN_M = 0.16  # clearance beside the body incl. the walking sway, both sides together [m]
 

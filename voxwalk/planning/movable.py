@@ -26,6 +26,7 @@ from ..config import check, field
 from ..errors import VoxwalkError
 from ..mapping.grid import GridMap, Label
 
+_UNKNOWN = int(Label.UNKNOWN)
 _OBSERVED, _OCCUPIED, _VACANT, _HIDDEN = (int(Label.OBSERVED), int(Label.OCCUPIED), int(Label.VACANT),
                                        int(Label.HIDDEN))
 BLOCK_OCCUPIED, BLOCK_UNOBSERVED, BLOCK_MAP_TOP, BLOCK_NONE = 0, 1, 2, 3
@@ -46,9 +47,14 @@ class MovableConfig:
                                         "the free height)")
     prior_free_until_m: float | None = field(None, "world x up to which the space is free a priori where the map "
                                                    "does not cover it (paper: 3.5 m ahead of the start) [m]; null = none")
+    unknown_gap_voxels: int = field(0, "without unobserved_is_free: up to this many UNKNOWN voxels in a row (in a "
+                                       "camera's view, but no range at their pixels: stereo holes) between observed "
+                                       "free voxels below and above in the column count as free; 0 = none")
     backend: Literal["taichi", "numpy"] = field("taichi", "column scan: Taichi kernel, or the NumPy reference")
 
     def __post_init__(self):
+        check(isinstance(self.unknown_gap_voxels, int) and 0 <= self.unknown_gap_voxels <= 16, "unknown_gap_voxels",
+              "an integer in 0..16", self.unknown_gap_voxels)
         check(self.min_observations >= 1, "min_observations", "an integer >= 1", self.min_observations)
         check(self.p_thd is None or 0.0 <= self.p_thd <= 1.0, "p_thd", "null or a probability in [0, 1]", self.p_thd)
         check(self.ground_clearance_m >= 0, "ground_clearance_m", "a non-negative height in metres",
@@ -181,7 +187,22 @@ def planning_masks(gridmap: GridMap, cfg: MovableConfig) -> tuple[np.ndarray, np
     unobs = ~enough
     if cfg.unobserved_is_free:
         unobs = (labels == _HIDDEN) if cfg.hidden_blocks else np.zeros_like(unobs)
+    elif cfg.unknown_gap_voxels > 0:
+        unobs = close_unknown_gaps(unobs, labels == _UNKNOWN, enough & ~occ, cfg.unknown_gap_voxels)
     return occ, unobs
+
+
+def close_unknown_gaps(unobs: np.ndarray, unknown: np.ndarray, free: np.ndarray, gap: int) -> np.ndarray:
+    """``unobs`` without the runs of at most ``gap`` UNKNOWN voxels along z whose neighbours below
+    and above are observed ``free`` (all (nx, ny, nz) bool)."""
+    out = unobs.copy()
+    nz = unobs.shape[2]
+    for n in range(1, gap + 1):
+        for a in range(1, nz - n):
+            run = unknown[:, :, a:a + n].all(axis=2) & free[:, :, a - 1] & free[:, :, a + n]
+            if run.any():
+                out[:, :, a:a + n] &= ~run[..., None]
+    return out
 
 
 def movable_space(gridmap: GridMap, cfg: MovableConfig, x_range_m: tuple[float, float] | None = None) -> MovableSpace:
@@ -245,7 +266,8 @@ def column_scan_window(gridmap: GridMap, cfg: MovableConfig, i0: int, i1: int, k
 
         thd = gridmap.p_thd if cfg.p_thd is None else cfg.p_thd
         kb, kind = column_scan(gridmap.labels[i0:i1], gridmap.cnt_occupied[i0:i1], gridmap.cnt_vacant[i0:i1], k0,
-                               cfg.min_observations, thd, cfg.unobserved_is_free, cfg.hidden_blocks)
+                               cfg.min_observations, thd, cfg.unobserved_is_free, cfg.hidden_blocks,
+                               cfg.unknown_gap_voxels)
         return kb - k0, kind
     occ, unobs = planning_masks_window(gridmap, cfg, i0, i1, k0)
     notfree = occ | unobs

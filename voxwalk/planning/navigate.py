@@ -49,8 +49,10 @@ REUSE_TOL_RAD = 0.30   # ... with a heading this close
 
 @dataclass(frozen=True)
 class NavConfig:
-    movable: MovableConfig = field(MovableConfig(p_thd=0.8, min_observations=1, free_above_map=True),
-                                   "what is free in the map (unobserved_is_free is ignored: both readings are used)")
+    movable: MovableConfig = field(MovableConfig(p_thd=0.8, min_observations=1, free_above_map=True,
+                                                 unknown_gap_voxels=2),
+                                   "what is free in the map (unobserved_is_free is ignored: both readings are used; "
+                                   "stereo holes of up to 2 voxels inside observed free columns count as free)")
     body: BodyConfig = field(BodyConfig(), "the body images of the posture ladder (margins, sway)")
     stride_m: float = field(0.20, "search: length of a stride [m]")
     short_stride_m: float = field(0.10, "search: length of a short stride [m]")
