@@ -43,21 +43,24 @@ def test_movable_space_same_for_both_backends():
 
 
 @pytest.mark.parametrize("seed", range(6))
-@pytest.mark.parametrize("gap", [1, 2, 4])
-def test_unknown_gaps_closed_the_same_by_both_backends(seed, gap):
-    """Stereo holes: runs of UNKNOWN voxels between observed free voxels, closed up to ``gap``."""
+@pytest.mark.parametrize("gap,above", [(1, None), (2, None), (4, None), (0, 0.1), (2, 0.2)])
+def test_unknown_gaps_closed_the_same_by_both_backends(seed, gap, above):
+    """Stereo holes: runs of UNKNOWN voxels between observed free voxels, closed up to ``gap``; and
+    above a height, unobserved voxels that are not HIDDEN count as free."""
     rng = np.random.default_rng(100 + seed)
     shape = (10, 9, 24)
-    labels = rng.choice([int(Label.OBSERVED), int(Label.UNKNOWN), int(Label.OUT_OF_VIEW)], size=shape,
-                        p=[0.6, 0.35, 0.05]).astype(np.uint8)
+    labels = rng.choice([int(Label.OBSERVED), int(Label.UNKNOWN), int(Label.OUT_OF_VIEW), int(Label.HIDDEN)],
+                        size=shape, p=[0.6, 0.3, 0.05, 0.05]).astype(np.uint8)
     o = np.where(rng.random(shape) < 0.05, 3, 0).astype(np.uint16)  # a few occupied voxels
     v = rng.integers(1, 6, shape).astype(np.uint16)
     unknown = labels == int(Label.UNKNOWN)
-    o[unknown | (labels == int(Label.OUT_OF_VIEW))] = 0
-    v[unknown | (labels == int(Label.OUT_OF_VIEW))] = 0
+    never = labels != int(Label.OBSERVED)
+    o[never] = 0
+    v[never] = 0
     gm = GridMap(GridSpec((0.0, 0.0, 0.0), 0.05, shape), labels, o, v, 0.5)
-    a = column_scan_window(gm, MovableConfig(backend="numpy", unknown_gap_voxels=gap), 0, shape[0], 1)
-    b = column_scan_window(gm, MovableConfig(backend="taichi", unknown_gap_voxels=gap), 0, shape[0], 1)
+    kw = {"unknown_gap_voxels": gap, "unobserved_free_above_m": above}
+    a = column_scan_window(gm, MovableConfig(backend="numpy", **kw), 0, shape[0], 1)
+    b = column_scan_window(gm, MovableConfig(backend="taichi", **kw), 0, shape[0], 1)
     found = a[1] != 2
     assert np.array_equal(a[1], b[1]) and np.array_equal(a[0][found], b[0][found])
     base = column_scan_window(gm, MovableConfig(backend="taichi"), 0, shape[0], 1)
@@ -83,3 +86,16 @@ def test_unknown_gap_rule_by_hand():
         gm2 = GridMap(gm.spec, labels2, gm.cnt_occupied, gm.cnt_vacant, 0.5)
         k, kind = column_scan_window(gm2, MovableConfig(backend=backend, unknown_gap_voxels=3), 0, 1, 1)
         assert (int(k[0, 0]), int(kind[0, 0])) == (1, 1)
+
+
+def test_unobserved_free_above_a_height_but_not_hidden():
+    """Above 0.3 m (voxel 6 up at 5 cm), UNKNOWN and OUT_OF_VIEW are free, HIDDEN still blocks."""
+    col = [5, 5, 5, 5, 5, 5, 5, 1, 0, 1, 2, 5]
+    labels = np.array(col, np.uint8).reshape(1, 1, -1)
+    v = np.where(labels == 5, 2, 0).astype(np.uint16)
+    gm = GridMap(GridSpec((0.0, 0.0, 0.0), 0.05, labels.shape), labels, np.zeros_like(v), v, 0.5)
+    for backend in ("numpy", "taichi"):
+        k, kind = column_scan_window(gm, MovableConfig(backend=backend, unobserved_free_above_m=0.3), 0, 1, 1)
+        assert (int(k[0, 0]), int(kind[0, 0])) == (10 - 1, 1)   # stops at the HIDDEN voxel
+        k, kind = column_scan_window(gm, MovableConfig(backend=backend, unobserved_free_above_m=0.4), 0, 1, 1)
+        assert (int(k[0, 0]), int(kind[0, 0])) == (7 - 1, 1)    # 0.35 m is below the height: blocks

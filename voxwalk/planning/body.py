@@ -61,10 +61,6 @@ class BodyConfig:
     heading_bins: int = field(48, "heading bins of the tabulated rotated body images (360 deg / bins each); a "
                                   "pose is checked with the image of its nearest bin (the margins cover the "
                                   "half-bin rotation: 3.75 deg moves a 0.35 m corner by 2.3 cm)")
-    top_above_camera_m: float | None = field(None, "cut the image's tops this far above the class's camera height "
-                                                   "[m]; null = the whole body (the core body, which must lie in "
-                                                   "observed free space, uses 0: above the cameras' horizon stereo "
-                                                   "rarely has a surface to measure free space against)")
     levels_m: tuple[float, ...] = field((0.0, 0.3, 0.6, 0.9, 1.2), "free-height layers: a body cell whose lowest "
                                         "point is above a layer needs free space only from that layer up (an arm "
                                         "needs no observed floor under it) [m]")
@@ -73,9 +69,6 @@ class BodyConfig:
         check(self.waist_levels >= 1, "waist_levels", "an integer >= 1", self.waist_levels)
         check(self.width_levels >= 1, "width_levels", "an integer >= 1", self.width_levels)
         check(self.heading_bins >= 4, "heading_bins", "an integer >= 4", self.heading_bins)
-        check(self.top_above_camera_m is None or (math.isfinite(self.top_above_camera_m) and
-                                                  -0.5 <= self.top_above_camera_m <= 1.0),
-              "top_above_camera_m", "null or a height in [-0.5, 1] m", self.top_above_camera_m)
         check(len(self.levels_m) >= 1 and self.levels_m[0] == 0.0 and all(
             math.isfinite(b) and b > a for a, b in zip(self.levels_m, self.levels_m[1:])), "levels_m",
             "ascending finite heights starting at 0", self.levels_m)
@@ -86,7 +79,7 @@ class BodyConfig:
 
 
 CORE_BODY = dict(sway_left_m=0.0, sway_right_m=0.0, sway_forward_m=0.0, side_margin_m=0.01, front_margin_m=0.01,
-                 height_margin_m=0.02, top_above_camera_m=0.0)  # the body itself and a voxel's rounding: what must be observed free
+                 height_margin_m=0.02)  # the body itself and a voxel's rounding: what must be observed free
 
 
 @dataclass(frozen=True)
@@ -352,11 +345,7 @@ def compute_body_model(robot: RobotConfig, env: Envelope, res_m: float, cfg: Bod
                 cfg.sway_forward_m + cfg.front_margin_m)
         img = _max_filter(top, res_m, *grow)
         low = -_max_filter(-bottom, res_m, *grow)
-        img = np.where(img > 0, img + cfg.height_margin_m, 0.0)
-        if cfg.top_above_camera_m is not None:  # keep a cell of body below the cut (it still needs the floor)
-            cut = env.camera_height_at(h) + cfg.top_above_camera_m
-            img = np.where(img > 0, np.maximum(np.minimum(img, cut), res_m), 0.0)
-        img = img.astype(np.float32)
+        img = np.where(img > 0, img + cfg.height_margin_m, 0.0).astype(np.float32)
         levels.append(np.where(img > 0, level_of_bottom(low - cfg.height_margin_m, cfg.levels_m), 0))
         classes.append(PostureClass(k, h, u, round(float(wp.torso_yaw_rad), 6), wp.arms,
                                     round(float(top.max()), 4),

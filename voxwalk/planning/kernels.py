@@ -37,7 +37,7 @@ def _state(labels: ti.template(), o: ti.template(), v: ti.template(), i: ti.i32,
 @ti.kernel
 def _column_scan(labels: ti.types.ndarray(dtype=ti.u8, ndim=3), o: ti.types.ndarray(dtype=ti.u16, ndim=3),
                 v: ti.types.ndarray(dtype=ti.u16, ndim=3), k0: ti.i32, min_obs: ti.i32, thd: ti.f32,
-                unobserved_is_free: ti.i32, hidden_blocks: ti.i32, gap: ti.i32,
+                unobserved_is_free: ti.i32, hidden_blocks: ti.i32, gap: ti.i32, k_above: ti.i32,
                 out_k: ti.types.ndarray(dtype=ti.i32, ndim=2), out_b: ti.types.ndarray(dtype=ti.u8, ndim=2)):
     for i, j in out_k:
         nz = labels.shape[2]
@@ -51,7 +51,9 @@ def _column_scan(labels: ti.types.ndarray(dtype=ti.u8, ndim=3), o: ti.types.ndar
                 b = BLOCK_OCCUPIED
                 break
             lab = ti.i32(labels[i, j, k])
-            if not enough and (unobserved_is_free == 0 or (hidden_blocks == 1 and lab == _HIDDEN)):
+            if not enough and unobserved_is_free == 0 and k >= k_above and lab != _HIDDEN:
+                k += 1  # not observed, above the height from which that counts as free
+            elif not enough and (unobserved_is_free == 0 or (hidden_blocks == 1 and lab == _HIDDEN)):
                 skip = 0
                 if unobserved_is_free == 0 and gap > 0 and lab == _UNKNOWN and k >= 1:
                     e0, o0 = _state(labels, o, v, i, j, k - 1, min_obs, thd)
@@ -76,7 +78,7 @@ def _column_scan(labels: ti.types.ndarray(dtype=ti.u8, ndim=3), o: ti.types.ndar
 
 def column_scan(labels: np.ndarray, cnt_occupied: np.ndarray, cnt_vacant: np.ndarray, k0: int, min_observations: int,
                 p_thd: float, unobserved_is_free: bool, hidden_blocks: bool = False,
-                unknown_gap_voxels: int = 0) -> tuple[np.ndarray, np.ndarray]:
+                unknown_gap_voxels: int = 0, k_free_above: int | None = None) -> tuple[np.ndarray, np.ndarray]:
     """(k_block, kind), see the module docstring."""
     if labels.ndim != 3 or labels.shape != cnt_occupied.shape or labels.shape != cnt_vacant.shape:
         raise VoxwalkError(f"column_scan: expected three (nx, ny, nz) arrays of one shape, got {labels.shape}, "
@@ -88,5 +90,6 @@ def column_scan(labels: np.ndarray, cnt_occupied: np.ndarray, cnt_vacant: np.nda
     ensure_taichi()
     _column_scan(np.ascontiguousarray(labels), np.ascontiguousarray(cnt_occupied), np.ascontiguousarray(cnt_vacant),
               int(k0), int(min_observations), float(np.float32(p_thd)), int(bool(unobserved_is_free)),
-                 int(bool(hidden_blocks)), int(unknown_gap_voxels), out_k, out_b)
+                 int(bool(hidden_blocks)), int(unknown_gap_voxels),
+                 int(labels.shape[2] if k_free_above is None else k_free_above), out_k, out_b)
     return out_k, out_b

@@ -17,6 +17,7 @@ the robot walks straight along the path, so the usable width is symmetric about 
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Literal
 
@@ -50,9 +51,14 @@ class MovableConfig:
     unknown_gap_voxels: int = field(0, "without unobserved_is_free: up to this many UNKNOWN voxels in a row (in a "
                                        "camera's view, but no range at their pixels: stereo holes) between observed "
                                        "free voxels below and above in the column count as free; 0 = none")
+    unobserved_free_above_m: float | None = field(None, "without unobserved_is_free: voxels not observed but not "
+                                                        "HIDDEN either (UNKNOWN, OUT_OF_VIEW) whose centre is above "
+                                                        "this height count as free [m]; null = none")
     backend: Literal["taichi", "numpy"] = field("taichi", "column scan: Taichi kernel, or the NumPy reference")
 
     def __post_init__(self):
+        check(self.unobserved_free_above_m is None or math.isfinite(self.unobserved_free_above_m),
+              "unobserved_free_above_m", "null or a finite height in metres", self.unobserved_free_above_m)
         check(isinstance(self.unknown_gap_voxels, int) and 0 <= self.unknown_gap_voxels <= 16, "unknown_gap_voxels",
               "an integer in 0..16", self.unknown_gap_voxels)
         check(self.min_observations >= 1, "min_observations", "an integer >= 1", self.min_observations)
@@ -187,9 +193,20 @@ def planning_masks(gridmap: GridMap, cfg: MovableConfig) -> tuple[np.ndarray, np
     unobs = ~enough
     if cfg.unobserved_is_free:
         unobs = (labels == _HIDDEN) if cfg.hidden_blocks else np.zeros_like(unobs)
-    elif cfg.unknown_gap_voxels > 0:
-        unobs = close_unknown_gaps(unobs, labels == _UNKNOWN, enough & ~occ, cfg.unknown_gap_voxels)
+    else:
+        if cfg.unknown_gap_voxels > 0:
+            unobs = close_unknown_gaps(unobs, labels == _UNKNOWN, enough & ~occ, cfg.unknown_gap_voxels)
+        k_above = free_above_index(gridmap.spec, cfg)
+        if k_above < labels.shape[2]:
+            unobs[:, :, k_above:] &= labels[:, :, k_above:] == _HIDDEN
     return occ, unobs
+
+
+def free_above_index(spec, cfg: MovableConfig) -> int:
+    """Index of the first voxel layer whose centre is above ``cfg.unobserved_free_above_m`` (nz = none)."""
+    if cfg.unobserved_free_above_m is None:
+        return int(spec.shape[2])
+    return int(np.searchsorted(spec.axis_centers(2), cfg.unobserved_free_above_m, side="right"))
 
 
 def close_unknown_gaps(unobs: np.ndarray, unknown: np.ndarray, free: np.ndarray, gap: int) -> np.ndarray:
@@ -267,7 +284,7 @@ def column_scan_window(gridmap: GridMap, cfg: MovableConfig, i0: int, i1: int, k
         thd = gridmap.p_thd if cfg.p_thd is None else cfg.p_thd
         kb, kind = column_scan(gridmap.labels[i0:i1], gridmap.cnt_occupied[i0:i1], gridmap.cnt_vacant[i0:i1], k0,
                                cfg.min_observations, thd, cfg.unobserved_is_free, cfg.hidden_blocks,
-                               cfg.unknown_gap_voxels)
+                               cfg.unknown_gap_voxels, free_above_index(gridmap.spec, cfg))
         return kb - k0, kind
     occ, unobs = planning_masks_window(gridmap, cfg, i0, i1, k0)
     notfree = occ | unobs

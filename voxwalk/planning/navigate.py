@@ -93,6 +93,11 @@ class NavConfig:
                                                     "the column (its floor is below their view) [m]; null = the "
                                                     "cameras' blind radius (the nearest floor they can see at the "
                                                     "standard posture, from the kinematics)")
+    free_above_camera: bool = field(True, "in the known reading, space above the standard camera height that was "
+                                          "not observed but is not HIDDEN counts as free: above the cameras' horizon "
+                                          "stereo rarely has a surface to measure free space against (the head's top "
+                                          "is above its cameras); space behind a measured surface (above an "
+                                          "overhang's underside) still blocks")
     view_control: bool = field(True, "neck pitch from eq. (8)-(10) when nothing needs looking at; false = level")
 
     def __post_init__(self):
@@ -184,6 +189,9 @@ def navigator(robot, env: Envelope, res_m: float, cfg: NavConfig = NavConfig(), 
     core = body_model(robot, env, res_m, dataclasses.replace(cfg.body, **CORE_BODY), ec)
     if cfg.start_free_radius_m is None:
         cfg = dataclasses.replace(cfg, start_free_radius_m=round(core.reach_m(), 3))
+    if cfg.free_above_camera and cfg.movable.unobserved_free_above_m is None:
+        z_cam = round(float(env.camera_height_at(env.standard_waist_height_m)), 3)
+        cfg = dataclasses.replace(cfg, movable=dataclasses.replace(cfg.movable, unobserved_free_above_m=z_cam))
     if cfg.start_seen_radius_m is None:
         from ..robot.posture import PostureModel
         from .view import nearest_floor_seen_m

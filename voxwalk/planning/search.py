@@ -84,33 +84,59 @@ class PoseChecker:
         self.order = np.argsort(class_cost * time_per_m, kind="stable")  # cheapest first
         self.memo: dict[tuple, tuple[int, bool]] = {}
 
+    def bins(self, yaw: float) -> tuple[int, ...]:
+        """The body-image heading bins a pose is checked with: its bin when the yaw is within
+        ``BIN_CENTRE_TOL_RAD`` of the bin's centre, else the two bins on either side of it: the body
+        rotated in between lies inside their union, but for a radial bulge of r (1 - cos(bin / 2))
+        (1.3 mm at 0.6 m for 48 bins), wherever it is wider along the turn than a bin moves it
+        (r sin(bin / 2): 3.9 cm at 0.6 m)."""
+        n = self.body.cfg.heading_bins
+        w = 2 * math.pi / n
+        f = yaw / w
+        k = int(round(f))
+        if abs(f - k) * w <= BIN_CENTRE_TOL_RAD:
+            return (k % n,)
+        lo = int(math.floor(f))
+        return (lo % n, (lo + 1) % n)
+
     def fits(self, x: float, y: float, yaw: float) -> tuple[np.ndarray, np.ndarray]:
         """(known, optimistic) (K,) bool fits at a pose."""
         i, j = self.fs.index(x, y)
-        hb = self.body.heading_bin(yaw)
+        k = len(self.body.classes)
         if not self.fs.in_padded(i, j):
-            k = len(self.body.classes)
             return np.zeros(k, bool), np.zeros(k, bool)
-        ok_o = self.body.fits(self.fs.optimistic, i, j, hb)
-        ok_k = self.core.fits(self.fs.known, i, j, hb) & ok_o
+        ok_k, ok_o = np.ones(k, bool), np.ones(k, bool)
+        for hb in self.bins(yaw):
+            o = self.body.fits(self.fs.optimistic, i, j, hb)
+            ok_o &= o
+            ok_k &= self.core.fits(self.fs.known, i, j, hb) & o
         return ok_k, ok_o
 
     def best(self, x: float, y: float, yaw: float) -> tuple[int, bool]:
         """(class, unknown): the cheapest class fitting on the known map, else on the optimistic
         one (unknown = True); (-1, False) when none fits."""
         i, j = self.fs.index(x, y)
-        key = (i, j, self.body.heading_bin(yaw))
+        hbs = self.bins(yaw)
+        key = (i, j, hbs)
         if key in self.memo:
             return self.memo[key]
-        hb = key[2]
         if not self.fs.in_padded(i, j):
             out = (-1, False)
-        else:
+        elif len(hbs) == 1:
             # executable: the body itself on observed free space, its margins and sway on space not
             # observed occupied
+            hb = hbs[0]
             k = self.core.first_fit_with(self.fs.known, self.body, self.fs.optimistic, i, j, hb, self.order)
             out = (k, False) if k >= 0 else (self.body.first_fit(self.fs.optimistic, i, j, hb, self.order), True)
             if out[0] < 0:
+                out = (-1, False)
+        else:  # between two bins: both images must fit
+            ok_k, ok_o = self.fits(x, y, yaw)
+            if ok_k.any():
+                out = (int(self.order[int(np.argmax(ok_k[self.order]))]), False)
+            elif ok_o.any():
+                out = (int(self.order[int(np.argmax(ok_o[self.order]))]), True)
+            else:
                 out = (-1, False)
         self.memo[key] = out
         return out
@@ -152,6 +178,7 @@ def heuristic_field(fs: FreeSpace, checker: PoseChecker, goal_xy: tuple[float, f
 
 
 SWEEP_SAMPLE_M = 0.05  # a move's body is checked at least this often along it (the margins cover between)
+BIN_CENTRE_TOL_RAD = 0.01  # a pose this close to a body-image bin's heading is checked with that bin alone
 SWEEP_SAMPLE_RAD = 0.13  # ... and at least every 7.5 deg while it turns (one body-image bin)
 HEURISTIC_DISK_M = 0.10  # radius around a body centre that every posture's feet region covers
 # lateral shifts tried on a forward stride whose body does not fit (aligning the body with a gap
