@@ -13,6 +13,9 @@ from ..robot.config import RobotConfig
 from ..scene import SceneConfig
 
 
+SUPPORT_FORCE_N = 300.0  # a foot carries the robot's weight (Talos: ~900 N) above this normal force
+
+
 class ClosedLoopWalker:
     """The PyBullet walk running under the online loop: steps are appended to one
     :class:`~voxwalk.walking.pipeline.WalkSession` as they are committed, and the simulation runs
@@ -46,6 +49,23 @@ class ClosedLoopWalker:
         lag = 0 if final else self.lag_ticks
         while (final or self.session.k < end - lag) and self.session.step():
             pass
+
+    def feet_offset(self, min_force_n: float = SUPPORT_FORCE_N) -> tuple[float, float] | None:
+        """(dx, dy) [m]: where the feet carrying weight stand now in the simulation minus where the
+        walk's reference put them (the feet slip and drift: about 2 cm over a 6 m walk), averaged
+        over those feet; None before the walk or with no foot in support."""
+        from ..walking.pipeline import sole_poses
+
+        if self.session is None or not self.session.log["foot_force_n"]:
+            return None
+        log = self.session.log
+        soles = sole_poses(self.session.model, self.session.q_meas)
+        force = log["foot_force_n"][-1]
+        d = [(soles[n][0] - ref[0], soles[n][1] - ref[1])
+             for n, ref in enumerate((log["left_foot_ref"][-1], log["right_foot_ref"][-1])) if force[n] > min_force_n]
+        if not d:
+            return None
+        return float(np.mean([a for a, _ in d])), float(np.mean([b for _, b in d]))
 
     @property
     def fell(self) -> bool:

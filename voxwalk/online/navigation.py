@@ -23,159 +23,29 @@ import dataclasses
 import json
 import math
 import time
-from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-from ..config import check, field
 from ..errors import VoxwalkError
 from ..formats.dataset import CAMERAS, DatasetWriter
 from ..formats.plan import Plan, Pose2D, Step, Stop, StopKind
 from ..geometry import make_transform, rot_z
-from ..mapping.config import MapConfig, check_memory
 from ..planning.footsteps import foot_at
-from ..planning.navigate import Goal, NavConfig, NavState, navigator
+from ..planning.navigate import Goal, NavState, navigator
 from ..planning.search import wrap
 from .frames import apply2d, compose2d, inverse2d, lift2d, step_in
 from .gaze import Gaze
+from .nav_config import (NavRunConfig, mean_target, nav_map_config, nav_state_after,  # noqa: F401 (re-exported)
+                         start_sector, traversed_mask)
+from .nav_config import moved as moved_since
 
 FINAL_KINDS = (StopKind.NO_PATH, StopKind.UNREACHABLE_GOAL)   # no point in looking again
-SELF_DEPTH_M = 1e-3  # depth given to pixels that see the robot itself: in front of every voxel
 MAX_TURNS_TO_LOOK = 12     # turns in place in a row to look (a full turn at 0.3 rad... twice over)
 OBSERVE_TRIES = 2         # views from the same place before walking closer to space that stays unobserved
 TURN_TO_LOOK_MIN_RAD = 0.5  # turn the body to look when what must be seen is this far off the heading
 RENDER_NEAR_M = 0.2  # near plane of the head cameras: nothing of the head itself (the ray caster also hits
                      # back faces, so a camera pitched inside its own head mesh saw only the head)
-
-
-@dataclass(frozen=True)
-class NavRunConfig:
-    planner: NavConfig = field(NavConfig(), "the navigation planner")
-    map_margin_m: float = field(2.0, "the walking map covers the start and the goal and this much around them [m]")
-    map_top_m: float = field(2.0, "height of the walking map's top [m] (above it counts as free)")
-    band_min_m: float = field(0.3, "accumulate voxels from this far in front of the camera [m] (the gates "
-                                   "defaults use 2 m; navigation needs the near field: what is nearer than the "
-                                   "stereo range is still crossed by rays to farther surfaces)")
-    band_max_m: float = field(5.0, "... up to this far [m]")
-    initial_gaze_deg: tuple[tuple[float, float], ...] = field(
-        ((20.0, 0.0), (20.0, 35.0), (20.0, -35.0), (20.0, 90.0), (20.0, -90.0), (40.0, 0.0), (40.0, 50.0),
-         (40.0, -50.0)),
-        "(neck pitch down, neck yaw left) [deg] of the views before the first step, clipped to the neck's limits "
-        "(90 = as far as it turns: the walls beside the robot)")
-    gaze_distance_m: float | None = field(None, "with nothing to look at, aim at the path this far ahead [m]; "
-                                                "null = D of eq. (8)-(10)")
-    start_sector_radius_m: float = field(1.5, "at the start, columns this close in front of the robot are free a "
-                                              "priori where nothing was observed (the near floor is under the "
-                                              "cameras' view; the paper gives 3.5 m ahead) [m]")
-    start_sector_half_angle_deg: float = field(60.0, "... within this angle of the start heading (the initial scan "
-                                                     "sees the upper part of anything there) [deg]")
-    observe_distance_m: float = field(0.8, "while the plan waits for unobserved space, steps end at least this far "
-                                           "from it (from nearer it is below the view) [m]")
-    traversed_radius_m: float = field(0.20, "columns within this of a body pose the robot has stood on are free "
-                                            "(its own body swept them) [m]")
-    max_views: int = field(300, "give up after this many views")
-    research_every_views: int = field(4, "a full path search every this many views; in between the previous "
-                                         "path is kept while all of it still fits the map (footsteps and posture "
-                                         "are replanned at every view)")
-    drift_xy_per_m: float = field(0.0, "odometry drift (the paper's future work): std of the position error the "
-                                       "map and planner's pose estimate gain per metre walked [m/m]; 0 = exact poses")
-    drift_yaw_per_m: float = field(0.0, "... std of the heading error gained per metre walked [rad/m]")
-    drift_seed: int = field(0, "seed of the drift")
-    log_views: bool = field(False, "print one JSON line per view (position, gaze, plan stop, timing)")
-
-    def __post_init__(self):
-        for k in ("map_margin_m", "map_top_m", "band_max_m", "traversed_radius_m"):
-            v = getattr(self, k)
-            check(math.isfinite(v) and v > 0, k, "a positive finite length in metres", v)
-        check(math.isfinite(self.band_min_m) and 0 <= self.band_min_m < self.band_max_m, "band_min_m",
-              "0 <= band_min_m < band_max_m", self.band_min_m)
-        check(self.gaze_distance_m is None or (math.isfinite(self.gaze_distance_m) and self.gaze_distance_m > 0),
-              "gaze_distance_m", "null or a positive distance in metres", self.gaze_distance_m)
-        check(1 <= self.max_views <= 100_000, "max_views", "an integer in 1..100000", self.max_views)
-        for k in ("drift_xy_per_m", "drift_yaw_per_m"):
-            v = getattr(self, k)
-            check(math.isfinite(v) and 0 <= v <= 1, k, "a drift in [0, 1] per metre", v)
-        check(1 <= self.research_every_views <= 1000, "research_every_views", "an integer in 1..1000",
-              self.research_every_views)
-        for g in self.initial_gaze_deg:
-            check(len(g) == 2 and all(math.isfinite(v) for v in g), "initial_gaze_deg",
-                  "a list of (pitch, yaw) pairs of finite degrees", self.initial_gaze_deg)
-
-
-def nav_map_config(base: MapConfig, nav: NavRunConfig, start_xy, goal_xy) -> MapConfig:
-    """The walking map around the start and the goal (the base config's resolution and p_thd)."""
-    m = nav.map_margin_m
-    lo = (min(start_xy[0], goal_xy[0]) - m, min(start_xy[1], goal_xy[1]) - m, base.bounds_min_m[2])
-    hi = (max(start_xy[0], goal_xy[0]) + m, max(start_xy[1], goal_xy[1]) + m, nav.map_top_m)
-    cfg = dataclasses.replace(base, bounds_min_m=lo, bounds_max_m=hi, band_min_m=nav.band_min_m,
-                              band_max_m=nav.band_max_m)
-    check_memory(cfg.grid_spec(), cfg.max_memory_mb)
-    return cfg
-
-
-def start_sector(spec, start, radius_m: float, half_angle_rad: float) -> np.ndarray:
-    """(nx, ny) bool: map columns within ``radius_m`` of the start and ``half_angle_rad`` of its
-    heading: free a priori where nothing was observed (the near field under the cameras' view)."""
-    xs, ys = spec.axis_centers(0), spec.axis_centers(1)
-    dx, dy = xs[:, None] - start[0], ys[None, :] - start[1]
-    az = np.abs(wrap(np.arctan2(dy, dx) - start[2]))
-    return (np.hypot(dx, dy) <= radius_m) & (az <= half_angle_rad)
-
-
-def nav_state_after(plan: Plan, n: int) -> NavState:
-    """The state once the first ``n`` steps of a :meth:`Navigator.plan` are executed."""
-    if not 0 <= n <= len(plan.steps):
-        raise VoxwalkError(f"nav_state_after: n: expected 0..{len(plan.steps)}, got {n}")
-    st = NavState.from_json(plan.extra["start_state"])
-    ul = plan.extra.get("u_levels", [])
-    feet = {"left": st.left, "right": st.right}
-    h, u, swing = st.waist_height_m, st.u_level, st.next_swing
-    for k, s in enumerate(plan.steps[:n]):
-        feet[s.swing_foot] = s.foot
-        h = s.waist_height_m
-        u = ul[k] if k < len(ul) else u
-        swing = "right" if s.swing_foot == "left" else "left"
-    return NavState(feet["left"], feet["right"], swing, h, u)
-
-
-def _mean_target(plan: Plan) -> list[float] | None:
-    """The weighted mean (x, y, z) of the plan's view targets (for the per-view log)."""
-    t = plan.extra.get("view_targets_m") or []
-    if not t:
-        return None
-    a = np.asarray(t, float)
-    return [round(float(v), 3) for v in np.average(a[:, :3], axis=0, weights=a[:, 3])]
-
-
-def _moved(a, b) -> bool:
-    """Whether the body pose or the posture changed between two (pose, waist, width level)."""
-    (pa, ha, ua), (pb, hb, ub) = a, b
-    return (math.hypot(pb[0] - pa[0], pb[1] - pa[1]) > 0.01 or abs(wrap(pb[2] - pa[2])) > 0.01
-            or abs((hb or 0) - (ha or 0)) > 1e-4 or ua != ub)
-
-
-def traversed_mask(spec, poses: list[tuple[float, float, float]], r: float, body=None,
-                   classes: list[int] | None = None) -> np.ndarray:
-    """(nx, ny) bool: the columns the robot's own body has occupied: within ``r`` of each body
-    pose, and with ``body`` (the core :class:`~voxwalk.planning.body.BodyModel`) the cells of the
-    posture class ``classes[k]`` at pose ``k`` (an obstacle there would have been in contact)."""
-    xs, ys = spec.axis_centers(0), spec.axis_centers(1)
-    m = np.zeros((len(xs), len(ys)), bool)
-    res = spec.resolution_m
-    for k, (x, y, yaw) in enumerate(poses):
-        i0, i1 = np.searchsorted(xs, [x - r, x + r])
-        j0, j1 = np.searchsorted(ys, [y - r, y + r])
-        if i1 > i0 and j1 > j0:
-            m[i0:i1, j0:j1] |= (xs[i0:i1, None] - x) ** 2 + (ys[None, j0:j1] - y) ** 2 <= r * r
-        if body is not None and classes is not None:
-            di, dj, tops, _ = body.table(body.heading_bin(yaw))
-            has = tops[classes[k]] > 0
-            ci = int(math.floor((x - xs[0]) / res + 0.5)) + di[has]
-            cj = int(math.floor((y - ys[0]) / res + 0.5)) + dj[has]
-            ok = (ci >= 0) & (ci < len(xs)) & (cj >= 0) & (cj < len(ys))
-            m[ci[ok], cj[ok]] = True
-    return m
 
 
 class NavigationRun:
@@ -194,8 +64,8 @@ class NavigationRun:
         self.pm = PostureModel(robot, cfg.plan.envelope)
         self.start = (float(scene.start_xy_m[0]), float(scene.start_xy_m[1]), float(scene.start_yaw_rad))
         self.map_cfg = nav_map_config(cfg.map, cfg.nav, self.start[:2], (self.goal.x_m, self.goal.y_m))
-        self.map_cfg = dataclasses.replace(self.map_cfg, inf_as_free=self.map_cfg.inf_as_free or
-                                           (cfg.depth == "gt" and cfg.gt_inf_as_free))
+        # no range is no observation (the robot's own body is masked that way), with exact depth too
+        self.map_cfg = dataclasses.replace(self.map_cfg, inf_as_free=False)
         self.spec = self.map_cfg.grid_spec()
         rig = robot.rig
         self.K, self.f_px, self.B = rig.camera.K, float(rig.camera.K[0, 0]), rig.baseline_m
@@ -222,6 +92,7 @@ class NavigationRun:
         self.drift = np.zeros(3)
         self.rng = np.random.default_rng(cfg.nav.drift_seed)
         self.walked: list[Step] = []   # the executed steps in the true world frame (what the walker got)
+        self.corrections, self.correction_m, self.largest_correction_m = 0, [0.0, 0.0], 0.0
 
     # --- one view ------------------------------------------------------------------------
     def head_q(self, walker) -> tuple[np.ndarray, np.ndarray]:
@@ -288,8 +159,8 @@ class NavigationRun:
     def self_filter(self, depth: np.ndarray, world_from_cam: np.ndarray) -> np.ndarray:
         """Depth with the robot's own body removed (robot self-filter): pixels whose 3-D point
         lies inside the current posture's body image (margins and sway included) at the body pose
-        get ``SELF_DEPTH_M``, just in front of the camera, so they add no observation (the voxels
-        behind them are at most HIDDEN) instead of mapping the robot's arm as an obstacle."""
+        get no range (inf), so the voxels on their rays are UNKNOWN (seen, no observation) instead
+        of the robot's arm mapped as an obstacle, or the space behind it as HIDDEN."""
         from ..geometry import backproject, transform_points
 
         body = self.body
@@ -308,7 +179,7 @@ class NavigationRun:
         if not inside.any():
             return depth
         out = depth.copy().reshape(-1)
-        out[inside] = SELF_DEPTH_M
+        out[inside] = np.inf
         return out.reshape(depth.shape)
 
     def body_class(self) -> int:
@@ -331,6 +202,22 @@ class NavigationRun:
         x, y, _ = self.state.body_pose
         r = self.nav.cfg.start_seen_radius_m
         return self.start_prior | start_sector(self.spec, (x, y, 0.0), r, math.pi)
+
+    def correct_state(self, walker) -> None:
+        """Plan from the measured state (``measured_state``): shift both feet of the planner's state
+        by the support feet's offset from their reference in the simulation."""
+        c = self.cfg.nav
+        if walker is None or not c.measured_state or c.drift_xy_per_m > 0 or c.drift_yaw_per_m > 0:
+            return
+        off = walker.feet_offset()
+        if off is None:
+            return
+        dx, dy = off
+        mv = lambda p: Pose2D(p.x_m + dx, p.y_m + dy, p.yaw_rad)  # noqa: E731
+        self.state = dataclasses.replace(self.state, left=mv(self.state.left), right=mv(self.state.right))
+        self.corrections += 1
+        self.correction_m = [self.correction_m[0] + dx, self.correction_m[1] + dy]
+        self.largest_correction_m = max(self.largest_correction_m, math.hypot(dx, dy))
 
     def replan(self) -> Plan:
         t0 = time.perf_counter()
@@ -446,6 +333,7 @@ class NavigationRun:
             for view in range(self.cfg.nav.max_views):
                 before = (self.state.body_pose, self.state.waist_height_m, self.state.u_level)
                 density, why, pitch = self.perceive(view, walker, world, writer)
+                self.correct_state(walker)
                 tp = time.perf_counter()
                 plan = self.replan()
                 tp = time.perf_counter() - tp
@@ -464,7 +352,7 @@ class NavigationRun:
                 self.cycles.append({"view": view, "x_m": round(x, 4), "y_m": round(y, 4),
                                     "yaw_rad": round(yaw_now, 4), "gaze": why,
                                     "view_targets": len(plan.extra.get("view_targets_m") or []),
-                                    "view_targets_mean_m": _mean_target(plan),
+                                    "view_targets_mean_m": mean_target(plan),
                                     "neck_pitch_rad": round(pitch, 4), "steps_executed": len(take),
                                     "plan_s": round(tp, 3), "self_pixels": self.self_pixels,
                                     "search_expansions": (plan.extra.get("search") or {}).get("expansions"),
@@ -479,7 +367,7 @@ class NavigationRun:
                 if final:
                     return plan.stop if plan.stop is not None else Stop(round(x, 4), "goal reached",
                                                                         StopKind.GOAL_REACHED, round(y, 4))
-                moved = _moved(before, (self.state.body_pose, self.state.waist_height_m, self.state.u_level))
+                moved = moved_since(before, (self.state.body_pose, self.state.waist_height_m, self.state.u_level))
                 idle = 0 if moved or view < len(self.cfg.nav.initial_gaze_deg) else idle + 1
                 self.idle = idle
                 if idle >= self.cfg.max_idle_views:

@@ -30,7 +30,7 @@ from ..planning.planner import PlanConfig
 from ..robot.config import RobotConfig
 from ..scene import SceneConfig
 from ..stereo.config import StereoConfig
-from .navigation import NavRunConfig
+from .nav_config import NavRunConfig
 
 UNOBSERVED_MARK = "not observed enough"  # the planner's wording for "the map ends here"
 WALK_WIDTH_MARGIN_M = 0.16  # clearance beside the body incl. the walking sway, both sides together [m]
@@ -74,7 +74,8 @@ class RunConfig:
                                      "below the nominal view is otherwise never inside the accumulation band)")
     max_idle_views: int = field(4, "stop after this many views in a row that allow no step")
     gt_inf_as_free: bool = field(True, "with depth = gt, a pixel with no surface (inf) is a ray that hit "
-                                       "nothing: its voxels are Vacant (stereo's inf stays 'no range')")
+                                       "nothing: its voxels are Vacant (stereo's inf stays 'no range'); the "
+                                       "paper's run only: with --goal no range is always no observation")
     walk: bool = field(False, "simulate the executed steps in PyBullet at the end (voxwalk walk)")
     closed_loop: bool = field(False, "walk in PyBullet while perceiving: every view is rendered from the simulated "
                                      "robot's measured head pose, and the planned steps are fed to the running "

@@ -26,7 +26,7 @@ from .stabilizer import Stabilizer
 from .wholebody import ArmMotion, WholeBodyGenerator, check_steps, initial_stance, kinematic_check
 
 
-def _sole_poses(model, q):
+def sole_poses(model, q):
     """(x, y, yaw) of both sole frames at measured q."""
     import pinocchio as pin
 
@@ -187,7 +187,7 @@ class WalkSession:
         com_meas = model.com(q_meas)
         rpy = hum.rpy()
         cs = self.contacts.state()
-        soles = _sole_poses(model, q_meas)
+        soles = sole_poses(model, q_meas)
         rects = [monitor.foot_rectangle(*soles[j], L, W) for j, side in enumerate(("left", "right"))
                  if cs.foot_force_n[side] > cfg.zmp_min_force_n]
         inside, margin = False, float("nan")

@@ -1,0 +1,150 @@
+"""The navigation run's configuration and its small pure helpers: the walking map's bounds, the
+a-priori free regions (start sector, the columns the body has occupied), the state after executed
+steps (used by :mod:`voxwalk.online.navigation`)."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..config import check, field
+from ..errors import VoxwalkError
+from ..formats.plan import Plan
+from ..mapping.config import MapConfig, check_memory
+from ..planning.navigate import NavConfig, NavState
+from ..planning.search import wrap
+
+
+@dataclass(frozen=True)
+class NavRunConfig:
+    planner: NavConfig = field(NavConfig(), "the navigation planner")
+    map_margin_m: float = field(2.0, "the walking map covers the start and the goal and this much around them [m]")
+    map_top_m: float = field(2.0, "height of the walking map's top [m] (above it counts as free)")
+    band_min_m: float = field(0.3, "accumulate voxels from this far in front of the camera [m] (the gates "
+                                   "defaults use 2 m; navigation needs the near field: what is nearer than the "
+                                   "stereo range is still crossed by rays to farther surfaces)")
+    band_max_m: float = field(5.0, "... up to this far [m]")
+    initial_gaze_deg: tuple[tuple[float, float], ...] = field(
+        ((20.0, 0.0), (20.0, 35.0), (20.0, -35.0), (20.0, 90.0), (20.0, -90.0), (40.0, 0.0), (40.0, 50.0),
+         (40.0, -50.0)),
+        "(neck pitch down, neck yaw left) [deg] of the views before the first step, clipped to the neck's limits "
+        "(90 = as far as it turns: the walls beside the robot)")
+    gaze_distance_m: float | None = field(None, "with nothing to look at, aim at the path this far ahead [m]; "
+                                                "null = D of eq. (8)-(10)")
+    start_sector_radius_m: float = field(1.5, "at the start, columns this close in front of the robot are free a "
+                                              "priori where nothing was observed (the near floor is under the "
+                                              "cameras' view; the paper gives 3.5 m ahead) [m]")
+    start_sector_half_angle_deg: float = field(60.0, "... within this angle of the start heading (the initial scan "
+                                                     "sees the upper part of anything there) [deg]")
+    observe_distance_m: float = field(0.8, "while the plan waits for unobserved space, steps end at least this far "
+                                           "from it (from nearer it is below the view) [m]")
+    traversed_radius_m: float = field(0.20, "columns within this of a body pose the robot has stood on are free "
+                                            "(its own body swept them) [m]")
+    max_views: int = field(300, "give up after this many views")
+    research_every_views: int = field(4, "a full path search every this many views; in between the previous "
+                                         "path is kept while all of it still fits the map (footsteps and posture "
+                                         "are replanned at every view)")
+    drift_xy_per_m: float = field(0.0, "odometry drift (the paper's future work): std of the position error the "
+                                       "map and planner's pose estimate gain per metre walked [m/m]; 0 = exact poses")
+    drift_yaw_per_m: float = field(0.0, "... std of the heading error gained per metre walked [rad/m]")
+    drift_seed: int = field(0, "seed of the drift")
+    measured_state: bool = field(True, "with --closed-loop, before each plan shift the planner's state by where the "
+                                       "simulated feet in support stand against their reference (the feet slip and "
+                                       "drift: about 2 cm over a 6 m walk); not with odometry drift")
+    log_views: bool = field(False, "print one JSON line per view (position, gaze, plan stop, timing)")
+
+    def __post_init__(self):
+        for k in ("map_margin_m", "map_top_m", "band_max_m", "traversed_radius_m"):
+            v = getattr(self, k)
+            check(math.isfinite(v) and v > 0, k, "a positive finite length in metres", v)
+        check(math.isfinite(self.band_min_m) and 0 <= self.band_min_m < self.band_max_m, "band_min_m",
+              "0 <= band_min_m < band_max_m", self.band_min_m)
+        check(self.gaze_distance_m is None or (math.isfinite(self.gaze_distance_m) and self.gaze_distance_m > 0),
+              "gaze_distance_m", "null or a positive distance in metres", self.gaze_distance_m)
+        check(1 <= self.max_views <= 100_000, "max_views", "an integer in 1..100000", self.max_views)
+        for k in ("drift_xy_per_m", "drift_yaw_per_m"):
+            v = getattr(self, k)
+            check(math.isfinite(v) and 0 <= v <= 1, k, "a drift in [0, 1] per metre", v)
+        check(1 <= self.research_every_views <= 1000, "research_every_views", "an integer in 1..1000",
+              self.research_every_views)
+        for g in self.initial_gaze_deg:
+            check(len(g) == 2 and all(math.isfinite(v) for v in g), "initial_gaze_deg",
+                  "a list of (pitch, yaw) pairs of finite degrees", self.initial_gaze_deg)
+
+
+def nav_map_config(base: MapConfig, nav: NavRunConfig, start_xy, goal_xy) -> MapConfig:
+    """The walking map around the start and the goal (the base config's resolution and p_thd)."""
+    m = nav.map_margin_m
+    lo = (min(start_xy[0], goal_xy[0]) - m, min(start_xy[1], goal_xy[1]) - m, base.bounds_min_m[2])
+    hi = (max(start_xy[0], goal_xy[0]) + m, max(start_xy[1], goal_xy[1]) + m, nav.map_top_m)
+    cfg = dataclasses.replace(base, bounds_min_m=lo, bounds_max_m=hi, band_min_m=nav.band_min_m,
+                              band_max_m=nav.band_max_m)
+    check_memory(cfg.grid_spec(), cfg.max_memory_mb)
+    return cfg
+
+
+def start_sector(spec, start, radius_m: float, half_angle_rad: float) -> np.ndarray:
+    """(nx, ny) bool: map columns within ``radius_m`` of the start and ``half_angle_rad`` of its
+    heading: free a priori where nothing was observed (the near field under the cameras' view)."""
+    xs, ys = spec.axis_centers(0), spec.axis_centers(1)
+    dx, dy = xs[:, None] - start[0], ys[None, :] - start[1]
+    az = np.abs(wrap(np.arctan2(dy, dx) - start[2]))
+    return (np.hypot(dx, dy) <= radius_m) & (az <= half_angle_rad)
+
+
+def nav_state_after(plan: Plan, n: int) -> NavState:
+    """The state once the first ``n`` steps of a :meth:`Navigator.plan` are executed."""
+    if not 0 <= n <= len(plan.steps):
+        raise VoxwalkError(f"nav_state_after: n: expected 0..{len(plan.steps)}, got {n}")
+    st = NavState.from_json(plan.extra["start_state"])
+    ul = plan.extra.get("u_levels", [])
+    feet = {"left": st.left, "right": st.right}
+    h, u, swing = st.waist_height_m, st.u_level, st.next_swing
+    for k, s in enumerate(plan.steps[:n]):
+        feet[s.swing_foot] = s.foot
+        h = s.waist_height_m
+        u = ul[k] if k < len(ul) else u
+        swing = "right" if s.swing_foot == "left" else "left"
+    return NavState(feet["left"], feet["right"], swing, h, u)
+
+
+def mean_target(plan: Plan) -> list[float] | None:
+    """The weighted mean (x, y, z) of the plan's view targets (for the per-view log)."""
+    t = plan.extra.get("view_targets_m") or []
+    if not t:
+        return None
+    a = np.asarray(t, float)
+    return [round(float(v), 3) for v in np.average(a[:, :3], axis=0, weights=a[:, 3])]
+
+
+def moved(a, b) -> bool:
+    """Whether the body pose or the posture changed between two (pose, waist, width level)."""
+    (pa, ha, ua), (pb, hb, ub) = a, b
+    return (math.hypot(pb[0] - pa[0], pb[1] - pa[1]) > 0.01 or abs(wrap(pb[2] - pa[2])) > 0.01
+            or abs((hb or 0) - (ha or 0)) > 1e-4 or ua != ub)
+
+
+def traversed_mask(spec, poses: list[tuple[float, float, float]], r: float, body=None,
+                   classes: list[int] | None = None) -> np.ndarray:
+    """(nx, ny) bool: the columns the robot's own body has occupied: within ``r`` of each body
+    pose, and with ``body`` (the core :class:`~voxwalk.planning.body.BodyModel`) the cells of the
+    posture class ``classes[k]`` at pose ``k`` (an obstacle there would have been in contact)."""
+    xs, ys = spec.axis_centers(0), spec.axis_centers(1)
+    m = np.zeros((len(xs), len(ys)), bool)
+    res = spec.resolution_m
+    for k, (x, y, yaw) in enumerate(poses):
+        i0, i1 = np.searchsorted(xs, [x - r, x + r])
+        j0, j1 = np.searchsorted(ys, [y - r, y + r])
+        if i1 > i0 and j1 > j0:
+            m[i0:i1, j0:j1] |= (xs[i0:i1, None] - x) ** 2 + (ys[None, j0:j1] - y) ** 2 <= r * r
+        if body is not None and classes is not None:
+            di, dj, tops, _ = body.table(body.heading_bin(yaw))
+            has = tops[classes[k]] > 0
+            ci = int(math.floor((x - xs[0]) / res + 0.5)) + di[has]
+            cj = int(math.floor((y - ys[0]) / res + 0.5)) + dj[has]
+            ok = (ci >= 0) & (ci < len(xs)) & (cj >= 0) & (cj < len(ys))
+            m[ci[ok], cj[ok]] = True
+    return m
