@@ -63,3 +63,8 @@ def ensure_taichi() -> Any:
 
 def current_arch() -> str | None:
     return _state["arch"]
+
+
+def default_arch() -> str:
+    """The arch this process runs (or would run) its kernels on: given to stereo's Ray workers."""
+    return _state["arch"] or _state["default"] or os.environ.get("VOXWALK_ARCH", "cpu")

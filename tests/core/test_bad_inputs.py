@@ -378,6 +378,12 @@ def stereo_table():
          "cal.json: left.K"),
         ("stereo-middlebury-calib", lambda e: ["stereo", _mb_scene(e, "ndisp=x"), "--out", "{out}"], "ndisp"),
         ("stereo-middlebury-missing", lambda e: ["stereo", _mb_scene(e, None), "--out", "{out}"], "missing field"),
+        ("stereo-address-without-ray", lambda e: ["stereo", e.copy_ds(), "--out", "{out}", "--address",
+                                                  "127.0.0.1:6379", *STEREO_OPTS], "--address 127.0.0.1:6379"),
+        ("stereo-ray-address-form", lambda e: ["stereo", e.copy_ds(), "--out", "{out}", "--ray", "--address",
+                                               "head-node", *STEREO_OPTS], "--address 'head-node'"),
+        ("stereo-ray-unreachable", lambda e: ["stereo", e.copy_ds(), "--out", "{out}", "--ray", "--address",
+                                              "127.0.0.1:1", *STEREO_OPTS], "--address 127.0.0.1:1"),
     ]
     t += [  # KITTI folders and ETH3D scenes (everything checked before the first frame is written)
         ("stereo-kitti-calib-nan", lambda e: ["stereo", _kitti(e, calib_fn=lambda c: c.replace("16 -4 0", "16 nan 0")),

@@ -8,6 +8,7 @@ from pathlib import Path
 import click
 
 from ..config import resolve
+from ..errors import VoxwalkError
 from ..options import POSITIVE
 from .config import StereoConfig
 
@@ -33,14 +34,19 @@ from .config import StereoConfig
 @click.option("--gt", is_flag=True, help="evaluate against the ground truth (dataset depth or disp0GT.pfm)")
 @click.option("--overwrite", is_flag=True, help="redo frames already done")
 @click.option("--quiet", is_flag=True, help="no progress bar")
+@click.option("--ray", "use_ray", is_flag=True,
+              help="match the frames / scenes on a Ray cluster (same files as without it; see --address)")
+@click.option("--address", default=None, metavar="HOST:PORT",
+              help="with --ray: the cluster's head (`ray start --head`); default a local Ray")
 def stereo(input_path, out_dir, config_file, matcher, window_half_px, min_depth_m, max_depth_m, min_disparity_px,
-           num_disparities, trinocular, no_filters, write_cloud, calibration, gt, overwrite, quiet):
+           num_disparities, trinocular, no_filters, write_cloud, calibration, gt, overwrite, quiet, use_ray, address):
     """Disparity, depth, masks and colour maps for every frame of INPUT.
 
     INPUT: a voxwalk dataset, a Middlebury 2014 or ETH3D two-view scene (im0.png, im1.png,
     calib.txt) or a folder of scenes, or a KITTI 2012/2015 folder (training/image_2, image_3 or
     colored_0, colored_1). With --gt: Middlebury's metrics, plus KITTI's D1 or ETH3D's bad-1.0 /
-    bad-2.0, per scene. Frames already in OUT are skipped unless --overwrite.
+    bad-2.0, per scene. Frames already in OUT are skipped unless --overwrite. With --ray the
+    frames are matched on a Ray cluster, the files written here as without it.
     """
     from .pipeline import metrics_table, run_stereo
 
@@ -49,9 +55,11 @@ def stereo(input_path, out_dir, config_file, matcher, window_half_px, min_depth_
                      write_cloud=write_cloud)
     if no_filters:
         overrides.update({k: False for k in ("competitive", "limit", "min_sad", "sharpness", "texture", "spike")})
+    if address is not None and not use_ray:
+        raise VoxwalkError(f"--address {address}: expected --ray with it (the Ray cluster to match the frames on)")
     cfg = resolve(StereoConfig, config_file, overrides)
     summary = run_stereo(input_path, out_dir, cfg, overwrite=overwrite, gt=gt, calibration=calibration,
-                         progress=not quiet)
+                         progress=not quiet, ray=use_ray, address=address)
     agg = summary["aggregate"]
     line = f"{agg['frames']} frame(s) -> {out_dir}: density {agg.get('density_pct_mean', float('nan')):.1f} %"
     if "match_s_mean" in agg:

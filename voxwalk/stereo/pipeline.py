@@ -24,6 +24,7 @@ from ..formats.atomic import atomic_path, atomic_write_image, atomic_write_json,
 from ..formats.dataset import Dataset, frame_name, is_dataset
 from ..formats.pfm import read_pfm, write_pfm
 from .config import StereoConfig
+from .batch import batch_runner, matched
 from .matcher import StereoMatcher, StereoResult, match, removed_counts
 from .metrics import depth_to_disparity, disparity_metrics, eth3d_metrics, kitti_metrics, pooled_kitti
 
@@ -201,8 +202,16 @@ def _aggregate(records: list[dict]) -> dict:
 
 def run_stereo(input_path: str | Path, out_dir: str | Path, cfg: StereoConfig | None = None, *,
                overwrite: bool = False, gt: bool = False, calibration: str | Path | None = None,
-               progress: bool = True) -> dict:
-    """Match a dataset, a Middlebury / ETH3D scene or a folder of them, or a KITTI folder; returns the summary."""
+               progress: bool = True, ray: bool = False, address: str | None = None) -> dict:
+    """Match a dataset, a Middlebury / ETH3D scene or a folder of them, or a KITTI folder; returns the summary.
+
+    ``ray``: match the frames on a Ray cluster (``address`` HOST:PORT, default a local Ray); the
+    files are the same as without it (:mod:`voxwalk.stereo.batch`)."""
+    with batch_runner(ray, address):
+        return _run_stereo(input_path, out_dir, cfg, overwrite, gt, calibration, progress)
+
+
+def _run_stereo(input_path, out_dir, cfg, overwrite, gt, calibration, progress) -> dict:
     cfg = cfg or StereoConfig()
     src = Path(input_path)
     out = Path(out_dir)
@@ -298,22 +307,30 @@ def _dataset_frames(ds, src, out, cfg, overwrite, gt, calibration, progress, mat
     atomic_write_json(out / "stereo.json", meta)
     old = {} if overwrite else _load_summary(out)
     records = []
-    for i in _progress(range(len(ds)), len(ds), "stereo", progress):
+
+    def head(i):  # the frame's files, its inputs' fingerprint, the record a re-run keeps (or None)
         name = frame_name(ds.frames[i]["index"])
         files = [out / "disparity" / f"{name}.pfm", out / "depth" / f"{name}.pfm", out / "mask" / f"{name}.png",
                  out / "color" / f"{name}.png"] + ([out / "cloud" / f"{name}.ply"] if cfg.write_cloud else [])
         inputs = [ds.image_path(i, c) for c in cams] + ([ds.depth_path(i)] if gt else [])
         in_sha = _sha256(inputs)
         prev = old.get(name)
-        if (not overwrite and prev is not None and prev.get("input_sha256") == in_sha
-                and all(_complete(f) for f in files) and (not gt or "metrics" in prev)):
-            records.append(prev)
-            continue
+        keep = (not overwrite and prev is not None and prev.get("input_sha256") == in_sha
+                and all(_complete(f) for f in files) and (not gt or "metrics" in prev))
+        return name, files, in_sha, prev if keep else None
+
+    def load(i):
         left, right = ds.image(i, "left"), ds.image(i, "right")
         top = ds.image(i, "top") if cfg.trinocular else None
         if rectifier is not None:
             left, right = rectifier.rectify(left, right)
-        res = matcher.match(left, right, top)
+        return matcher, (left, right, top), left
+
+    for i, (name, files, in_sha, prev), left, res in _progress(matched(range(len(ds)), head, load), len(ds),
+                                                                 "stereo", progress):
+        if prev is not None:
+            records.append(prev)
+            continue
         depth = res.depth_m(focal, baseline)
         if cfg.max_range_m is not None:
             depth[depth > cfg.max_range_m] = np.inf
@@ -378,7 +395,8 @@ def _middlebury_frames(scenes, out, cfg, overwrite, gt, progress, fingerprint, s
                                             "fingerprint": fingerprint})
     old = {} if overwrite else _load_summary(out)
     records = []
-    for scene in _progress(scenes, len(scenes), "stereo", progress):
+
+    def head(scene):  # the scene's files, its inputs' fingerprint, the record a re-run keeps (or None)
         name = scene.name
         dst = out / name
         is_eth3d = eth3d.is_scene(scene)
@@ -387,10 +405,11 @@ def _middlebury_frames(scenes, out, cfg, overwrite, gt, progress, fingerprint, s
             files += [out / eth3d.SUBMISSION_DIR / f"{name}.pfm", out / eth3d.SUBMISSION_DIR / f"{name}.txt"]
         in_sha = _sha256([scene / "im0.png", scene / "im1.png", scene / "calib.txt"])
         prev = old.get(name)
-        if (not overwrite and prev is not None and prev.get("input_sha256") == in_sha
-                and all(_complete(f) for f in files) and (not gt or "metrics" in prev)):
-            records.append(prev)
-            continue
+        keep = (not overwrite and prev is not None and prev.get("input_sha256") == in_sha
+                and all(_complete(f) for f in files) and (not gt or "metrics" in prev))
+        return name, is_eth3d, files, in_sha, prev if keep else None
+
+    def load(scene):
         im0, im1, calib = mb.read_scene(scene)
         c = cfg
         if cfg.min_disparity_px is None or cfg.num_disparities is None:
@@ -398,7 +417,14 @@ def _middlebury_frames(scenes, out, cfg, overwrite, gt, progress, fingerprint, s
 
             c = replace(cfg, min_disparity_px=0 if cfg.min_disparity_px is None else cfg.min_disparity_px,
                         num_disparities=calib.ndisp if cfg.num_disparities is None else cfg.num_disparities)
-        res = StereoMatcher(c).match(im0, im1)
+        return StereoMatcher(c), (im0, im1), None
+
+    for scene, (name, is_eth3d, files, in_sha, prev), _, res in _progress(matched(scenes, head, load), len(scenes),
+                                                                          "stereo", progress):
+        if prev is not None:
+            records.append(prev)
+            continue
+        dst = out / name
         dst.mkdir(parents=True, exist_ok=True)
         write_pfm(files[0], res.disparity_px)
         atomic_write_image(files[1], res.valid.astype(np.uint8) * 255)
@@ -493,7 +519,8 @@ def _kitti_frames(layout, out, cfg, overwrite, gt, progress, matcher, calibs, fi
     atomic_write_json(out / "stereo.json", meta)
     old = {} if overwrite else _load_summary(out)
     records = []
-    for fr in _progress(layout.frames, len(layout.frames), "stereo", progress):
+
+    def head(fr):  # the frame's files, its inputs' fingerprint, the record a re-run keeps (or None)
         name = fr.name
         fb = calibs[name]
         files = [out / "disparity" / f"{name}.pfm", out / "disp_0" / f"{name}.png", out / "mask" / f"{name}.png",
@@ -501,10 +528,11 @@ def _kitti_frames(layout, out, cfg, overwrite, gt, progress, matcher, calibs, fi
         in_sha = _sha256([fr.left, fr.right] + ([fr.calib] if fr.calib is not None else [])
                          + ([p for p in (fr.gt_all, fr.gt_noc) if p is not None] if gt else []))
         prev = old.get(name)
-        if (not overwrite and prev is not None and prev.get("input_sha256") == in_sha
-                and all(_complete(f) for f in files) and (not gt or "metrics" in prev)):
-            records.append(prev)
-            continue
+        keep = (not overwrite and prev is not None and prev.get("input_sha256") == in_sha
+                and all(_complete(f) for f in files) and (not gt or "metrics" in prev))
+        return name, fb, files, in_sha, prev if keep else None
+
+    def load(fr):
         left, right = mb.read_image(fr.left), mb.read_image(fr.right)
         if left.shape != right.shape:
             raise VoxwalkError(f"{fr.right}: expected the left image's size {left.shape[1]}x{left.shape[0]}, "
@@ -513,7 +541,14 @@ def _kitti_frames(layout, out, cfg, overwrite, gt, progress, matcher, calibs, fi
         if gt:  # read (and check) the ground truth before writing anything of this frame
             gt_all = kitti.read_disparity_png(fr.gt_all)
             gt_noc = kitti.read_disparity_png(fr.gt_noc) if fr.gt_noc is not None else None
-        res = matcher.match(left, right)
+        return matcher, (left, right), (gt_all, gt_noc)
+
+    for fr, (name, fb, files, in_sha, prev), gts, res in _progress(matched(layout.frames, head, load),
+                                                                      len(layout.frames), "stereo", progress):
+        if prev is not None:
+            records.append(prev)
+            continue
+        gt_all, gt_noc = gts
         rec = {"name": name, "benchmark": "kitti", "valid_pixels": int(res.valid.sum()),
                "density_pct": res.density_pct, "removed": res.removed, "time_s": res.timing_s,
                "focal_px": fb[0] if fb else None, "baseline_m": fb[1] if fb else None, "input_sha256": in_sha}
