@@ -38,7 +38,7 @@ NOISE_SEED_STRIDE = 1000  # separates per-frame noise streams
 @dataclass(frozen=True)
 class CaptureConfig:
     trajectory: Literal["scene", "straight", "circle", "random"] = field("scene", "camera path kind")
-    frames: int | None = field(None, "number of frames (null = the scene's)")
+    frames: int | None = field(None, f"number of frames, 1 to {MAX_CAPTURE_FRAMES} (null = the scene's)")
     start_xy_m: tuple[float, float] | None = field(None, "straight: first position [m] (null = scene's)")
     end_xy_m: tuple[float, float] | None = field(None, "straight: last position [m] (null = scene's)")
     neck_pitch_deg: float | None = field(None, "neck pitch [deg], positive looks down (null = eq. 8-10)")

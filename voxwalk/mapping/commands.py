@@ -10,8 +10,15 @@ import click
 
 from ..config import resolve
 from ..errors import VoxwalkError
-from ..options import FINITE
+from ..options import FINITE, ConfigOptions, opt
 from .config import MapConfig
+
+
+# the options taken from MapConfig's fields (help, unit, default: config.py), in --help's order
+MAP_OPTIONS = ConfigOptions(
+    MapConfig, "resolution_m", opt("bounds_min_m", metavar="X Y Z"), opt("bounds_max_m", metavar="X Y Z"), "p_thd",
+    "band_min_m", "band_max_m", "frame_step", "max_frames", "max_memory_mb",
+    opt("inf_as_free", "--inf-as-free/--inf-as-unknown"))
 
 
 @click.command("map")
@@ -25,19 +32,7 @@ from .config import MapConfig
               help="output folder of `voxwalk stereo` (reads DIR/depth/NNNNNN.pfm)")
 @click.option("--config", "config_file", type=click.Path(path_type=Path),
               help="MapConfig YAML (e.g. configs/map/paper.yaml); flags override it")
-@click.option("--resolution", "resolution_m", type=FINITE, help="voxel edge [m]")
-@click.option("--bounds-min", "bounds_min_m", type=(FINITE, FINITE, FINITE), default=None,
-              help="first voxel centre X Y Z [m], world frame")
-@click.option("--bounds-max", "bounds_max_m", type=(FINITE, FINITE, FINITE), default=None,
-              help="last voxel centre X Y Z [m], world frame")
-@click.option("--p-thd", "p_thd", type=FINITE, help="occupancy threshold on p = CNT_o/(CNT_o+CNT_v), in [0, 1]")
-@click.option("--band-min", "band_min_m", type=FINITE, help="accumulate only from this camera depth [m]")
-@click.option("--band-max", "band_max_m", type=FINITE, help="accumulate only up to this camera depth [m]")
-@click.option("--frame-step", type=int, help="use every n-th frame")
-@click.option("--max-frames", type=int, help="use at most this many frames")
-@click.option("--max-memory-mb", type=FINITE, help="refuse grids needing more than this [MiB] (4 B/voxel)")
-@click.option("--inf-as-free/--inf-as-unknown", default=None,
-              help="depth inf = ray that hit nothing (Vacant) / no range (Unknown, the paper's rule)")
+@MAP_OPTIONS
 @click.option("--no-render", is_flag=True, help="skip the Open3D PNG renders")
 @click.option("--render", "render_path", type=click.Path(path_type=Path),
               help="only re-render an existing MAP.npz (into --out, default its folder)")
@@ -71,9 +66,7 @@ def map_cmd(dataset, out, depth, stereo_dir, config_file, resolution_m, bounds_m
         depth = "stereo" if stereo_dir is not None else "gt"
     if depth == "gt" and stereo_dir is not None:
         raise VoxwalkError("--stereo DIR given with --depth gt; drop one of them")
-    overrides = dict(resolution_m=resolution_m, bounds_min_m=bounds_min_m, bounds_max_m=bounds_max_m, p_thd=p_thd,
-                     band_min_m=band_min_m, band_max_m=band_max_m, frame_step=frame_step, max_frames=max_frames,
-                     max_memory_mb=max_memory_mb, inf_as_free=inf_as_free, render=False if no_render else None)
+    overrides = {**MAP_OPTIONS.overrides(locals()), "render": False if no_render else None}
     cfg = resolve(MapConfig, config_file, overrides)
     summary = pipeline.build_map(dataset, out, cfg, depth=depth, stereo_dir=stereo_dir, progress=not quiet,
                                  overwrite=overwrite, rerun_path=rerun_path)

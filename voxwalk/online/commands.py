@@ -8,23 +8,21 @@ import math
 import click
 
 from ..config import resolve
-from ..options import FINITE
+from ..options import ConfigOptions, opt
+from .pipeline import RunConfig
+
+# the options taken from RunConfig's fields (help, unit, default: pipeline.py), in --help's order
+RUN_OPTIONS = ConfigOptions(
+    RunConfig, "depth", opt("steps_per_cycle", type=click.IntRange(1, 100)),
+    opt("max_cycles", type=click.IntRange(1, 10_000)), "walk", opt("closed_loop", is_flag=True),
+    opt("goal_xy_m", "--goal", param="goal", metavar="X Y"), opt("goal_yaw_rad", param="goal_yaw", metavar="RAD"))
 
 
 @click.command("run")
 @click.option("--scene", "scene_name", default="gates", show_default=True, help="Scene name or YAML path.")
 @click.option("--robot", "robot_name", default="talos", show_default=True, help="Robot config name or YAML path.")
 @click.option("--out", "out_dir", required=True, type=click.Path(file_okay=False), help="Output folder.")
-@click.option("--depth", type=click.Choice(["stereo", "gt"]), default=None, help="Range data (default stereo).")
-@click.option("--steps-per-cycle", type=click.IntRange(1, 100), default=None, help="Steps executed between two views.")
-@click.option("--max-cycles", type=click.IntRange(1, 10_000), default=None, help="Give up after this many views.")
-@click.option("--walk/--no-walk", default=None, help="Simulate the executed steps in PyBullet at the end.")
-@click.option("--closed-loop", is_flag=True, default=None,
-              help="Walk in PyBullet while perceiving: views from the simulated robot's head.")
-@click.option("--goal", nargs=2, type=FINITE, default=None, metavar="X Y",
-              help="Navigate to this feet-centre position [m] (default: the scene's navigation goal when "
-                   "--goal-from-scene, else the paper's run along +x).")
-@click.option("--goal-yaw", type=FINITE, default=None, metavar="RAD", help="Heading to arrive with [rad].")
+@RUN_OPTIONS
 @click.option("--goal-from-scene", is_flag=True, help="Use the scene's navigation goal (nav/... scenes).")
 @click.option("--config", "config_file", type=click.Path(dir_okay=False), default=None, help="Run config YAML.")
 @click.option("--overwrite", is_flag=True, help="Replace a previous run in --out.")
@@ -41,7 +39,7 @@ def run_cmd(scene_name, robot_name, out_dir, depth, steps_per_cycle, max_cycles,
     from ..errors import VoxwalkError
     from ..robot.config import load_robot
     from ..scene import load_scene
-    from .pipeline import RunConfig, run_online
+    from .pipeline import run_online
 
     check_out(out_dir, overwrite=overwrite)
     scene = load_scene(scene_name)
@@ -55,10 +53,7 @@ def run_cmd(scene_name, robot_name, out_dir, depth, steps_per_cycle, max_cycles,
             raise VoxwalkError(f"{name}: expected finite numbers, got {v}")
     if goal_yaw is not None and goal is None:
         raise VoxwalkError("--goal-yaw: expected a --goal X Y with it")
-    cfg = resolve(RunConfig, config_file, {"depth": depth, "steps_per_cycle": steps_per_cycle,
-                                           "max_cycles": max_cycles, "walk": walk,
-                                           "closed_loop": closed_loop or None,
-                                           "goal_xy_m": list(goal) if goal else None, "goal_yaw_rad": goal_yaw})
+    cfg = resolve(RunConfig, config_file, {**RUN_OPTIONS.overrides(locals()), "closed_loop": closed_loop or None})
     robot = load_robot(robot_name)
     with staged_output(out_dir, overwrite=overwrite) as tmp:  # written as a set, renamed at the end
         summary = run_online(scene, robot, cfg, tmp, overwrite=True, progress=not quiet)

@@ -7,8 +7,14 @@ from pathlib import Path
 import click
 
 from ..config import resolve
-from ..options import FINITE, POSITIVE, PROBABILITY
+from ..options import FINITE, POSITIVE, PROBABILITY, ConfigOptions, opt
 from .planner import PlanConfig
+
+
+# the options taken from PlanConfig's fields (help, unit, default: planner.py, movable.py), in --help's order
+PLAN_OPTIONS_START = ConfigOptions(PlanConfig, opt("start_xy_m", "--start", metavar="X Y"), "goal_x_m")
+PLAN_OPTIONS = ConfigOptions(PlanConfig, opt("lookahead_m", type=POSITIVE), opt("movable.p_thd", type=PROBABILITY),
+                             opt("movable.min_observations", type=click.IntRange(0, 65535)))
 
 
 @click.command("plan")
@@ -22,17 +28,13 @@ from .planner import PlanConfig
               help="PlanConfig YAML (e.g. configs/plan/paper.yaml); flags override it")
 @click.option("--scene", default=None, help="scene name or YAML the map was made in: start pose and true "
                                             "obstacle extents for the plot and summary")
-@click.option("--start", "start_xy_m", type=(FINITE, FINITE), default=None, help="start feet centre X Y [m]")
-@click.option("--goal-x", "goal_x_m", type=FINITE, help="stop normally once the feet centre reaches this x [m]")
+@PLAN_OPTIONS_START
 @click.option("--goal", "goal_xy", type=(FINITE, FINITE), default=None, metavar="X Y",
               help="navigate to this feet-centre position [m] with the whole-body navigation planner "
                    "(turns, side steps, the posed body, unobserved space not free)")
 @click.option("--goal-yaw", "goal_yaw", type=FINITE, default=None, metavar="RAD", help="with --goal: arrival heading [rad]")
 @click.option("--start-yaw", "start_yaw", type=FINITE, default=None, help="with --goal: start heading [rad]")
-@click.option("--lookahead", "lookahead_m", type=POSITIVE, help="walking planning space ahead of the body [m]")
-@click.option("--p-thd", "p_thd", type=PROBABILITY, help="occupancy threshold instead of the map's own")
-@click.option("--min-observations", type=click.IntRange(0, 65535),
-              help="observations for a voxel to count (walking planning space)")
+@PLAN_OPTIONS
 @click.option("--overwrite", is_flag=True, help="replace a non-empty --out (the old folder goes once the new one is "
                                               "complete)")
 def plan_cmd(map_path, robot, out, config_file, scene, start_xy_m, goal_x_m, goal_xy, goal_yaw, start_yaw, lookahead_m,
@@ -52,8 +54,7 @@ def plan_cmd(map_path, robot, out, config_file, scene, start_xy_m, goal_x_m, goa
     if goal_xy is not None or goal_yaw is not None:
         _plan_goal(map_path, robot, out, config_file, scene, start_xy_m, start_yaw, goal_xy, goal_yaw, overwrite)
         return
-    overrides = {"start_xy_m": start_xy_m, "goal_x_m": goal_x_m, "lookahead_m": lookahead_m,
-                 "movable.p_thd": p_thd, "movable.min_observations": min_observations}
+    overrides = {**PLAN_OPTIONS_START.overrides(locals()), **PLAN_OPTIONS.overrides(locals())}
     cfg = resolve(PlanConfig, config_file, overrides)
     with staged_output(out, overwrite=overwrite, inputs=[map_path]) as tmp:  # written as a set
         s = run_plan(map_path, robot, tmp, cfg, scene=scene)

@@ -9,26 +9,24 @@ import click
 
 from ..config import resolve
 from ..errors import VoxwalkError
-from ..options import POSITIVE
+from ..options import POSITIVE, ConfigOptions, opt
 from .config import StereoConfig
+
+
+# the options taken from StereoConfig's fields (help, unit, default: config.py), in --help's order
+STEREO_OPTIONS = ConfigOptions(
+    StereoConfig, "matcher", opt("window_half_px", type=click.IntRange(0, 64)), opt("min_depth_m", type=POSITIVE),
+    opt("max_depth_m", type=POSITIVE), opt("min_disparity_px", type=click.IntRange(0, 4096)),
+    opt("num_disparities", type=click.IntRange(1, 4096)), opt("trinocular", "--trinocular/--binocular"),
+    opt("write_cloud", "--cloud", is_flag=True))
 
 
 @click.command("stereo")
 @click.argument("input_path", metavar="INPUT", type=click.Path(path_type=Path))
 @click.option("--out", "out_dir", required=True, type=click.Path(path_type=Path), help="output folder")
 @click.option("--config", "config_file", type=click.Path(path_type=Path), default=None, help="YAML config (StereoConfig keys)")
-@click.option("--matcher", type=click.Choice(["paper", "opencv-bm", "opencv-sgbm"]), default=None, help="matcher (default paper)")
-@click.option("--window-half", "window_half_px", type=click.IntRange(0, 64), default=None,
-              help="half window size w [px] (default 15)")
-@click.option("--min-depth", "min_depth_m", type=POSITIVE, default=None, help="nearest depth searched [m] (default 1)")
-@click.option("--max-depth", "max_depth_m", type=POSITIVE, default=None, help="farthest depth searched [m] (default 10)")
-@click.option("--min-disparity", "min_disparity_px", type=click.IntRange(0, 4096), default=None,
-              help="smallest disparity [px] (overrides --max-depth)")
-@click.option("--num-disparities", type=click.IntRange(1, 4096), default=None,
-              help="number of disparities (overrides --min-depth)")
-@click.option("--trinocular/--binocular", default=None, help="use the top camera too (default binocular)")
+@STEREO_OPTIONS
 @click.option("--no-filters", is_flag=True, help="turn the seven filters off (raw winner-take-all + sub-pixel)")
-@click.option("--cloud", "write_cloud", is_flag=True, default=None, help="also write PLY point clouds")
 @click.option("--calibration", type=click.Path(path_type=Path), default=None,
               help="calibration file from `voxwalk calibrate`: undistort + rectify through lookup tables first")
 @click.option("--gt", is_flag=True, help="evaluate against the ground truth (dataset depth or disp0GT.pfm)")
@@ -50,9 +48,7 @@ def stereo(input_path, out_dir, config_file, matcher, window_half_px, min_depth_
     """
     from .pipeline import metrics_table, run_stereo
 
-    overrides = dict(matcher=matcher, window_half_px=window_half_px, min_depth_m=min_depth_m, max_depth_m=max_depth_m,
-                     min_disparity_px=min_disparity_px, num_disparities=num_disparities, trinocular=trinocular,
-                     write_cloud=write_cloud)
+    overrides = STEREO_OPTIONS.overrides(locals())
     if no_filters:
         overrides.update({k: False for k in ("competitive", "limit", "min_sad", "sharpness", "texture", "spike")})
     if address is not None and not use_ray:

@@ -8,6 +8,12 @@ from pathlib import Path
 import click
 
 from ..errors import VoxwalkError
+from ..options import ConfigOptions
+from .config import WalkConfig
+
+# the options taken from WalkConfig's fields (help and default: config.py; a robot's configs/walk/ROBOT.yaml
+# or the walk spec may set them otherwise)
+WALK_OPTIONS = ConfigOptions(WalkConfig, "compensation", "stabilizer")
 
 
 @click.command("walk")
@@ -20,8 +26,7 @@ from ..errors import VoxwalkError
               help="WalkConfig YAML; overrides configs/walk/<robot>.yaml and the spec's walk: section")
 @click.option("--gui", is_flag=True, help="show the PyBullet GUI (needs a display)")
 @click.option("--no-video", is_flag=True, help="skip video.mp4")
-@click.option("--compensation/--no-compensation", default=None, help="upper-body CoM compensation (c_err)")
-@click.option("--stabilizer/--no-stabilizer", default=None, help="ZMP/CoM feedback stabiliser")
+@WALK_OPTIONS
 @click.option("--overwrite", is_flag=True, help="replace a non-empty --out (the old folder goes once the new one is "
                                               "complete)")
 @click.option("--quiet", is_flag=True, help="no progress bar")
@@ -55,7 +60,7 @@ def walk_cmd(steps, out, robot, scene, config_file, gui, no_video, compensation,
     plan, spec_over = load_walk_input(steps, robot_cfg)
     if plan.robot and robot is None and plan.robot != robot_cfg.name:
         raise VoxwalkError(f"{steps}: robot {plan.robot!r} has no config; pass --robot")
-    flags = {"video": False if no_video else None, "compensation": compensation, "stabilizer": stabilizer}
+    flags = {"video": False if no_video else None, **WALK_OPTIONS.overrides(locals())}
     cfg = load_walk_config(robot_cfg.name, config_file, flags, spec_over, envelope_robot=str(robot_name))
     scene_cfg = load_scene(scene) if scene else None
     with staged_output(out, overwrite=overwrite, inputs=[steps]) as tmp:  # written as a set
