@@ -23,7 +23,7 @@ OPTS = ["--window-half", "3", "--min-disparity", "4", "--num-disparities", "14",
 @pytest.fixture(scope="module")
 def local_ray():
     """One local Ray for the module (its start-up is the slow part)."""
-    ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
+    ray.init(address="local", num_cpus=2, include_dashboard=False, log_to_driver=False)
     yield
     ray.shutdown()
 
@@ -116,3 +116,15 @@ def test_scene_folder_on_ray_as_plain(tmp_path, local_ray):
     (dist / "beta" / "disp0.pfm").unlink()
     _stereo(root, "--out", dist, "--gt", "--ray", "--quiet")
     _assert_same(plain, dist)
+
+
+def test_kitti_frames_on_ray_as_plain(tmp_path, local_ray):
+    from .test_benchmarks import _kitti
+
+    root = _kitti(tmp_path / "kitti", np.random.default_rng(5))
+    opts = ["--window-half", "3", "--min-disparity", "0", "--num-disparities", "16", "--gt", "--quiet"]
+    plain, dist = tmp_path / "plain", tmp_path / "ray"
+    _stereo(root, "--out", plain, *opts)
+    _stereo(root, "--out", dist, "--ray", *opts)
+    _assert_same(plain, dist)
+    assert (dist / "disp_0" / "000001_10.png").is_file()
