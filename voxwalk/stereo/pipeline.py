@@ -18,6 +18,7 @@ from ..errors import VoxwalkError
 from ..formats import kitti
 from ..formats import middlebury as mb
 from ..formats.dataset import is_dataset
+from .batch import batch_runner
 from .benchmarks import KITTI_NUM_DISPARITIES, run_kitti, run_middlebury
 from .config import StereoConfig
 from .datasets import rig_geometry, run_dataset
@@ -32,8 +33,16 @@ __all__ = ["KITTI_NUM_DISPARITIES", "OUTPUT_FORMAT", "OUTPUT_VERSION", "TABLE_CO
 
 def run_stereo(input_path: str | Path, out_dir: str | Path, cfg: StereoConfig | None = None, *,
                overwrite: bool = False, gt: bool = False, calibration: str | Path | None = None,
-               progress: bool = True) -> dict:
-    """Match a dataset, a Middlebury / ETH3D scene or a folder of them, or a KITTI folder; returns the summary."""
+               progress: bool = True, ray: bool = False, address: str | None = None) -> dict:
+    """Match a dataset, a Middlebury / ETH3D scene or a folder of them, or a KITTI folder; returns the summary.
+
+    ``ray``: match the frames on a Ray cluster (``address`` HOST:PORT, default a local Ray); the
+    files are the same as without it (:mod:`voxwalk.stereo.batch`)."""
+    with batch_runner(ray, address):
+        return _run_stereo(input_path, out_dir, cfg, overwrite, gt, calibration, progress)
+
+
+def _run_stereo(input_path, out_dir, cfg, overwrite, gt, calibration, progress) -> dict:
     cfg = cfg or StereoConfig()
     src = Path(input_path)
     out = Path(out_dir)
