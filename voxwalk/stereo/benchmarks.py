@@ -15,6 +15,7 @@ from ..formats import kitti
 from ..formats import middlebury as mb
 from ..formats.atomic import atomic_write_image, atomic_write_json, atomic_write_text
 from ..formats.pfm import write_pfm
+from .batch import matched
 from .config import StereoConfig
 from .matcher import StereoMatcher
 from .metrics import disparity_metrics, eth3d_metrics, kitti_metrics, pooled_kitti
@@ -50,7 +51,8 @@ def _middlebury_frames(scenes, out, cfg, overwrite, gt, progress, fingerprint, s
                                             "fingerprint": fingerprint})
     old = {} if overwrite else load_summary(out)
     records = []
-    for scene in progress_bar(scenes, len(scenes), "stereo", progress):
+
+    def head(scene):  # the scene's files, its inputs' fingerprint, the record a re-run keeps (or None)
         name = scene.name
         dst = out / name
         is_eth3d = eth3d.is_scene(scene)
@@ -59,9 +61,9 @@ def _middlebury_frames(scenes, out, cfg, overwrite, gt, progress, fingerprint, s
             files += [out / eth3d.SUBMISSION_DIR / f"{name}.pfm", out / eth3d.SUBMISSION_DIR / f"{name}.txt"]
         in_sha = files_sha256([scene / "im0.png", scene / "im1.png", scene / "calib.txt"])
         prev = old.get(name)
-        if reusable(prev, in_sha, files, overwrite, gt):
-            records.append(prev)
-            continue
+        return name, is_eth3d, files, in_sha, prev if reusable(prev, in_sha, files, overwrite, gt) else None
+
+    def load(scene):
         im0, im1, calib = mb.read_scene(scene)
         c = cfg
         if cfg.min_disparity_px is None or cfg.num_disparities is None:
@@ -69,7 +71,14 @@ def _middlebury_frames(scenes, out, cfg, overwrite, gt, progress, fingerprint, s
 
             c = replace(cfg, min_disparity_px=0 if cfg.min_disparity_px is None else cfg.min_disparity_px,
                         num_disparities=calib.ndisp if cfg.num_disparities is None else cfg.num_disparities)
-        res = StereoMatcher(c).match(im0, im1)
+        return StereoMatcher(c), (im0, im1), None
+
+    for scene, (name, is_eth3d, files, in_sha, prev), _, res in progress_bar(matched(scenes, head, load),
+                                                                             len(scenes), "stereo", progress):
+        if prev is not None:
+            records.append(prev)
+            continue
+        dst = out / name
         dst.mkdir(parents=True, exist_ok=True)
         write_pfm(files[0], res.disparity_px)
         atomic_write_image(files[1], res.valid.astype(np.uint8) * 255)
@@ -150,17 +159,18 @@ def _kitti_frames(layout, out, cfg, overwrite, gt, progress, matcher, calibs, fi
     atomic_write_json(out / "stereo.json", meta)
     old = {} if overwrite else load_summary(out)
     records = []
-    for fr in progress_bar(layout.frames, len(layout.frames), "stereo", progress):
+
+    def head(fr):  # the frame's files, its inputs' fingerprint, the record a re-run keeps (or None)
         name = fr.name
         fb = calibs[name]
         files = [out / "disparity" / f"{name}.pfm", out / "disp_0" / f"{name}.png", out / "mask" / f"{name}.png",
                  out / "color" / f"{name}.png"] + ([out / "depth" / f"{name}.pfm"] if fb else [])
         in_sha = files_sha256([fr.left, fr.right] + ([fr.calib] if fr.calib is not None else [])
-                         + ([p for p in (fr.gt_all, fr.gt_noc) if p is not None] if gt else []))
+                              + ([p for p in (fr.gt_all, fr.gt_noc) if p is not None] if gt else []))
         prev = old.get(name)
-        if reusable(prev, in_sha, files, overwrite, gt):
-            records.append(prev)
-            continue
+        return name, fb, files, in_sha, prev if reusable(prev, in_sha, files, overwrite, gt) else None
+
+    def load(fr):
         left, right = mb.read_image(fr.left), mb.read_image(fr.right)
         if left.shape != right.shape:
             raise VoxwalkError(f"{fr.right}: expected the left image's size {left.shape[1]}x{left.shape[0]}, "
@@ -169,7 +179,14 @@ def _kitti_frames(layout, out, cfg, overwrite, gt, progress, matcher, calibs, fi
         if gt:  # read (and check) the ground truth before writing anything of this frame
             gt_all = kitti.read_disparity_png(fr.gt_all)
             gt_noc = kitti.read_disparity_png(fr.gt_noc) if fr.gt_noc is not None else None
-        res = matcher.match(left, right)
+        return matcher, (left, right), (gt_all, gt_noc)
+
+    for fr, (name, fb, files, in_sha, prev), gts, res in progress_bar(matched(layout.frames, head, load),
+                                                                      len(layout.frames), "stereo", progress):
+        if prev is not None:
+            records.append(prev)
+            continue
+        gt_all, gt_noc = gts
         rec = {"name": name, "benchmark": "kitti", "valid_pixels": int(res.valid.sum()),
                "density_pct": res.density_pct, "removed": res.removed, "time_s": res.timing_s,
                "focal_px": fb[0] if fb else None, "baseline_m": fb[1] if fb else None, "input_sha256": in_sha}

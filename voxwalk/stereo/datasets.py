@@ -13,6 +13,7 @@ from ..errors import VoxwalkError
 from ..formats.atomic import atomic_write_image, atomic_write_json
 from ..formats.dataset import Dataset, frame_name
 from ..formats.pfm import write_pfm
+from .batch import matched
 from .matcher import StereoMatcher
 from .metrics import depth_to_disparity, disparity_metrics
 from .outputs import (OUTPUT_FORMAT, OUTPUT_VERSION, aggregate, colorize, config_text, files_sha256, load_summary,
@@ -95,21 +96,28 @@ def _dataset_frames(ds, src, out, cfg, overwrite, gt, calibration, progress, mat
     atomic_write_json(out / "stereo.json", meta)
     old = {} if overwrite else load_summary(out)
     records = []
-    for i in progress_bar(range(len(ds)), len(ds), "stereo", progress):
+
+    def head(i):  # the frame's files, its inputs' fingerprint, the record a re-run keeps (or None)
         name = frame_name(ds.frames[i]["index"])
         files = [out / "disparity" / f"{name}.pfm", out / "depth" / f"{name}.pfm", out / "mask" / f"{name}.png",
                  out / "color" / f"{name}.png"] + ([out / "cloud" / f"{name}.ply"] if cfg.write_cloud else [])
         inputs = [ds.image_path(i, c) for c in cams] + ([ds.depth_path(i)] if gt else [])
         in_sha = files_sha256(inputs)
         prev = old.get(name)
-        if reusable(prev, in_sha, files, overwrite, gt):
-            records.append(prev)
-            continue
+        return name, files, in_sha, prev if reusable(prev, in_sha, files, overwrite, gt) else None
+
+    def load(i):
         left, right = ds.image(i, "left"), ds.image(i, "right")
         top = ds.image(i, "top") if cfg.trinocular else None
         if rectifier is not None:
             left, right = rectifier.rectify(left, right)
-        res = matcher.match(left, right, top)
+        return matcher, (left, right, top), left
+
+    for i, (name, files, in_sha, prev), left, res in progress_bar(matched(range(len(ds)), head, load), len(ds),
+                                                                    "stereo", progress):
+        if prev is not None:
+            records.append(prev)
+            continue
         depth = res.depth_m(focal, baseline)
         if cfg.max_range_m is not None:
             depth[depth > cfg.max_range_m] = np.inf
