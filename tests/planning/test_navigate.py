@@ -272,3 +272,36 @@ def test_nudged_strides_pass_a_gap_off_the_side_step_lattice(nav):
     at_wall = path[np.argmin(np.abs(path[:, 0] - 2.0))]
     assert 0.045 < at_wall[1] < 0.085, at_wall
     check_steps(nav, plan)
+
+
+def test_pose_between_heading_bins_is_checked_with_both(nav):
+    """Off a bin's heading the cheapest class must fit the body images of both neighbouring bins
+    (the compiled two-bin search agrees with the per-class fits of both)."""
+    from voxwalk.planning.search import PoseChecker
+
+    rng = np.random.default_rng(11)
+    boxes = [Box(f"b{k}", (rng.uniform(0.5, 3.5), rng.uniform(-1.2, 1.2), rng.uniform(0.2, 1.6)),
+                 (rng.uniform(0.1, 0.5), rng.uniform(0.1, 0.5), rng.uniform(0.1, 0.4))) for k in range(12)]
+    fs = nav.free_space(gt_map(boxes), (0.0, 0.0))
+    ck = PoseChecker(fs, nav.body, nav.class_cost, nav.time_per_m, 1.0, nav.core)
+    w = 2 * math.pi / nav.body.cfg.heading_bins
+    n_two = n_fit = 0
+    for _ in range(150):
+        x, y = rng.uniform(0.5, 3.5), rng.uniform(-1.0, 1.0)
+        yaw = (rng.integers(0, nav.body.cfg.heading_bins) + rng.uniform(0.2, 0.8)) * w
+        hbs = ck.bins(yaw)
+        assert len(hbs) == 2
+        n_two += 1
+        ok_k, ok_o = ck.fits(x, y, yaw)
+        cls, unk = ck.best(x, y, yaw)
+        order = ck.order
+        want = (int(order[np.argmax(ok_k[order])]), False) if ok_k.any() else \
+            ((int(order[np.argmax(ok_o[order])]), True) if ok_o.any() else (-1, False))
+        assert (cls, unk) == want
+        n_fit += cls >= 0
+        i, j = fs.index(x, y)
+        for hb in hbs:  # a fit at both bins is a fit at each
+            if cls >= 0 and not unk:
+                assert nav.core.fits(fs.known, i, j, hb)[cls] and nav.body.fits(fs.optimistic, i, j, hb)[cls]
+    assert n_two == 150 and 0 < n_fit < 150
+    assert ck.bins(0.0) == (0,) and len(ck.bins(0.5 * w)) == 2

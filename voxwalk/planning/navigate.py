@@ -88,7 +88,8 @@ class NavConfig:
     start_free_radius_m: float | None = field(None, "a disk this large around the start is free a priori where the "
                                                     "map has seen no obstacle [m] (the robot stands there and can turn "
                                                     "in place; beside it its own arms hide that space from its "
-                                                    "cameras); null = the reach of the body itself (its turning radius)")
+                                                    "cameras); null = the reach of the body itself (its turning radius) plus a short "
+                                                    "stride: the room it turns and starts in")
     start_seen_radius_m: float | None = field(None, "... and out to this radius where the cameras have looked over "
                                                     "the column (its floor is below their view) [m]; null = the "
                                                     "cameras' blind radius (the nearest floor they can see at the "
@@ -188,7 +189,7 @@ def navigator(robot, env: Envelope, res_m: float, cfg: NavConfig = NavConfig(), 
     full = body_model(robot, env, res_m, cfg.body, ec)
     core = body_model(robot, env, res_m, dataclasses.replace(cfg.body, **CORE_BODY), ec)
     if cfg.start_free_radius_m is None:
-        cfg = dataclasses.replace(cfg, start_free_radius_m=round(core.reach_m(), 3))
+        cfg = dataclasses.replace(cfg, start_free_radius_m=round(core.reach_m() + cfg.short_stride_m, 3))
     if cfg.free_above_camera and cfg.movable.unobserved_free_above_m is None:
         z_cam = round(float(env.camera_height_at(env.standard_waist_height_m)), 3)
         cfg = dataclasses.replace(cfg, movable=dataclasses.replace(cfg.movable, unobserved_free_above_m=z_cam))

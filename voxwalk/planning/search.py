@@ -82,7 +82,25 @@ class PoseChecker:
         self.unknown_penalty = unknown_penalty
         self.class_cost, self.time_per_m = class_cost, time_per_m
         self.order = np.argsort(class_cost * time_per_m, kind="stable")  # cheapest first
+        self.rank = np.argsort(self.order)  # position of each class in order
         self.memo: dict[tuple, tuple[int, bool]] = {}
+
+    def _first_fit_all(self, first_fit, hbs: tuple[int, ...]) -> int:
+        """The first class of ``order`` that ``first_fit(hb, order)`` accepts for every bin of
+        ``hbs`` (each call skips to the first class its bin accepts: a few compiled calls)."""
+        pos, n = 0, len(self.order)
+        while pos < n:
+            agreed = True
+            for hb in hbs:
+                k = first_fit(hb, self.order[pos:])
+                if k < 0:
+                    return -1
+                p = int(self.rank[k])
+                if p != pos:
+                    pos, agreed = p, False
+            if agreed:
+                return int(self.order[pos])
+        return -1
 
     def bins(self, yaw: float) -> tuple[int, ...]:
         """The body-image heading bins a pose is checked with: its bin when the yaw is within
@@ -130,13 +148,13 @@ class PoseChecker:
             out = (k, False) if k >= 0 else (self.body.first_fit(self.fs.optimistic, i, j, hb, self.order), True)
             if out[0] < 0:
                 out = (-1, False)
-        else:  # between two bins: both images must fit
-            ok_k, ok_o = self.fits(x, y, yaw)
-            if ok_k.any():
-                out = (int(self.order[int(np.argmax(ok_k[self.order]))]), False)
-            elif ok_o.any():
-                out = (int(self.order[int(np.argmax(ok_o[self.order]))]), True)
-            else:
+        else:  # between two bins: the cheapest class whose images at both fit
+            known = lambda hb, order: self.core.first_fit_with(  # noqa: E731
+                self.fs.known, self.body, self.fs.optimistic, i, j, hb, order)
+            opt = lambda hb, order: self.body.first_fit(self.fs.optimistic, i, j, hb, order)  # noqa: E731
+            k = self._first_fit_all(known, hbs)
+            out = (k, False) if k >= 0 else (self._first_fit_all(opt, hbs), True)
+            if out[0] < 0:
                 out = (-1, False)
         self.memo[key] = out
         return out
