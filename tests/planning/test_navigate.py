@@ -200,9 +200,10 @@ def _unobserve(gm, mask3):
 
 
 def test_start_disks_free_only_where_the_cameras_looked_over(nav):
-    """Within the body's reach the start is free a priori; out to the blind radius only the part of
-    a column below what the cameras have looked over (a wall never looked at stays unknown, and an
-    unobserved overhang above observed free space still blocks)."""
+    """Within the body's reach the start is free a priori; out to the blind radius only in columns
+    whose upper part was observed free (a wall never looked at stays unknown)."""
+    from voxwalk.planning.freespace import seen_columns
+
     gm = gt_map([])
     spec = gm.spec
     xs, ys, zs = spec.axis_centers(0), spec.axis_centers(1), spec.axis_centers(2)
@@ -210,21 +211,19 @@ def test_start_disks_free_only_where_the_cameras_looked_over(nav):
     assert 0.4 < r_free < r_seen < 2.0
     X, Y = np.meshgrid(xs, ys, indexing="ij")
     d = np.hypot(X, Y)
-    # near field: nothing below 0.5 m observed anywhere within 1.8 m; behind the robot nothing at all;
-    # to the right (y < -0.3) nothing above 1.2 m either (an overhang's underside, never observed)
+    # near field: nothing below 0.5 m observed anywhere within 1.8 m; behind the robot nothing at all
     _unobserve(gm, (d[..., None] < 1.8) & (zs[None, None, :] < 0.5))
     behind = (X < -0.3)
     _unobserve(gm, behind[..., None] & np.ones_like(zs, bool)[None, None, :])
-    right = (Y < -0.3) & ~behind
-    _unobserve(gm, right[..., None] & (zs[None, None, :] > 1.2))
     fs = nav.free_space(gm, (0.0, 0.0))
     known = fs.unpadded("known")
     ring = (d > r_free + 0.05) & (d < r_seen - 0.05)
-    assert np.all(known[ring & ~behind & ~right] > 1.5), "looked-over columns in the blind ring are free"
+    assert np.all(known[ring & ~behind] > 1.5), "looked-over columns in the blind ring are free"
     assert np.all(known[ring & behind] < 0.1), "columns never looked at stay unknown"
-    assert np.allclose(known[ring & right], 1.2, atol=0.03), "nothing is assumed above what was seen"
     assert np.all(known[(d < r_free - 0.05)] > 1.5), "the body's reach is free a priori"
     assert np.all(known[(d > r_seen + 0.05) & (d < 1.75)] < 0.1), "beyond the blind radius nothing is assumed"
+    seen = seen_columns(gm, nav.cfg.movable, np.ones(known.shape, bool))
+    assert not seen[behind].any() and seen[~behind].all()
 
 
 def test_blind_radius_is_where_the_lowest_image_row_meets_the_floor():

@@ -41,6 +41,7 @@ from .nav_config import (NavRunConfig, mean_target, nav_map_config, nav_state_af
 from .nav_config import moved as moved_since
 
 FINAL_KINDS = (StopKind.NO_PATH, StopKind.UNREACHABLE_GOAL)   # no point in looking again
+SELF_DEPTH_M = 1e-3  # depth given to pixels that see the robot itself: in front of every voxel
 MAX_TURNS_TO_LOOK = 12     # turns in place in a row to look (a full turn at 0.3 rad... twice over)
 OBSERVE_TRIES = 2         # views from the same place before walking closer to space that stays unobserved
 TURN_TO_LOOK_MIN_RAD = 0.5  # turn the body to look when what must be seen is this far off the heading
@@ -64,8 +65,8 @@ class NavigationRun:
         self.pm = PostureModel(robot, cfg.plan.envelope)
         self.start = (float(scene.start_xy_m[0]), float(scene.start_xy_m[1]), float(scene.start_yaw_rad))
         self.map_cfg = nav_map_config(cfg.map, cfg.nav, self.start[:2], (self.goal.x_m, self.goal.y_m))
-        # no range is no observation (the robot's own body is masked that way), with exact depth too
-        self.map_cfg = dataclasses.replace(self.map_cfg, inf_as_free=False)
+        self.map_cfg = dataclasses.replace(self.map_cfg, inf_as_free=self.map_cfg.inf_as_free or
+                                           (cfg.depth == "gt" and cfg.gt_inf_as_free))
         self.spec = self.map_cfg.grid_spec()
         rig = robot.rig
         self.K, self.f_px, self.B = rig.camera.K, float(rig.camera.K[0, 0]), rig.baseline_m
@@ -159,8 +160,9 @@ class NavigationRun:
     def self_filter(self, depth: np.ndarray, world_from_cam: np.ndarray) -> np.ndarray:
         """Depth with the robot's own body removed (robot self-filter): pixels whose 3-D point
         lies inside the current posture's body image (margins and sway included) at the body pose
-        get no range (inf), so the voxels on their rays are UNKNOWN (seen, no observation) instead
-        of the robot's arm mapped as an obstacle, or the space behind it as HIDDEN."""
+        get ``SELF_DEPTH_M``, just in front of the camera, so they add no observation (the voxels
+        behind them are at most HIDDEN) instead of mapping the robot's arm as an obstacle (no range
+        would count as free with exact depth's inf_as_free)."""
         from ..geometry import backproject, transform_points
 
         body = self.body
@@ -179,7 +181,7 @@ class NavigationRun:
         if not inside.any():
             return depth
         out = depth.copy().reshape(-1)
-        out[inside] = np.inf
+        out[inside] = SELF_DEPTH_M
         return out.reshape(depth.shape)
 
     def body_class(self) -> int:
@@ -272,8 +274,9 @@ class NavigationRun:
 
     def turn_to_look(self, targets: np.ndarray):
         """When what the plan needs observed is out of the neck's reach, a turn in place towards it
-        (one step pair, at most the walker's turn per step), if the turned body fits the known map:
-        a Plan of the two steps (for :func:`nav_state_after`), else None."""
+        (one step pair, at most the walker's turn per step), if the body turned to face it would see
+        some of it (not what its own arms hide) and the turned body fits the known map: a Plan of
+        the two steps (for :func:`nav_state_after`), else None."""
         from ..planning.search import PoseChecker
 
         x, y, yaw = self.state.body_pose
@@ -281,6 +284,12 @@ class NavigationRun:
         az = wrap(math.atan2(c[1] - y, c[0] - x) - yaw)
         if abs(az) < TURN_TO_LOOK_MIN_RAD or self.last_fs is None:
             return None
+        if self.cam_pose is not None:  # turning must help: the body turned to face them sees some
+            T = make_transform(rot_z(az), (0.0, 0.0, 0.0))
+            P, Pinv = make_transform(np.eye(3), (x, y, 0.0)), make_transform(np.eye(3), (-x, -y, 0.0))
+            turned = lambda p, q: P @ T @ Pinv @ self.cam_pose(p, q)  # noqa: E731
+            if self.gaze.best_view(turned, targets) is None:
+                return None
         lim = self.cfg.nav.planner.max_turn_step_rad
         new = (x, y, wrap(yaw + float(np.clip(az, -lim, lim))))
         nav = self.nav

@@ -74,8 +74,7 @@ class RunConfig:
                                      "below the nominal view is otherwise never inside the accumulation band)")
     max_idle_views: int = field(4, "stop after this many views in a row that allow no step")
     gt_inf_as_free: bool = field(True, "with depth = gt, a pixel with no surface (inf) is a ray that hit "
-                                       "nothing: its voxels are Vacant (stereo's inf stays 'no range'); the "
-                                       "paper's run only: with --goal no range is always no observation")
+                                       "nothing: its voxels are Vacant (stereo's inf stays 'no range')")
     walk: bool = field(False, "simulate the executed steps in PyBullet at the end (voxwalk walk)")
     closed_loop: bool = field(False, "walk in PyBullet while perceiving: every view is rendered from the simulated "
                                      "robot's measured head pose, and the planned steps are fed to the running "

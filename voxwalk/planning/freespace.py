@@ -22,7 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import VoxwalkError
-from ..mapping.grid import GridMap, GridSpec, Label
+from ..mapping.grid import GridMap
 from .movable import BLOCK_MAP_TOP, MovableConfig, column_scan_window
 
 
@@ -89,27 +89,18 @@ def _heights(gm: GridMap, cfg: MovableConfig, levels_m) -> np.ndarray:
     return out
 
 
-def below_view_heights(gm: GridMap, cfg: MovableConfig, mask: np.ndarray, levels_m) -> tuple[np.ndarray, tuple]:
-    """Known free heights over the bounding box of ``mask`` when, in each column of ``mask``, the
-    voxels not observed below the lowest voxel observed vacant count as free (the floor below the
-    cameras' view); above it the known rule holds (an overhang's unobserved underside still
-    blocks). Returns ((layers, bi, bj) heights, (i0, i1, j0, j1) the box)."""
+def seen_columns(gm: GridMap, cfg: MovableConfig, mask: np.ndarray) -> np.ndarray:
+    """(nx, ny) bool: the columns of ``mask`` in which some voxel above the ground clearance was
+    observed vacant at least once (a ray passed through it: the cameras have looked over it)."""
+    out = np.zeros(mask.shape, bool)
+    if not mask.any():
+        return out
     ii, jj = np.nonzero(mask)
-    i0, i1, j0, j1 = int(ii.min()), int(ii.max()) + 1, int(jj.min()), int(jj.max()) + 1
-    s = gm.spec
-    labels = gm.labels[i0:i1, j0:j1].copy()
-    o, v = gm.cnt_occupied[i0:i1, j0:j1], gm.cnt_vacant[i0:i1, j0:j1].copy()
-    k_floor = int(np.searchsorted(s.axis_centers(2), cfg.ground_clearance_m - 1e-9))
-    vac = v[:, :, k_floor:] > 0
-    has = vac.any(axis=2) & mask[i0:i1, j0:j1]
-    k_lo = np.where(has, np.argmax(vac, axis=2) + k_floor, 0)
-    below = (np.arange(s.shape[2])[None, None, :] < k_lo[..., None]) & (o == 0) & (v == 0) & \
-        (labels != int(Label.HIDDEN))
-    labels[below] = int(Label.VACANT)  # as if seen once, free
-    sub = GridMap(GridSpec((s.origin_m[0] + i0 * s.resolution_m, s.origin_m[1] + j0 * s.resolution_m, s.origin_m[2]),
-                           s.resolution_m, labels.shape), labels, o, v, gm.p_thd)
-    known = _heights(sub, dataclasses.replace(cfg, unobserved_is_free=False, hidden_blocks=False), levels_m)
-    return known, (i0, i1, j0, j1)
+    i0, i1, j0, j1 = ii.min(), ii.max() + 1, jj.min(), jj.max() + 1
+    k_floor = int(np.searchsorted(gm.spec.axis_centers(2), cfg.ground_clearance_m - 1e-9))
+    seen = (gm.cnt_vacant[i0:i1, j0:j1, k_floor:] > 0).any(axis=2)
+    out[i0:i1, j0:j1] = seen & mask[i0:i1, j0:j1]
+    return out
 
 
 def free_space(gm: GridMap, cfg: MovableConfig, pad: int, levels_m: tuple[float, ...] = (0.0,),
@@ -119,10 +110,9 @@ def free_space(gm: GridMap, cfg: MovableConfig, pad: int, levels_m: tuple[float,
 
     Regions free a priori take the optimistic reading on the known map (no obstacle seen there):
     ``prior_disks_m`` (x, y, radius) and ``prior_mask`` (nx, ny) bool everywhere in them (where
-    the robot stands, the volume its own body has swept). In ``seen_prior_disks_m`` and
-    ``seen_prior_mask`` only the part of a column below its lowest voxel observed vacant is free
-    a priori (:func:`below_view_heights`: the floor below the cameras' view; a column never
-    looked over gains nothing, nor does anything above what was seen)."""
+    the robot stands, the volume its own body has swept); ``seen_prior_disks_m`` and
+    ``seen_prior_mask`` only in the columns the cameras have looked over (:func:`seen_columns`:
+    the floor below their view is assumed free, a column never seen at all is not)."""
     if pad < 0:
         raise VoxwalkError(f"free_space: pad: expected >= 0, got {pad}")
     known = _heights(gm, dataclasses.replace(cfg, unobserved_is_free=False, hidden_blocks=False), levels_m)
@@ -139,11 +129,7 @@ def free_space(gm: GridMap, cfg: MovableConfig, pad: int, levels_m: tuple[float,
     for disks, m in ((prior_disks_m, prior), (seen_prior_disks_m, seen_prior)):
         for (cx, cy, r) in disks:
             m |= (xs[:, None] - cx) ** 2 + (ys[None, :] - cy) ** 2 <= r * r
-    seen_prior &= ~prior
-    if seen_prior.any():
-        sub, (i0, i1, j0, j1) = below_view_heights(gm, cfg, seen_prior, levels_m)
-        m = seen_prior[i0:i1, j0:j1][None]
-        known[:, i0:i1, j0:j1] = np.where(m, np.maximum(known[:, i0:i1, j0:j1], sub), known[:, i0:i1, j0:j1])
+    prior |= seen_columns(gm, cfg, seen_prior & ~prior)
     if prior.any():
         known = np.where(prior[None], np.maximum(known, opt), known)
     padf = lambda a: np.pad(a, ((0, 0), (pad, pad), (pad, pad)), constant_values=0.0)  # noqa: E731
