@@ -96,3 +96,25 @@ def test_example_script_builds_a_scene_in_code_and_navigates(tmp_path, repo_root
     s = mod.main(["--out", str(tmp_path / "ex"), "--quick", "--goal", "2.0", "-1.0"])
     assert s["stop"]["kind"] == "goal_reached" and s["reached"]
     assert (tmp_path / "ex" / "topview.png").is_file()
+
+
+def test_closed_loop_goal_run_replans_from_the_measured_feet(tmp_path):
+    """A short closed-loop goal run (Talos walking in PyBullet, exact depth): the goal is reached
+    without a fall or a contact, and the planner's state was corrected from the simulated feet
+    at every view after the walk began (small corrections: the feet drift by millimetres)."""
+    scene = tmp_path / "scene.yaml"
+    scene.write_text("""
+name: short_walk
+floor: {center_m: [1.0, 0.0], size_m: [6.0, 4.0], texel_m: 0.02}
+boxes:
+  - {name: end_wall, center_m: [3.0, 0.0, 1.0], size_m: [0.1, 3.0, 2.0]}
+""")
+    out = tmp_path / "out"
+    run_cli("run", "--scene", str(scene), "--goal", "1.0", "0.0", "--depth", "gt", "--closed-loop",
+            "--out", str(out), "--quiet", check=True)
+    s = json.loads((out / "summary.json").read_text())
+    assert s["stop"]["kind"] == "goal_reached" and s["reached"], s["stop"]
+    assert s["walk"]["fell"] is False and not s["walk"]["collisions"]
+    ms = s["measured_state"]
+    assert ms["corrections"] >= 1
+    assert 0.0 <= ms["largest_m"] < 0.03 and math.hypot(*ms["total_m"]) < 0.05
