@@ -161,7 +161,7 @@ def static_extents(pm, ub: UpperBody, posture: dict) -> np.ndarray:
 
 def run_case(kind, size, posture, n_steps, robot, cfg, pm, ub, half_w, static) -> dict:
     from voxwalk.errors import VoxwalkError
-    from voxwalk.walking.pipeline import WalkSession, _sole_poses
+    from voxwalk.walking.pipeline import WalkSession, sole_poses
 
     plan, n_pre = build_plan(kind, size, posture, n_steps, half_w)
     t0 = time.perf_counter()
@@ -185,7 +185,7 @@ def run_case(kind, size, posture, n_steps, robot, cfg, pm, ub, half_w, static) -
                 ext.append([p[:, 0].min(), p[:, 0].max(), p[:, 1].min(), p[:, 1].max()])
             if not going:
                 break
-        soles = _sole_poses(s.model, s.q_meas)
+        soles = sole_poses(s.model, s.q_meas)
     finally:
         res = s.finish()
     # planned last poses of both soles
