@@ -216,6 +216,27 @@ def _primitives(p: SearchParams, dtheta: float) -> list[tuple[str, float, float,
     return out
 
 
+def move_fits(checker: PoseChecker, a, b, fw: float, lf: float, turn: float) -> tuple[int, bool]:
+    """(class, unknown) of a move from pose ``a`` to pose ``b`` (``fw``/``lf``/``turn`` in ``a``'s
+    heading frame): the costliest of the cheapest classes fitting at ``b`` and along the sweep
+    between (:func:`sweep_samples`), unknown when any of them fits only the optimistic map;
+    (-1, False) when some pose of it fits no class."""
+    x, y, yaw = a
+    cls, unk = checker.best(*b)
+    if cls < 0:
+        return -1, False
+    c, s = math.cos(yaw), math.sin(yaw)
+    n_mid = sweep_samples(math.hypot(fw, lf), turn)
+    for t in np.arange(1, n_mid) / max(n_mid, 1):
+        mc, munk = checker.best(x + t * (c * fw - s * lf), y + t * (s * fw + c * lf), wrap(yaw + t * turn))
+        if mc < 0:
+            return -1, False
+        if checker.class_cost[mc] * checker.time_per_m[mc] > checker.class_cost[cls] * checker.time_per_m[cls]:
+            cls = mc
+        unk = unk or munk
+    return cls, unk
+
+
 def search(fs: FreeSpace, checker: PoseChecker, start: tuple[float, float, float],
            goal: tuple[float, float, float | None], p: SearchParams) -> SearchResult:
     """A* from ``start`` to within ``goal_tol_m`` (and ``goal_yaw_tol_rad`` when the goal has a yaw)."""
@@ -230,9 +251,8 @@ def search(fs: FreeSpace, checker: PoseChecker, start: tuple[float, float, float
         return float(hfield[i, j])
 
     def at_goal(x, y, yaw):
-        if math.hypot(x - goal[0], y - goal[1]) > p.goal_tol_m:
-            return False
-        return goal[2] is None or abs(wrap(yaw - goal[2])) <= p.goal_yaw_tol_rad
+        return math.hypot(x - goal[0], y - goal[1]) <= p.goal_tol_m and (
+            goal[2] is None or abs(wrap(yaw - goal[2])) <= p.goal_yaw_tol_rad)
 
     sx, sy, syaw = start
     h0 = h_of(sx, sy)
@@ -241,14 +261,9 @@ def search(fs: FreeSpace, checker: PoseChecker, start: tuple[float, float, float
                             "no path: the goal is cut off from the start even through unobserved space")
     prims = _primitives(p, dth)
     key = lambda x, y, yaw: (round(x / p.key_res_m), round(y / p.key_res_m), round(yaw / dth) % p.heading_bins)  # noqa: E731
-    start_node = (sx, sy, syaw, -1, False)
-    g = {key(sx, sy, syaw): 0.0}
-    parent: dict[tuple, tuple | None] = {key(sx, sy, syaw): None}
-    nodes = {key(sx, sy, syaw): start_node}
-    heap = [(h0, 0, key(sx, sy, syaw))]
-    closed = set()
-    count = 0
-    expansions = 0
+    k0 = key(sx, sy, syaw)
+    g, parent, nodes = {k0: 0.0}, {k0: None}, {k0: (sx, sy, syaw, -1, False)}
+    heap, closed, count, expansions = [(h0, 0, k0)], set(), 0, 0
     while heap:
         f, _, k = heapq.heappop(heap)
         if k in closed:
@@ -274,19 +289,9 @@ def search(fs: FreeSpace, checker: PoseChecker, start: tuple[float, float, float
             kk = key(nx_, ny_, nyaw)
             if kk in closed:
                 continue
-            cls, unk = checker.best(nx_, ny_, nyaw)
-            bad = cls < 0
+            cls, unk = move_fits(checker, (x, y, yaw), (nx_, ny_, nyaw), fw, lf, turn)
             dist = math.hypot(fw, lf)
-            n_mid = sweep_samples(dist, turn)
-            for t in (np.arange(1, n_mid) / max(n_mid, 1)) if not bad else ():  # the sweep between the poses
-                mc, munk = checker.best(x + t * (c * fw - s * lf), y + t * (s * fw + c * lf), wrap(yaw + t * turn))
-                if mc < 0:
-                    bad = True
-                    break
-                if checker.class_cost[mc] * checker.time_per_m[mc] > checker.class_cost[cls] * checker.time_per_m[cls]:
-                    cls = mc
-                unk = unk or munk
-            if bad:
+            if cls < 0:
                 if name == "forward":  # a tight gap: the same stride shifted sideways by a little
                     succ.extend(("nudge", fw, lf + d, 0.0) for d in NUDGES_M)
                 continue
