@@ -79,7 +79,7 @@ def main():
     from voxwalk.config import resolve
     from voxwalk.geometry import backproject, transform_points
     from voxwalk.mapping.config import MapConfig
-    from voxwalk.mapping.kernels import MapAccumulator, _accumulate_kernel
+    from voxwalk.mapping.kernels import MapAccumulator, accumulate_kernel
     from voxwalk.mapping.reference import ReferenceAccumulator
 
     ti = ensure_taichi()
@@ -118,7 +118,7 @@ def main():
     kwin = acc._window_args()
 
     def kernel_only():
-        _accumulate_kernel(acc.state, acc.depth, *kargs, *kwin)
+        accumulate_kernel(acc.state, acc.depth, *kargs, *kwin)
         ti.sync()
 
     kern = timed(kernel_only, args.repeats)

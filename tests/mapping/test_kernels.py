@@ -290,7 +290,7 @@ def test_frustum_window_bit_identical_to_pre_window_kernel():
     limit (band limits placed at voxels' float32 depths, 120 views), LLVM's fast math may round
     the two compiled loops differently, and only such voxels may differ."""
     from voxwalk.geometry import invert
-    from voxwalk.mapping.kernels import _accumulate_kernel, view_window
+    from voxwalk.mapping.kernels import accumulate_kernel, view_window
 
     rng = np.random.default_rng(5)
     W, H = 80, 60
@@ -330,7 +330,7 @@ def test_frustum_window_bit_identical_to_pre_window_kernel():
             continue
         acc.reset()
         old.fill(0)
-        _accumulate_kernel(acc.state, acc.depth, *args, win[0], win[1] - win[0], win[2], win[3] - win[2])
+        accumulate_kernel(acc.state, acc.depth, *args, win[0], win[1] - win[0], win[2], win[3] - win[2])
         _pre_window_kernel(old, acc.depth, *args)
         diff = np.argwhere(acc.packed() != old.to_numpy())
         tie_views += 1

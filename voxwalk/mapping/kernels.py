@@ -129,38 +129,37 @@ def _column_range(p0, s, nz, fw, fh, fx, fy, cx, cy, zmin, zmax):
 # (``frustum_window=False``) the same kernel gives the same bits by construction.
 
 @ti.kernel
-def _label_view_kernel(out: ti.template(), depth: ti.template(), A: ti.types.matrix(3, 3, ti.f32),
-                       b: ti.types.vector(3, ti.f32), fx: ti.f32, fy: ti.f32, cx: ti.f32, cy: ti.f32,
-                       res: ti.f32, zmin: ti.f32, zmax: ti.f32, inf_free: ti.i32,
-                       i0: ti.i32, ni: ti.i32, j0: ti.i32, nj: ti.i32):
+def _view_kernel(dst: ti.template(), depth: ti.template(), A: ti.types.matrix(3, 3, ti.f32),
+                 b: ti.types.vector(3, ti.f32), fx: ti.f32, fy: ti.f32, cx: ti.f32, cy: ti.f32,
+                 res: ti.f32, zmin: ti.f32, zmax: ti.f32, inf_free: ti.i32,
+                 i0: ti.i32, ni: ti.i32, j0: ti.i32, nj: ti.i32, accumulate: ti.template()):
+    """One view over the columns of the window: with ``accumulate`` the III-D update of the packed
+    ``dst`` state over each column's in-view range, else the III-C single-view labels of every
+    voxel into ``dst`` (u8)."""
     h, w = depth.shape
     fw = ti.cast(w, ti.f32)
     fh = ti.cast(h, ti.f32)
     step = ti.Vector([A[0, 2], A[1, 2], A[2, 2]])
     for i, j in ti.ndrange((i0, i0 + ni), (j0, j0 + nj)):
         p0 = A @ ti.Vector([ti.cast(i, ti.f32), ti.cast(j, ti.f32), 0.0]) + b
-        for k in range(out.shape[2]):
-            p = p0 + ti.cast(k, ti.f32) * step
-            out[i, j, k] = ti.cast(_view_code(depth, p, fw, fh, fx, fy, cx, cy, res, zmin, zmax, inf_free), ti.u8)
+        if ti.static(accumulate):
+            k0, k1 = _column_range(p0, step, dst.shape[2], fw, fh, fx, fy, cx, cy, zmin, zmax)
+            for k in range(k0, k1 + 1):
+                p = p0 + ti.cast(k, ti.f32) * step
+                code = _view_code(depth, p, fw, fh, fx, fy, cx, cy, res, zmin, zmax, inf_free)
+                if code != _OOV:
+                    dst[i, j, k] = _accumulate_one(dst[i, j, k], code)
+        else:
+            for k in range(dst.shape[2]):
+                p = p0 + ti.cast(k, ti.f32) * step
+                dst[i, j, k] = ti.cast(_view_code(depth, p, fw, fh, fx, fy, cx, cy, res, zmin, zmax, inf_free), ti.u8)
 
 
-@ti.kernel
-def _accumulate_kernel(state: ti.template(), depth: ti.template(), A: ti.types.matrix(3, 3, ti.f32),
-                       b: ti.types.vector(3, ti.f32), fx: ti.f32, fy: ti.f32, cx: ti.f32, cy: ti.f32,
-                       res: ti.f32, zmin: ti.f32, zmax: ti.f32, inf_free: ti.i32,
-                       i0: ti.i32, ni: ti.i32, j0: ti.i32, nj: ti.i32):
-    h, w = depth.shape
-    fw = ti.cast(w, ti.f32)
-    fh = ti.cast(h, ti.f32)
-    step = ti.Vector([A[0, 2], A[1, 2], A[2, 2]])
-    for i, j in ti.ndrange((i0, i0 + ni), (j0, j0 + nj)):
-        p0 = A @ ti.Vector([ti.cast(i, ti.f32), ti.cast(j, ti.f32), 0.0]) + b
-        k0, k1 = _column_range(p0, step, state.shape[2], fw, fh, fx, fy, cx, cy, zmin, zmax)
-        for k in range(k0, k1 + 1):
-            p = p0 + ti.cast(k, ti.f32) * step
-            code = _view_code(depth, p, fw, fh, fx, fy, cx, cy, res, zmin, zmax, inf_free)
-            if code != _OOV:
-                state[i, j, k] = _accumulate_one(state[i, j, k], code)
+def accumulate_kernel(state, depth, *args) -> None:
+    """The III-D update of one view on an explicit column window (``args``: the camera terms of
+    :meth:`MapAccumulator._prepare`, then i0, ni, j0, nj), for tests and benchmarks that time or
+    compare windows."""
+    _view_kernel(state, depth, *args, True)
 
 
 @ti.kernel
@@ -347,7 +346,7 @@ class MapAccumulator:
         args = self._prepare(depth_m, K, world_from_cam, name)
         win = self._window_args()
         if win is not None:
-            _accumulate_kernel(self.state, self.depth, *args, *win)
+            _view_kernel(self.state, self.depth, *args, *win, True)
             w, u = self.last_window, self.seen_window
             self.seen_window = w if u is None else (min(w[0], u[0]), max(w[1], u[1]), min(w[2], u[2]), max(w[3], u[3]))
         self.num_frames += 1
@@ -362,7 +361,7 @@ class MapAccumulator:
         if win != (0, self.spec.shape[0], 0, self.spec.shape[1]):
             self._labels_out.fill(_OOV)
         if win is not None:
-            _label_view_kernel(self._labels_out, self.depth, *args, *win)
+            _view_kernel(self._labels_out, self.depth, *args, *win, False)
         out = np.empty(self.spec.shape, np.uint8)
         _copy_out_kernel(self._labels_out, out)
         return out
