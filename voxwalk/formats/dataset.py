@@ -51,7 +51,7 @@ MAX_IMAGE_SIDE_PX = 20_000
 _CAMERA_NAME = re.compile(r"^[a-z][a-z0-9_]{0,31}$")  # a folder name: no path can leave the dataset
 
 
-def _matrix(value: Any, shape: tuple[int, int], where: str) -> np.ndarray:
+def checked_matrix(value: Any, shape: tuple[int, int], where: str) -> np.ndarray:
     """A finite float matrix of ``shape`` or a one-line VoxwalkError naming ``where``."""
     rows, cols = shape
     ok = (isinstance(value, list) and len(value) == rows
@@ -66,7 +66,7 @@ def _matrix(value: Any, shape: tuple[int, int], where: str) -> np.ndarray:
 
 
 def _transform(value: Any, where: str) -> np.ndarray:
-    T = _matrix(value, (4, 4), where)
+    T = checked_matrix(value, (4, 4), where)
     if not np.allclose(T[3], (0, 0, 0, 1)) or abs(abs(np.linalg.det(T[:3, :3])) - 1) > 1e-3:
         raise VoxwalkError(f"{where}: expected a rigid 4x4 transform (rotation, translation, last row 0 0 0 1)")
     return T
@@ -130,7 +130,7 @@ class Dataset:
             w = f"{where}: cameras.{cam}"
             if not isinstance(c, dict):
                 raise VoxwalkError(f"{w}: missing (dataset.json lists camera {cam!r})")
-            K = _matrix(c.get("K"), (3, 3), f"{w}.K")
+            K = checked_matrix(c.get("K"), (3, 3), f"{w}.K")
             if not (K[0, 0] > 0 and K[1, 1] > 0):
                 raise VoxwalkError(f"{w}.K: expected positive focal lengths fx, fy [px], got {K[0, 0]:g}, {K[1, 1]:g}")
             if not np.allclose(K[2], (0, 0, 1)) or K[1, 0] != 0:

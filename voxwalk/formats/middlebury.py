@@ -38,7 +38,7 @@ def is_scene(path: str | Path) -> bool:
     return p.is_dir() and (p / "calib.txt").is_file() and (p / "im0.png").is_file()
 
 
-def _matrix(text: str, path: Path, key: str) -> np.ndarray:
+def calib_matrix(text: str, path: Path, key: str) -> np.ndarray:
     nums = re.findall(r"[-+0-9.eE]+", text)
     try:
         vals = [float(v) for v in nums]
@@ -71,7 +71,7 @@ def read_calib(path: str | Path) -> MiddleburyCalib:
             raise VoxwalkError(f"{path}: {key}: expected a number, got {kv[key]!r}") from None
 
     return MiddleburyCalib(
-        K0=_matrix(kv["cam0"], path, "cam0"), K1=_matrix(kv["cam1"], path, "cam1"), doffs_px=num("doffs"),
+        K0=calib_matrix(kv["cam0"], path, "cam0"), K1=calib_matrix(kv["cam1"], path, "cam1"), doffs_px=num("doffs"),
         baseline_mm=num("baseline"), width_px=num("width", int), height_px=num("height", int),
         ndisp=num("ndisp", int), vmin=num("vmin") if "vmin" in kv else None,
         vmax=num("vmax") if "vmax" in kv else None)

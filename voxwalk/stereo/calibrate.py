@@ -225,7 +225,7 @@ def _calibrate(cv2, objs, lpts, rpts, used, pairs, W, H, src, cols, rows, square
 def read_calibration(path: str | Path) -> dict:
     """A calibration file from ``voxwalk calibrate``, every matrix checked (finite, shapes, positive
     focal lengths, a non-zero rectified baseline) before it is used."""
-    from ..formats.dataset import _matrix
+    from ..formats.dataset import checked_matrix
 
     path = Path(path)
     cal = read_json(path, "calibration file")
@@ -242,19 +242,19 @@ def read_calibration(path: str | Path) -> dict:
         c = cal[cam]
         if not isinstance(c, dict):
             raise VoxwalkError(f"{path}: {cam}: expected an object with K and distortion")
-        K = _matrix(c.get("K"), (3, 3), f"{path}: {cam}.K")
+        K = checked_matrix(c.get("K"), (3, 3), f"{path}: {cam}.K")
         if not (K[0, 0] > 0 and K[1, 1] > 0):
             raise VoxwalkError(f"{path}: {cam}.K: expected positive focal lengths")
         d = c.get("distortion")
         if not isinstance(d, list) or len(d) not in (4, 5, 8, 12, 14):
             raise VoxwalkError(f"{path}: {cam}.distortion: expected 4, 5, 8, 12 or 14 numbers (OpenCV)")
-        _matrix([d], (1, len(d)), f"{path}: {cam}.distortion")
-    _matrix(cal["R"], (3, 3), f"{path}: R")
+        checked_matrix([d], (1, len(d)), f"{path}: {cam}.distortion")
+    checked_matrix(cal["R"], (3, 3), f"{path}: R")
     rect = cal["rectification"]
     if not isinstance(rect, dict):
         raise VoxwalkError(f"{path}: rectification: expected an object with R1, R2, P1, P2")
     for key, shape in (("R1", (3, 3)), ("R2", (3, 3)), ("P1", (3, 4)), ("P2", (3, 4))):
-        m = _matrix(rect.get(key), shape, f"{path}: rectification.{key}")
+        m = checked_matrix(rect.get(key), shape, f"{path}: rectification.{key}")
         if key[0] == "P" and not m[0, 0] > 0:
             raise VoxwalkError(f"{path}: rectification.{key}: expected a positive focal length")
         if key == "P2" and not abs(m[0, 3]) > 0:
