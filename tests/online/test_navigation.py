@@ -109,9 +109,10 @@ floor: {center_m: [1.0, 0.0], size_m: [6.0, 4.0], texel_m: 0.02}
 boxes:
   - {name: end_wall, center_m: [3.0, 0.0, 1.0], size_m: [0.1, 3.0, 2.0]}
 """)
+    (tmp_path / "measured.yaml").write_text("nav: {measured_state: true}\n")
     out = tmp_path / "out"
     run_cli("run", "--scene", str(scene), "--goal", "1.0", "0.0", "--depth", "gt", "--closed-loop",
-            "--out", str(out), "--quiet", check=True)
+            "--config", str(tmp_path / "measured.yaml"), "--out", str(out), "--quiet", check=True)
     s = json.loads((out / "summary.json").read_text())
     assert s["stop"]["kind"] == "goal_reached" and s["reached"], s["stop"]
     assert s["walk"]["fell"] is False and not s["walk"]["collisions"]

@@ -51,9 +51,11 @@ class NavRunConfig:
                                        "map and planner's pose estimate gain per metre walked [m/m]; 0 = exact poses")
     drift_yaw_per_m: float = field(0.0, "... std of the heading error gained per metre walked [rad/m]")
     drift_seed: int = field(0, "seed of the drift")
-    measured_state: bool = field(True, "with --closed-loop, before each plan shift the planner's state by where the "
-                                       "simulated feet in support stand against their reference (the feet slip and "
-                                       "drift: about 2 cm over a 6 m walk); not with odometry drift")
+    measured_state: bool = field(False, "with --closed-loop, before each plan shift the planner's state by where the "
+                                        "simulated feet in support stand against their reference (the feet slip "
+                                        "and drift: about 2 cm over a 6 m walk); not with odometry drift. Off by "
+                                        "default: the walker checks a step against its own reference feet, so a "
+                                        "step planned to its reach from the corrected feet can be refused")
     log_views: bool = field(False, "print one JSON line per view (position, gaze, plan stop, timing)")
 
     def __post_init__(self):
