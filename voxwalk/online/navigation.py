@@ -94,6 +94,7 @@ class NavigationRun:
         self.rng = np.random.default_rng(cfg.nav.drift_seed)
         self.walked: list[Step] = []   # the executed steps in the true world frame (what the walker got)
         self.corrections, self.correction_m, self.largest_correction_m = 0, [0.0, 0.0], 0.0
+        self.walker_error: str | None = None
 
     # --- one view ------------------------------------------------------------------------
     def head_q(self, walker) -> tuple[np.ndarray, np.ndarray]:
@@ -329,7 +330,10 @@ class NavigationRun:
                                                             cfg.drift_yaw_per_m]) * math.sqrt(d)
                 self.drift = compose2d(e, self.drift)
         if walker is not None:  # the final commit comes with the closing step (close_feet)
-            walker.commit(self.walked[n0:], Pose2D(*self.start), round(self.env.standard_waist_height_m, 4), False)
+            try:
+                walker.commit(self.walked[n0:], Pose2D(*self.start), round(self.env.standard_waist_height_m, 4), False)
+            except VoxwalkError as e:  # the walker refuses the steps: a typed stop, not a crash
+                self.walker_error = str(e)
 
     def run(self, world, walker, writer) -> Stop:
         from tqdm import tqdm
@@ -353,6 +357,10 @@ class NavigationRun:
                     take = list(take.steps)
                 else:
                     self.execute(plan, take, walker, final)
+                if self.walker_error is not None:
+                    x, y, _ = self.state.body_pose
+                    return Stop(round(x, 4), f"the walker refused the steps: {self.walker_error}", StopKind.KINEMATICS,
+                                round(y, 4))
                 if walker is not None and walker.fell:
                     x, y, _ = self.state.body_pose
                     return Stop(round(x, 4), "the robot fell in the simulation (see walk/result.json)",
@@ -393,6 +401,8 @@ class NavigationRun:
 
     def close_feet(self, walker) -> None:
         close, self.state = self.nav.closing_step(self.state, self.executed[-1] if self.executed else None)
+        if self.walker_error is not None:
+            close = None  # the walker keeps the steps it accepted and ends with them
         if close is not None:
             self.executed.append(dataclasses.replace(close, index=len(self.executed)))
             self.walked.append(step_in(inverse2d(self.drift), dataclasses.replace(close, index=len(self.walked))))
