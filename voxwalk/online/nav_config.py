@@ -131,22 +131,28 @@ def moved(a, b) -> bool:
 
 def traversed_mask(spec, poses: list[tuple[float, float, float]], r: float, body=None,
                    classes: list[int] | None = None) -> np.ndarray:
-    """(nx, ny) bool: the columns the robot's own body has occupied: within ``r`` of each body
-    pose, and with ``body`` (the core :class:`~voxwalk.planning.body.BodyModel`) the cells of the
-    posture class ``classes[k]`` at pose ``k`` (an obstacle there would have been in contact)."""
+    """(nx, ny) float32 [m]: how high the robot's own body has filled each column (0 = never):
+    within ``r`` of each body pose its top there, and with ``body`` (the core
+    :class:`~voxwalk.planning.body.BodyModel`) the cells of the posture class ``classes[k]`` at
+    pose ``k`` up to their tops (an obstacle there would have been in contact; above the body,
+    e.g. a beam the robot ducked under, nothing is learnt)."""
     xs, ys = spec.axis_centers(0), spec.axis_centers(1)
-    m = np.zeros((len(xs), len(ys)), bool)
+    m = np.zeros((len(xs), len(ys)), np.float32)
     res = spec.resolution_m
     for k, (x, y, yaw) in enumerate(poses):
-        i0, i1 = np.searchsorted(xs, [x - r, x + r])
-        j0, j1 = np.searchsorted(ys, [y - r, y + r])
-        if i1 > i0 and j1 > j0:
-            m[i0:i1, j0:j1] |= (xs[i0:i1, None] - x) ** 2 + (ys[None, j0:j1] - y) ** 2 <= r * r
+        top = 0.0
         if body is not None and classes is not None:
             di, dj, tops, _ = body.table(body.heading_bin(yaw))
-            has = tops[classes[k]] > 0
+            t = tops[classes[k]]
+            has = t > 0
+            top = float(t.max()) if has.any() else 0.0
             ci = int(math.floor((x - xs[0]) / res + 0.5)) + di[has]
             cj = int(math.floor((y - ys[0]) / res + 0.5)) + dj[has]
             ok = (ci >= 0) & (ci < len(xs)) & (cj >= 0) & (cj < len(ys))
-            m[ci[ok], cj[ok]] = True
+            np.maximum.at(m, (ci[ok], cj[ok]), t[has][ok])
+        i0, i1 = np.searchsorted(xs, [x - r, x + r])
+        j0, j1 = np.searchsorted(ys, [y - r, y + r])
+        if i1 > i0 and j1 > j0 and top > 0:
+            disk = (xs[i0:i1, None] - x) ** 2 + (ys[None, j0:j1] - y) ** 2 <= r * r
+            m[i0:i1, j0:j1] = np.where(disk, np.maximum(m[i0:i1, j0:j1], top), m[i0:i1, j0:j1])
     return m

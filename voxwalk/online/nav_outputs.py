@@ -40,7 +40,7 @@ def write_nav_outputs(run, stop: Stop, walk_result, elapsed: float, out_dir: Pat
     out_dir.mkdir(parents=True, exist_ok=True)
     result.save(out_dir / "plan.json")
     gm.save(out_dir / "map.npz")
-    fs = run.nav.free_space(gm, run.start[:2], run.traversed(), run.looked_over())
+    fs = run.nav.free_space(gm, run.start[:2], None, run.looked_over(), run.traversed())
     xs, ys = run.spec.axis_centers(0), run.spec.axis_centers(1)
     png = topview_png(fs.unpadded("known"), (float(xs[0]), float(xs[-1]), float(ys[0]), float(ys[-1])),
                       run.executed, scene=run.scene, path_xy_m=np.asarray(run.poses)[:, :2],

@@ -194,7 +194,7 @@ class NavigationRun:
                                 min(int(self.state.u_level), len(body.u_levels) - 1))
 
     def traversed(self) -> np.ndarray:
-        """Columns the body has occupied (free a priori everywhere)."""
+        """How high the body has filled each column (free a priori up to there)."""
         return traversed_mask(self.spec, self.poses, self.cfg.nav.traversed_radius_m, self.nav.core,
                               self.pose_classes)
 
@@ -225,7 +225,7 @@ class NavigationRun:
     def replan(self) -> Plan:
         t0 = time.perf_counter()
         gm = self.acc.to_gridmap()
-        fs = self.nav.free_space(gm, self.start[:2], self.traversed(), self.looked_over())
+        fs = self.nav.free_space(gm, self.start[:2], None, self.looked_over(), self.traversed())
         self.last_fs = fs
         fresh = self.last_plan is None or len(self.cycles) % self.cfg.nav.research_every_views == 0
         prev = None if fresh else self.last_plan.extra.get("path")

@@ -235,7 +235,8 @@ class Navigator:
 
     # ------------------------------------------------------------------------------------
     def free_space(self, gm: GridMap, start_xy: tuple[float, float] | None = None,
-                   prior_mask: np.ndarray | None = None, seen_prior_mask: np.ndarray | None = None) -> FreeSpace:
+                   prior_mask: np.ndarray | None = None, seen_prior_mask: np.ndarray | None = None,
+                   prior_heights_m: np.ndarray | None = None) -> FreeSpace:
         """The map's free space (:func:`~.freespace.free_space`) with the start disk of
         ``cfg.start_free_radius_m`` free a priori, and out to ``cfg.start_seen_radius_m`` where the
         cameras have looked over it."""
@@ -246,7 +247,7 @@ class Navigator:
         disks = [] if start_xy is None else [(start_xy[0], start_xy[1], c.start_free_radius_m)]
         seen_disks = [] if start_xy is None else [(start_xy[0], start_xy[1], c.start_seen_radius_m)]
         return free_space(gm, c.movable, self.body.radius_cells + 2, self.body.cfg.levels_m, disks, prior_mask,
-                          seen_prior_mask, seen_disks)
+                          seen_prior_mask, seen_disks, prior_heights_m)
 
     def plan(self, gm: GridMap, state: NavState, goal: Goal, fs: FreeSpace | None = None,
              previous_path: np.ndarray | None = None) -> Plan:
