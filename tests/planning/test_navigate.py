@@ -306,40 +306,25 @@ def test_pose_between_heading_bins_is_checked_with_both(nav):
     assert ck.bins(0.0) == (0,) and len(ck.bins(0.5 * w)) == 2
 
 
-def test_blind_disk_around_the_robot_frees_below_the_view_not_an_overhang(nav):
-    """Around the robot (not the start), within 1.5 m of an observed overhang, a column looked over
-    frees what is below its lowest vacant voxel (HIDDEN too: behind the robot's own legs) and what
-    was never in view, but not HIDDEN or UNKNOWN voxels above observed free space (the overhang's
-    underside)."""
+def test_blind_disk_around_the_robot_stops_at_an_overhangs_underside(nav):
+    """Around the robot (not the start) the columns looked over are free a priori (HIDDEN and never
+    seen voxels too: behind its own legs and arms, above the view), but within 1.5 m of an
+    observed overhang (1.0 m) only up to its underside (its depth beyond the front edge is unknown)."""
     gm = gt_map([], lo=(2.0, -1.0), hi=(5.0, 1.0))
-    zs = gm.spec.axis_centers(2)
-    ys = gm.spec.axis_centers(1)
+    zs, xs = gm.spec.axis_centers(2), gm.spec.axis_centers(0)
     low, mid, top = zs < 0.4, (zs >= 0.4) & (zs < 1.2), zs >= 1.2
-    cols = {"legs": ys < -0.3, "overhang": (ys >= -0.3) & (ys < 0.3), "open": ys >= 0.3}
-    for name, sel in cols.items():
-        for k_sel, lab in ((low, Label.HIDDEN), (top, {"legs": Label.OUT_OF_VIEW, "overhang": Label.HIDDEN,
-                                                        "open": Label.OUT_OF_VIEW}[name])):
-            m = sel[None, :, None] & k_sel[None, None, :] & np.ones(gm.spec.shape, bool)
-            gm.labels[m] = lab
-            gm.cnt_occupied[m] = 0
-            gm.cnt_vacant[m] = 0
+    for k_sel, lab in ((low, Label.HIDDEN), (top, Label.OUT_OF_VIEW)):
+        m = np.broadcast_to(k_sel[None, None, :], gm.spec.shape)
+        gm.labels[m], gm.cnt_occupied[m], gm.cnt_vacant[m] = lab, 0, 0
     assert (gm.cnt_vacant[:, :, mid] > 0).all()
-    # the overhang's front face, measured: occupied over observed free space (x 2.0..2.1)
-    xs = gm.spec.axis_centers(0)
-    face = (xs < 2.1)[:, None, None] & cols["overhang"][None, :, None] & top[None, None, :]
-    gm.labels[face], gm.cnt_occupied[face], gm.cnt_vacant[face] = Label.OBSERVED, 3, 0
     around = np.ones(gm.spec.shape[:2], bool)
-    fs = nav.free_space(gm, None, None, around)
-    known = fs.unpadded("known")
-    assert np.all(known[:, cols["legs"]] > 1.9) and np.all(known[:, cols["open"]] > 1.9)
-    shadow = xs < 2.1 + 1.4
-    assert np.allclose(known[shadow][:, cols["overhang"]], 1.2, atol=0.03)
-    assert np.all(known[xs > 2.1 + 1.6][:, cols["overhang"]] > 1.9)
-    # far from an observed overhang the whole column looked over is free (as around the start)
-    far = gm.labels.copy()
-    gm.labels[face], gm.cnt_occupied[face] = Label.HIDDEN, 0
-    assert np.all(nav.free_space(gm, None, None, around).unpadded("known")[:, cols["overhang"]] > 1.9)
-    gm.labels[:] = far
-    gm.cnt_occupied[face] = 3
-    plain = nav.free_space(gm, None).unpadded("known")
-    assert np.all(plain < 0.1), "without the disk the hidden floor blocks"
+    known = nav.free_space(gm, None, None, around).unpadded("known")
+    assert np.all(known > 1.9), "no overhang: whole columns looked over"
+    # an overhang's front face, measured: occupied at 1.2 m and up over observed free space (x < 2.1)
+    face = (xs < 2.1)[:, None, None] & top[None, None, :] & np.ones(gm.spec.shape, bool)
+    gm.labels[face], gm.cnt_occupied[face] = Label.OBSERVED, 3
+    known = nav.free_space(gm, None, None, around).unpadded("known")
+    near, far = (xs > 2.15) & (xs < 2.1 + 0.9), xs > 2.1 + 1.1
+    assert np.allclose(known[near], 1.19, atol=0.03), "up to the underside near it"
+    assert np.all(known[far] > 1.9)
+    assert np.all(nav.free_space(gm, None).unpadded("known")[near] < 0.1), "without the disk nothing is free"

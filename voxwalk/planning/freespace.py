@@ -22,7 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import VoxwalkError
-from ..mapping.grid import GridMap, GridSpec, Label
+from ..mapping.grid import GridMap, Label
 from .movable import BLOCK_MAP_TOP, MovableConfig, column_scan_window
 
 
@@ -103,66 +103,41 @@ def seen_columns(gm: GridMap, cfg: MovableConfig, mask: np.ndarray) -> np.ndarra
     return out
 
 
-OVERHANG_SHADOW_M = 1.5  # around an observed overhang the blind disk frees only below the view (its depth is unknown)
+OVERHANG_SHADOW_M = 1.0  # around an observed overhang the blind disk frees only up to its underside (its depth is unknown)
+NO_CAP_M = 1.0e3         # no overhang near: no cap
 OVERHANG_MIN_M = 0.3     # an occupied voxel at least this high with observed free space under it is an overhang
 
 
-def overhang_columns(gm: GridMap, cfg: MovableConfig, window: tuple[int, int, int, int]) -> np.ndarray:
-    """(bi, bj) bool over ``window`` (i0, i1, j0, j1): columns within ``OVERHANG_SHADOW_M`` of an
-    observed overhang (an occupied voxel at least ``OVERHANG_MIN_M`` high over a run of three
-    voxels observed free in its column: a beam, a slab, a gate's board over its opening; a wall's
-    face has no free run under it)."""
+def overhang_cap(gm: GridMap, cfg: MovableConfig, window: tuple[int, int, int, int]) -> np.ndarray:
+    """(bi, bj) float32 [m] over ``window`` (i0, i1, j0, j1): the lowest underside of an observed
+    overhang within ``OVERHANG_SHADOW_M`` (an occupied voxel at least ``OVERHANG_MIN_M`` high over a
+    run of three voxels observed free in its column: a beam, a slab, a gate's board over its
+    opening; a wall's face has no free run under it), ``NO_CAP_M`` where there is none."""
+    import cv2
+
     i0, i1, j0, j1 = window
     s = gm.spec
     g = int(math.ceil(OVERHANG_SHADOW_M / s.resolution_m))
     a0, a1, b0, b1 = max(i0 - g, 0), min(i1 + g, s.shape[0]), max(j0 - g, 0), min(j1 + g, s.shape[1])
-    k_lo = int(np.searchsorted(s.axis_centers(2), OVERHANG_MIN_M))
-    occ = (gm.cnt_occupied[a0:a1, b0:b1, k_lo:] > 0) & (gm.labels[a0:a1, b0:b1, k_lo:] == int(Label.OBSERVED))
+    zs = s.axis_centers(2)
+    k_lo = int(np.searchsorted(zs, OVERHANG_MIN_M))
     thd = gm.p_thd if cfg.p_thd is None else cfg.p_thd
-    o = gm.cnt_occupied[a0:a1, b0:b1, k_lo:].astype(np.float32)
-    v = gm.cnt_vacant[a0:a1, b0:b1, k_lo:].astype(np.float32)
-    occ &= o >= thd * (o + v)
+    lab = gm.labels[a0:a1, b0:b1] == int(Label.OBSERVED)
     oa, va = gm.cnt_occupied[a0:a1, b0:b1].astype(np.float32), gm.cnt_vacant[a0:a1, b0:b1].astype(np.float32)
-    free = (gm.labels[a0:a1, b0:b1] == int(Label.OBSERVED)) & (va > 0) & (oa < thd * (oa + va))
+    occ = lab & (oa > 0) & (oa >= thd * (oa + va))
+    free = lab & (va > 0) & (oa < thd * (oa + va))
     run = free[:, :, :-2] & free[:, :, 1:-1] & free[:, :, 2:]  # 3 free voxels in a row start here
     run = np.concatenate([run, np.zeros(run.shape[:2] + (2,), bool)], axis=2)
-    below = np.maximum.accumulate(run, axis=2)  # a free run starts at or below this voxel
-    # the run must end below the occupied voxel: it starts at least 3 voxels under it
+    below = np.maximum.accumulate(run, axis=2)
     start_ok = np.concatenate([np.zeros(below.shape[:2] + (3,), bool), below[:, :, :-3]], axis=2)
-    over = (occ & start_ok[:, :, k_lo:]).any(axis=2)
-    if not over.any():
-        return np.zeros((i1 - i0, j1 - j0), bool)
-    import cv2
-
-    ker = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * g + 1, 2 * g + 1))
-    grown = cv2.dilate(over.astype(np.uint8), ker) > 0
-    return grown[i0 - a0:i1 - a0, j0 - b0:j1 - b0]
-
-
-def below_view_heights(gm: GridMap, cfg: MovableConfig, mask: np.ndarray, levels_m) -> tuple[np.ndarray, tuple]:
-    """Known free heights over the bounding box of ``mask`` when, in each column of ``mask`` that
-    the cameras have looked over, the voxels not observed below the lowest voxel observed vacant
-    (the floor below the cameras' view, and what the robot's own legs hide) and the voxels never
-    inside any view (OUT_OF_VIEW: beside the head, above the view) count as free; voxels seen
-    without a range (UNKNOWN) or behind a measured surface (HIDDEN) above the lowest vacant one
-    still block (an overhang's underside beyond its front edge). Returns ((layers, bi, bj) heights, (i0, i1, j0, j1) the box)."""
-    ii, jj = np.nonzero(mask)
-    i0, i1, j0, j1 = int(ii.min()), int(ii.max()) + 1, int(jj.min()), int(jj.max()) + 1
-    s = gm.spec
-    labels = gm.labels[i0:i1, j0:j1].copy()
-    o, v = gm.cnt_occupied[i0:i1, j0:j1], gm.cnt_vacant[i0:i1, j0:j1].copy()
-    k_floor = int(np.searchsorted(s.axis_centers(2), cfg.ground_clearance_m - 1e-9))
-    vac = v[:, :, k_floor:] > 0
-    has = vac.any(axis=2) & mask[i0:i1, j0:j1]
-    k_lo = np.where(has, np.argmax(vac, axis=2) + k_floor, 0)
-    never = (o == 0) & (v == 0)
-    below = (np.arange(s.shape[2])[None, None, :] < k_lo[..., None]) & never
-    out_of_view = never & (labels == int(Label.OUT_OF_VIEW)) & has[..., None]
-    labels[below | out_of_view] = int(Label.VACANT)  # as if seen once, free
-    sub = GridMap(GridSpec((s.origin_m[0] + i0 * s.resolution_m, s.origin_m[1] + j0 * s.resolution_m, s.origin_m[2]),
-                           s.resolution_m, labels.shape), labels, o, v, gm.p_thd)
-    known = _heights(sub, dataclasses.replace(cfg, unobserved_is_free=False, hidden_blocks=False), levels_m)
-    return known, (i0, i1, j0, j1)
+    over = occ & start_ok
+    over[:, :, :k_lo] = False
+    has = over.any(axis=2)
+    bottom = np.where(has, zs[np.argmax(over, axis=2)] - s.resolution_m / 2, NO_CAP_M).astype(np.float32)
+    if has.any():
+        ker = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * g + 1, 2 * g + 1))
+        bottom = cv2.erode(bottom, ker, borderType=cv2.BORDER_CONSTANT, borderValue=NO_CAP_M)
+    return bottom[i0 - a0:i1 - a0, j0 - b0:j1 - b0]
 
 
 def free_space(gm: GridMap, cfg: MovableConfig, pad: int, levels_m: tuple[float, ...] = (0.0,),
@@ -176,9 +151,9 @@ def free_space(gm: GridMap, cfg: MovableConfig, pad: int, levels_m: tuple[float,
     the robot stands, the volume its own body has swept); ``seen_prior_disks_m`` (around the
     start: the paper's a-priori free space ahead) in the columns the cameras have looked over
     (:func:`seen_columns`); ``prior_heights_m`` (nx, ny) up to that height in each column (the
-    body of the robot filled it: nothing above it is assumed). In ``seen_prior_mask`` (around the robot later on) only what
-    :func:`below_view_heights` frees (the floor below the cameras' view, what was never in any
-    view; not an overhang's underside seen without range or hidden behind its front face)."""
+    body of the robot filled it: nothing above it is assumed); ``seen_prior_mask`` (around the
+    robot later on) in the columns looked over, up to the underside of an observed overhang
+    within ``OVERHANG_SHADOW_M`` (:func:`overhang_cap`: its depth beyond the front edge is unknown)."""
     if pad < 0:
         raise VoxwalkError(f"free_space: pad: expected >= 0, got {pad}")
     known = _heights(gm, dataclasses.replace(cfg, unobserved_is_free=False, hidden_blocks=False), levels_m)
@@ -200,17 +175,13 @@ def free_space(gm: GridMap, cfg: MovableConfig, pad: int, levels_m: tuple[float,
     # around the start (the paper's a-priori free space ahead): whole columns the cameras looked over
     prior |= seen_columns(gm, cfg, start_seen)
     seen_prior &= ~prior
-    if seen_prior.any():  # away from overhangs: whole columns looked over, as around the start
-        ii, jj = np.nonzero(seen_prior)
-        win = (int(ii.min()), int(ii.max()) + 1, int(jj.min()), int(jj.max()) + 1)
-        near = np.zeros(shape, bool)
-        near[win[0]:win[1], win[2]:win[3]] = overhang_columns(gm, cfg, win)
-        prior |= seen_columns(gm, cfg, seen_prior & ~near)
-        seen_prior &= near
-    if seen_prior.any():
-        sub, (i0, i1, j0, j1) = below_view_heights(gm, cfg, seen_prior, levels_m)
-        m = seen_prior[i0:i1, j0:j1][None]
-        known[:, i0:i1, j0:j1] = np.where(m, np.maximum(known[:, i0:i1, j0:j1], sub), known[:, i0:i1, j0:j1])
+    looked = seen_columns(gm, cfg, seen_prior)
+    if looked.any():  # around the robot: looked-over columns, up to the underside of an overhang near
+        ii, jj = np.nonzero(looked)
+        i0, i1, j0, j1 = int(ii.min()), int(ii.max()) + 1, int(jj.min()), int(jj.max()) + 1
+        cap = np.zeros(shape, np.float32)
+        cap[i0:i1, j0:j1] = np.where(looked[i0:i1, j0:j1], overhang_cap(gm, cfg, (i0, i1, j0, j1)), 0.0)
+        prior_heights_m = cap if prior_heights_m is None else np.maximum(np.asarray(prior_heights_m, np.float32), cap)
     if prior.any():
         known = np.where(prior[None], np.maximum(known, opt), known)
     if prior_heights_m is not None:  # free up to a height only (the robot's own body filled it)
