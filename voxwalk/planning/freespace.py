@@ -166,12 +166,15 @@ def free_space(gm: GridMap, cfg: MovableConfig, pad: int, levels_m: tuple[float,
         masks[name] = np.zeros(shape, bool) if m is None else np.asarray(m, bool).copy()
         if masks[name].shape != shape:
             raise VoxwalkError(f"free_space: {name}: expected shape {shape}, got {masks[name].shape}")
-    prior, seen_prior = masks["prior_mask"], masks["seen_prior_mask"]
-    for (cx, cy, r) in prior_disks_m:
-        prior |= (xs[:, None] - cx) ** 2 + (ys[None, :] - cy) ** 2 <= r * r
-    start_seen = np.zeros(shape, bool)
-    for (cx, cy, r) in seen_prior_disks_m:
-        start_seen |= (xs[:, None] - cx) ** 2 + (ys[None, :] - cy) ** 2 <= r * r
+    if prior_heights_m is not None:
+        prior_heights_m = np.asarray(prior_heights_m, np.float32)
+        if prior_heights_m.shape != shape:
+            raise VoxwalkError(f"free_space: prior_heights_m: expected shape {shape}, got {prior_heights_m.shape}")
+    disks = lambda ds: np.logical_or.reduce([(xs[:, None] - cx) ** 2 + (ys[None, :] - cy) ** 2 <= r * r  # noqa: E731
+                                             for (cx, cy, r) in ds] or [np.zeros(shape, bool)])
+    prior = masks["prior_mask"] | disks(prior_disks_m)
+    seen_prior = masks["seen_prior_mask"]
+    start_seen = disks(seen_prior_disks_m)
     # around the start (the paper's a-priori free space ahead): whole columns the cameras looked over
     prior |= seen_columns(gm, cfg, start_seen)
     seen_prior &= ~prior
@@ -181,14 +184,12 @@ def free_space(gm: GridMap, cfg: MovableConfig, pad: int, levels_m: tuple[float,
         i0, i1, j0, j1 = int(ii.min()), int(ii.max()) + 1, int(jj.min()), int(jj.max()) + 1
         cap = np.zeros(shape, np.float32)
         cap[i0:i1, j0:j1] = np.where(looked[i0:i1, j0:j1], overhang_cap(gm, cfg, (i0, i1, j0, j1)), 0.0)
-        prior_heights_m = cap if prior_heights_m is None else np.maximum(np.asarray(prior_heights_m, np.float32), cap)
+        prior_heights_m = cap if prior_heights_m is None else np.maximum(prior_heights_m, cap)
     if prior.any():
         known = np.where(prior[None], np.maximum(known, opt), known)
     if prior_heights_m is not None:  # free up to a height only (the robot's own body filled it)
-        ph = np.asarray(prior_heights_m, np.float32)
-        if ph.shape != shape:
-            raise VoxwalkError(f"free_space: prior_heights_m: expected shape {shape}, got {ph.shape}")
+        ph = prior_heights_m[None]
         base = np.asarray(levels_m, np.float32)[:, None, None]
-        known = np.where(ph[None] > base, np.maximum(known, np.minimum(opt, ph[None])), known)
+        known = np.where(ph > base, np.maximum(known, np.minimum(opt, ph)), known)
     padf = lambda a: np.pad(a, ((0, 0), (pad, pad), (pad, pad)), constant_values=0.0)  # noqa: E731
     return FreeSpace(padf(known), padf(opt), float(xs[0]), float(ys[0]), spec.resolution_m, pad, tuple(levels_m))
