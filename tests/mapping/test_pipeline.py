@@ -9,6 +9,7 @@ import pytest
 import yaml
 from click.testing import CliRunner
 
+from tests.conftest import rrd_entities
 from voxwalk.cli import cli
 from voxwalk.config import to_dict
 from voxwalk.formats.dataset import DatasetWriter
@@ -222,27 +223,10 @@ def test_bounds_derived_from_the_camera_poses(dataset, tmp_path):
                   progress=False)
 
 
-def _rrd_entities(path):
-    """{entity path: (rows on the frame timeline, [values per row of the first component column])}
-    read with rerun's own reader."""
-    from rerun.chunk import RrdReader
-
-    out = {}
-    for ch in RrdReader(path).stream().to_chunks():
-        batch = ch.to_record_batch()
-        rows, counts = out.setdefault(ch.entity_path, [0, {}])
-        out[ch.entity_path][0] = rows + (ch.num_rows if "frame" in ch.timeline_names else 0)
-        for name in batch.schema.names:
-            if ":" in name:
-                col = batch.column(name).to_pylist()
-                counts.setdefault(name, []).extend(len(v) if isinstance(v, list) else 1 for v in col)
-    return out
-
-
 def test_rerun_recording_of_the_views_and_the_map(dataset, tmp_path):
     s = build_map(dataset, tmp_path / "m", _cfg(), progress=False, rerun_path=tmp_path / "m.rrd")
     assert s["rerun"] == str(tmp_path / "m.rrd")
-    ent = _rrd_entities(tmp_path / "m.rrd")
+    ent = rrd_entities(tmp_path / "m.rrd")
     for e in ("/world/camera/left/image", "/world/camera/left/depth", "/world/map/occupied"):
         assert ent[e][0] == 4, (e, ent[e])  # one row per view (4 frames) on the frame timeline
     assert ent["/world/camera/left"][1]["Transform3D:translation"] == [1] * 4
@@ -258,7 +242,7 @@ def test_rerun_recording_of_the_views_and_the_map(dataset, tmp_path):
             write_pfm(st / sub / f"{i:06d}.pfm", np.full((H, W), 2.0, np.float32))
     build_map(dataset, tmp_path / "ms", _cfg(), depth="stereo", stereo_dir=st, progress=False,
               rerun_path=tmp_path / "ms.rrd")
-    ent = _rrd_entities(tmp_path / "ms.rrd")
+    ent = rrd_entities(tmp_path / "ms.rrd")
     assert ent["/world/camera/left/disparity"][0] == 4 and ent["/world/camera/left/depth"][0] == 4
     # a failed map leaves no recording behind
     from voxwalk.errors import VoxwalkError

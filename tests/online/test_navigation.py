@@ -6,10 +6,13 @@ import math
 
 import pytest
 
-from tests.conftest import run_cli
+import numpy as np
+
+from tests.conftest import rrd_entities, rrd_values, run_cli
 from voxwalk.formats.plan import StopKind, load_plan
 from voxwalk.online.navigation import NavRunConfig, nav_map_config
 from voxwalk.online.pipeline import RunConfig
+from voxwalk.rerun_log import ROBOT_LOG_HZ
 
 # A box on the straight line to the goal: the robot must walk around it (turns, and no box along x).
 SCENE = """
@@ -112,10 +115,34 @@ boxes:
     (tmp_path / "measured.yaml").write_text("nav: {measured_state: true}\n")
     out = tmp_path / "out"
     run_cli("run", "--scene", str(scene), "--goal", "1.0", "0.0", "--depth", "gt", "--closed-loop",
-            "--config", str(tmp_path / "measured.yaml"), "--out", str(out), "--quiet", check=True)
+            "--config", str(tmp_path / "measured.yaml"), "--out", str(out), "--quiet",
+            "--rerun", str(tmp_path / "run.rrd"), check=True)
     s = json.loads((out / "summary.json").read_text())
     assert s["stop"]["kind"] == "goal_reached" and s["reached"], s["stop"]
     assert s["walk"]["fell"] is False and not s["walk"]["collisions"]
     ms = s["measured_state"]
     assert ms["corrections"] >= 1
     assert 0.0 <= ms["largest_m"] < 0.03 and math.hypot(*ms["total_m"]) < 0.05
+    _check_run_recording(tmp_path / "run.rrd", out, s)
+
+
+def _check_run_recording(rrd, out, s):
+    """``voxwalk run --rerun``: read back with rerun's reader, one row per view of each camera's
+    image, the map and the plan on the ``view`` timeline, the executed steps, the walked robot."""
+    views = s["views"]
+    ent = rrd_entities(rrd, timeline="view")
+    for cam in ("left", "right", "top"):
+        assert ent[f"/world/camera/{cam}/image"][0] == views
+        assert ent[f"/world/camera/{cam}"][1]["Pinhole:image_from_camera"] == [1] * views
+    assert ent["/world/camera/left/depth"][0] == views and "/world/camera/left/disparity" not in ent  # exact depth
+    boxes = ent["/world/map/occupied"][1]["Boxes3D:centers"]
+    assert len(boxes) == views and boxes[-1] == s["map"]["counts"]["OCCUPIED_P_THD"] > 0  # the last view's map is the final one
+    assert ent["/world/plan/footsteps"][0] == views
+    assert ent["/world/steps"][1]["Boxes3D:centers"] == [len(load_plan(out / "plan.json").steps)]
+    walk = np.load(out / "walk" / "log.npz")
+    assert ent["/world/robot/base_link_0"][0] == 0  # the walk is on time_s, not on view
+    t = rrd_entities(rrd, timeline="time_s")
+    assert t["/world/robot/base_link_0"][0] == t["/walk/zmp_m/meas/y"][0] > 0.9 * float(walk["t_s"][-1]) * ROBOT_LOG_HZ
+    # a view is stamped at the walk's simulated time when it was taken: in time order, inside the walk
+    stamps = [v[0].total_seconds() for v in rrd_values(rrd, "/world/camera/left/image", "Image:buffer", "time_s")]
+    assert len(stamps) == views and stamps == sorted(stamps) and stamps[-1] <= float(walk["t_s"][-1])

@@ -4,7 +4,7 @@ import json
 
 import pytest
 
-from tests.conftest import run_cli
+from tests.conftest import rrd_entities, run_cli
 from voxwalk.formats.dataset import Dataset
 from voxwalk.formats.plan import load_plan
 from voxwalk.mapping.grid import GridMap
@@ -33,9 +33,20 @@ def run_dir(tmp_path_factory):
     (root / "scene.yaml").write_text(SCENE)
     (root / "run.yaml").write_text(CONFIG)
     out = root / "out"
-    run_cli("run", "--scene", str(root / "scene.yaml"), "--out", str(out), "--config", str(root / "run.yaml"),
-            "--quiet", check=True)
+    proc = run_cli("run", "--scene", str(root / "scene.yaml"), "--out", str(out), "--config", str(root / "run.yaml"),
+                   check=True)
+    (root / "stderr.txt").write_text(proc.stderr)  # the progress bar
     return out
+
+
+def test_progress_bar_counts_metres_to_the_end_of_the_walk(run_dir):
+    """The bar shows the metres walked of the way to the map's far edge (6.5 m from x = 0) and the
+    view count, not views against max_cycles."""
+    s = json.loads((run_dir / "summary.json").read_text())
+    last = [ln for ln in (run_dir.parent / "stderr.txt").read_text().replace("\r", "\n").splitlines()
+            if ln.startswith("online:")][-1]
+    assert f"| {s['end_x_m']:.2f}/6.50 m" in last, last
+    assert f"view {s['views']}, {s['steps']} steps" in last and "/200" not in last, last
 
 
 def test_ducks_and_narrows_through_the_gate_and_stops_at_the_wall(run_dir):
@@ -71,6 +82,9 @@ def test_refuses_non_empty_out_and_bad_config(run_dir, tmp_path):
     proc = run_cli("run", "--scene", "gates", "--out", str(tmp_path / "o"), "--config", str(bad), "--quiet")
     assert proc.returncode == 2 and "steps_per_cycle: expected at least 1 step" in proc.stderr
     assert not (tmp_path / "o").exists()
+    for rrd, why in (("r.txt", "expected a file name ending in .rrd"), ("o/r.rrd", "inside --out")):
+        proc = run_cli("run", "--scene", "gates", "--out", str(tmp_path / "o"), "--rerun", str(tmp_path / rrd), "--quiet")
+        assert proc.returncode == 2 and why in proc.stderr and not (tmp_path / "o").exists(), proc.stderr
 
 
 def test_bundled_run_configs_equal_the_defaults(repo_root):
@@ -91,8 +105,12 @@ def test_closed_loop_walks_through_while_perceiving(tmp_path):
     (tmp_path / "run.yaml").write_text(CONFIG + "closed_loop: true\n")
     out = tmp_path / "out"
     run_cli("run", "--scene", str(tmp_path / "scene.yaml"), "--out", str(out), "--config", str(tmp_path / "run.yaml"),
-            "--quiet", check=True)
+            "--quiet", "--rerun", str(tmp_path / "run.rrd"), check=True)
     s = json.loads((out / "summary.json").read_text())
+    ent = rrd_entities(tmp_path / "run.rrd", timeline="view")  # the recording: one row per view, then the walk
+    assert ent["/world/camera/left/image"][0] == ent["/world/map/occupied"][0] == s["views"] == len(s["cycles"])
+    assert ent["/world/map/occupied"][1]["Boxes3D:centers"][-1] == s["map_counts"]["OCCUPIED_P_THD"]
+    assert rrd_entities(tmp_path / "run.rrd", timeline="time_s")["/world/robot/base_link_0"][0] > 0
     assert s["walk"]["closed_loop"] and not s["walk"]["fell"] and s["walk"]["collisions"] == []
     assert s["walk"]["zmp_inside_share"] >= 0.99
     assert s["gates"][0]["passed"] and not s["gates"][1]["passed"]

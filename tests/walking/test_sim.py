@@ -9,7 +9,7 @@ import json
 import numpy as np
 import pytest
 
-from tests.conftest import run_cli
+from tests.conftest import rrd_entities, rrd_values, run_cli
 from voxwalk.formats.plan import Plan, Pose2D, Step
 from voxwalk.robot.config import load_robot
 from voxwalk.robot.model import load_model
@@ -63,6 +63,32 @@ def test_short_walk_end_to_end(tmp_path):
     log = np.load(tmp_path / "log.npz")
     assert log["com_meas_m"].shape == (len(log["t_s"]), 3)
     assert json.loads((tmp_path / "result.json").read_text())["fell"] is False
+    _check_walk_recording(tmp_path, plan, robot, log)
+
+
+def _check_walk_recording(tmp_path, plan, robot, log):
+    """``voxwalk walk --rerun``: the walk's log as a Rerun recording, read back with rerun's reader:
+    the robot's collision bodies where the simulated robot was, the footsteps, the CoM/ZMP series."""
+    from voxwalk.rerun_log import ROBOT_LOG_HZ
+    from voxwalk.walking.pipeline import record_walk
+
+    rrd = record_walk(tmp_path.parent / f"{tmp_path.name}.rrd", plan, robot, tmp_path / "log.npz")
+    ent = rrd_entities(rrd, timeline="time_s")
+    n = ent["/walk/com_m/meas/x"][0]
+    duration_s = float(log["t_s"][-1] - log["t_s"][0])
+    assert abs(n - duration_s * ROBOT_LOG_HZ) <= 2  # samples at ROBOT_LOG_HZ of simulated time
+    for e in ("/walk/com_m/ref/z", "/walk/zmp_m/ref/y", "/walk/zmp_m/meas/x", "/world/robot/base_link_0"):
+        assert ent[e][0] == n, e
+    bodies = [e for e in ent if e.startswith("/world/robot/")]
+    assert len(bodies) == load_model(robot).collision_model.ngeoms
+    assert all(ent[e][1]["Mesh3D:vertex_positions"][0] > 0 for e in bodies)  # every body has a mesh (incl. primitives)
+    assert ent["/world/steps"][1]["Boxes3D:centers"] == [len(plan.steps)]
+    # the base body follows the simulated base; the left ankle ends over the last left foot reference
+    t_end, base = rrd_values(rrd, "/world/robot/base_link_0", "Transform3D:translation", "time_s")[-1]
+    k = int(np.argmin(np.abs(log["t_s"] - t_end.total_seconds())))
+    assert np.allclose(base[0], log["base_m"][k], atol=1e-5)
+    ankle = rrd_values(rrd, "/world/robot/leg_left_6_link_0", "Transform3D:translation", "time_s")[-1][1][0]
+    assert np.linalg.norm(np.array(ankle[:2]) - log["left_foot_ref"][-1][:2]) < 0.02
 
 
 def test_cli_rejects_bad_plans(tmp_path):
@@ -75,6 +101,10 @@ def test_cli_rejects_bad_plans(tmp_path):
     plan.save(tmp_path / "low.json")
     proc = run_cli("walk", str(tmp_path / "low.json"), "--out", str(tmp_path / "o2"))
     assert proc.returncode == 2 and "steps[0]" in proc.stderr and "waist_height_m" in proc.stderr
+    for rrd, why in (("w.txt", "expected a file name ending in .rrd"), ("o3/w.rrd", "inside --out")):
+        proc = run_cli("walk", "configs/walk/straight_3m.yaml", "--out", str(tmp_path / "o3"), "--rerun",
+                       str(tmp_path / rrd))
+        assert proc.returncode == 2 and why in proc.stderr and not (tmp_path / "o3").exists(), proc.stderr
 
 
 def test_contacts_with_scene_bodies_and_clearance():

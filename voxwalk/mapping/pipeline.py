@@ -10,7 +10,6 @@ the end, so a bad frame or an interruption leaves no partial map behind.
 
 from __future__ import annotations
 
-import os
 import resource
 import time
 from pathlib import Path
@@ -169,27 +168,6 @@ def map_summary(gm: GridMap, cfg: MapConfig, bounds_from: str = "config") -> dic
     }
 
 
-def check_rerun_path(rerun_path: str | Path, out: Path, inputs) -> Path:
-    """``--rerun FILE.rrd``: a file name ending in .rrd, not a folder, outside ``--out`` (that
-    folder is replaced as a whole) and outside the inputs."""
-    p = Path(rerun_path)
-    if p.suffix != ".rrd":
-        raise VoxwalkError(f"--rerun {p}: expected a file name ending in .rrd")
-    if p.is_dir():
-        raise VoxwalkError(f"--rerun {p}: is a folder; expected a file name ending in .rrd")
-    r = Path(os.path.realpath(p))
-    r_out = Path(os.path.realpath(out))
-    if r_out in r.parents:
-        raise VoxwalkError(f"--rerun {p}: inside --out {out}, which is replaced as a whole; "
-                           f"write the recording beside it")
-    for inp in inputs:
-        if inp is not None:
-            r_in = Path(os.path.realpath(inp))
-            if r == r_in or r_in in r.parents:
-                raise VoxwalkError(f"--rerun {p}: inside the input {inp}; write the recording outside it")
-    return p
-
-
 def build_map(dataset: str | Path, out: str | Path, cfg: MapConfig, depth: DepthSource = "gt",
               stereo_dir: str | Path | None = None, progress: bool = True, overwrite: bool = False,
               rerun_path: str | Path | None = None) -> dict:
@@ -208,7 +186,7 @@ def build_map(dataset: str | Path, out: str | Path, cfg: MapConfig, depth: Depth
     check_out(out, inputs, overwrite)
     log = None
     if rerun_path is not None:
-        from ..rerun_log import RerunLog
+        from ..rerun_log import RerunLog, check_rerun_path
 
         check_rerun_path(rerun_path, out, inputs)
         log = RerunLog(rerun_path, application_id="voxwalk map")
@@ -260,4 +238,4 @@ def rerender(map_path: str | Path, out: str | Path | None = None, timeout_s: flo
     return res
 
 
-__all__ = ["build_map", "check_rerun_path", "accumulate_dataset", "rerender", "map_summary", "frame_indices", "DepthReader", "to_dict"]
+__all__ = ["build_map", "accumulate_dataset", "rerender", "map_summary", "frame_indices", "DepthReader", "to_dict"]

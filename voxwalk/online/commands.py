@@ -26,9 +26,11 @@ RUN_OPTIONS = ConfigOptions(
 @click.option("--goal-from-scene", is_flag=True, help="Use the scene's navigation goal (nav/... scenes).")
 @click.option("--config", "config_file", type=click.Path(dir_okay=False), default=None, help="Run config YAML.")
 @click.option("--overwrite", is_flag=True, help="Replace a previous run in --out.")
+@click.option("--rerun", "rerun_path", type=click.Path(dir_okay=False), default=None,
+              help="also record the run into FILE.rrd (views, map, plans, robot, CoM/ZMP; open with `rerun FILE.rrd`)")
 @click.option("--quiet", is_flag=True, help="No progress bar.")
 def run_cmd(scene_name, robot_name, out_dir, depth, steps_per_cycle, max_cycles, walk, closed_loop, goal, goal_yaw,
-            goal_from_scene, config_file, overwrite, quiet):
+            goal_from_scene, config_file, overwrite, rerun_path, quiet):
     """The online loop: view -> stereo -> accumulate the 3D grid map -> plan -> step, repeated.
 
     Writes the views (OUT/capture, a dataset), the map (map.npz), the executed steps
@@ -42,6 +44,10 @@ def run_cmd(scene_name, robot_name, out_dir, depth, steps_per_cycle, max_cycles,
     from .pipeline import run_online
 
     check_out(out_dir, overwrite=overwrite)
+    if rerun_path is not None:
+        from ..rerun_log import check_rerun_path
+
+        check_rerun_path(rerun_path, out_dir, [])
     scene = load_scene(scene_name)
     if goal_from_scene:
         if scene.navigation is None:
@@ -56,8 +62,10 @@ def run_cmd(scene_name, robot_name, out_dir, depth, steps_per_cycle, max_cycles,
     cfg = resolve(RunConfig, config_file, {**RUN_OPTIONS.overrides(locals()), "closed_loop": closed_loop or None})
     robot = load_robot(robot_name)
     with staged_output(out_dir, overwrite=overwrite) as tmp:  # written as a set, renamed at the end
-        summary = run_online(scene, robot, cfg, tmp, overwrite=True, progress=not quiet)
+        summary = run_online(scene, robot, cfg, tmp, overwrite=True, progress=not quiet, rerun_path=rerun_path)
     stop = summary["stop"]
+    if rerun_path is not None:
+        click.echo(f"wrote {rerun_path} (Rerun recording; open with `rerun {rerun_path}`)")
     if summary.get("mode") == "navigate":
         click.echo(f"{summary['steps']} steps, {summary['path_length_m']:.2f} m in {summary['views']} views; "
                    f"{stop['kind']}: {stop['reason']}")

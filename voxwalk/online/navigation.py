@@ -39,6 +39,7 @@ from .gaze import Gaze
 from .nav_config import (NavRunConfig, mean_target, nav_map_config, nav_state_after,  # noqa: F401 (re-exported)
                          start_sector, traversed_mask)
 from .nav_config import moved as moved_since
+from .recording import view_time_s
 
 FINAL_KINDS = (StopKind.NO_PATH, StopKind.UNREACHABLE_GOAL)   # no point in looking again
 SELF_DEPTH_M = 1e-3  # depth given to pixels that see the robot itself: in front of every voxel
@@ -95,6 +96,8 @@ class NavigationRun:
         self.walked: list[Step] = []   # the executed steps in the true world frame (what the walker got)
         self.corrections, self.correction_m, self.largest_correction_m = 0, [0.0, 0.0], 0.0
         self.walker_error: str | None = None
+        self.recording = None  # a RunRecording (--rerun FILE.rrd), set by run_online
+        self.view_record = None  # (images, world_from_cam, depth, disparity) of the last view, when recording
 
     # --- one view ------------------------------------------------------------------------
     def head_q(self, walker) -> tuple[np.ndarray, np.ndarray]:
@@ -143,13 +146,16 @@ class NavigationRun:
                 depth_gt = z
         writer.add_frame(images, depth_gt, world_from_rig, poses, stamp_s=float(view))
         t1 = time.perf_counter()
+        disparity = None
         if self.matcher is not None:
             res = self.matcher.match(images["left"], images["right"], images["top"])
-            depth, density = res.depth_m(self.f_px, self.B), res.density_pct
+            depth, density, disparity = res.depth_m(self.f_px, self.B), res.density_pct, res.disparity_px
         else:
             depth, density = depth_gt, 100.0 * float(np.isfinite(depth_gt).mean())
         est_from_true = lift2d(self.drift)
         depth = self.self_filter(depth, est_from_true @ poses["left"])
+        if self.recording is not None:  # the view as the map sees it (in the estimated frame)
+            self.view_record = (images, {c: est_from_true @ T for c, T in poses.items()}, depth, disparity)
         t2 = time.perf_counter()
         self.acc.integrate(depth, self.K, est_from_true @ poses["left"])
         t3 = time.perf_counter()
@@ -336,11 +342,10 @@ class NavigationRun:
                 self.walker_error = str(e)
 
     def run(self, world, walker, writer) -> Stop:
-        from tqdm import tqdm
+        from .pipeline import progress_bar_m
 
         d0 = math.hypot(self.goal.x_m - self.start[0], self.goal.y_m - self.start[1])
-        bar = tqdm(total=round(d0, 2), desc="to goal", unit="m", disable=not self.progress,
-                   bar_format="{l_bar}{bar}| {n:.2f}/{total:.2f} m [{elapsed}] {postfix}")
+        bar = progress_bar_m("to goal", d0, self.progress)
         idle = 0
         try:
             for view in range(self.cfg.nav.max_views):
@@ -350,6 +355,9 @@ class NavigationRun:
                 tp = time.perf_counter()
                 plan = self.replan()
                 tp = time.perf_counter() - tp
+                if self.recording is not None:
+                    self.recording.view(view, view_time_s(walker, self.executed), *self.view_record,
+                                        self.acc.to_gridmap(), plan)
                 self.last_plan = plan
                 take, final = self.decide(plan, view)
                 if isinstance(take, Plan):  # a turn in place to look
@@ -411,7 +419,8 @@ class NavigationRun:
                           round(self.env.standard_waist_height_m, 4), True)
 
 
-def run_navigation(scene, robot, cfg, out_dir: str | Path, overwrite: bool = False, progress: bool = True) -> dict:
+def run_navigation(scene, robot, cfg, out_dir: str | Path, overwrite: bool = False, progress: bool = True,
+                   recording=None) -> dict:
     """``voxwalk run --goal``: navigate ``robot`` to ``cfg.goal_xy_m`` in ``scene``; returns the summary
     (also written to ``OUT/summary.json`` beside plan.json, map.npz, topview.png, plan.png, the
     views in ``OUT/capture/`` and, with a walk, ``OUT/walk/``)."""
@@ -422,6 +431,7 @@ def run_navigation(scene, robot, cfg, out_dir: str | Path, overwrite: bool = Fal
     if out_dir.exists() and any(out_dir.iterdir()) and not overwrite:
         raise VoxwalkError(f"{out_dir}: not empty; pass --overwrite to replace its run")
     run = NavigationRun(scene, robot, cfg, out_dir, progress)
+    run.recording = recording  # a RunRecording or None (run_online closes it)
     world = build_world(scene)
     walker = ClosedLoopWalker(robot, scene, world, out_dir / "walk", progress) if cfg.closed_loop else None
     t0 = time.perf_counter()

@@ -17,7 +17,6 @@ from pathlib import Path
 
 import cv2
 import numpy as np
-from tqdm import tqdm
 
 from ..config import write_config
 from ..formats.atomic import atomic_write_bytes, atomic_write_json
@@ -36,7 +35,8 @@ from ..sim.camera import RenderSettings, render_view
 from ..sim.world import build_world
 from ..stereo.pipeline import StereoMatcher
 from .closed_loop import ClosedLoopWalker
-from .pipeline import UNOBSERVED_MARK, RunConfig
+from .pipeline import UNOBSERVED_MARK, RunConfig, progress_bar_m
+from .recording import view_time_s
 
 WALK_KEYS = ("fell", "fall_time_s", "fall_cause", "distance_m", "collisions", "min_clearance_m",
              "zmp_inside_share", "real_time_factor")  # the walk's result keys copied into the summary
@@ -90,6 +90,8 @@ class PaperRun:
         self.stop: Stop | None = None
         self.timing = {"render_s": 0.0, "stereo_s": 0.0, "map_s": 0.0, "plan_s": 0.0}
         self.settings = RenderSettings()
+        self.recording = None  # a RunRecording (--rerun FILE.rrd), set by run_online
+        self.disparity_px: np.ndarray | None = None  # the last view's stereo disparity
 
     def run(self) -> dict:
         """The cycles, the closing step and the outputs; returns the summary."""
@@ -114,16 +116,23 @@ class PaperRun:
     def _cycles(self, writer: DatasetWriter, world, walker: ClosedLoopWalker | None) -> None:
         """Views until one ends the run (``self.stop`` says why)."""
         cfg = self.cfg
-        bar = tqdm(range(cfg.max_cycles), desc="online", unit="view", disable=not self.progress)
+        # progress in metres along the walk towards its end: the goal line, else the map's far edge
+        end_x = cfg.plan.goal_x_m if cfg.plan.goal_x_m is not None else float(self.acc.spec.bounds_max_m[0])
+        bar = progress_bar_m("online", end_x - self.x0, self.progress)
         idle = 0
-        for cycle in bar:
-            done, idle = self._cycle(cycle, idle, writer, world, walker, bar)
-            if done:
-                return
+        try:
+            for cycle in range(cfg.max_cycles):
+                done, idle = self._cycle(cycle, idle, writer, world, walker)
+                bar.n = round(min(max(self.st.x_m - self.x0, 0.0), bar.total), 2)
+                bar.set_postfix_str(f"view {cycle + 1}, {len(self.executed)} steps, x = {self.st.x_m:.2f} m")
+                if done:
+                    return
+        finally:
+            bar.close()
         self.stop = Stop(round(self.st.x_m, 4), f"max_cycles = {cfg.max_cycles} views reached")
 
-    def _cycle(self, cycle: int, idle: int, writer: DatasetWriter, world, walker: ClosedLoopWalker | None,
-               bar) -> tuple[bool, int]:
+    def _cycle(self, cycle: int, idle: int, writer: DatasetWriter, world, walker: ClosedLoopWalker | None
+               ) -> tuple[bool, int]:
         """One view: look, range, accumulate, plan, execute; (whether the run ends, idle views in a row)."""
         cfg = self.cfg
         scanning = cfg.initial_scan and cycle < len(cfg.scan_offsets_deg)  # views 0..n-1: offsets, then nominal
@@ -139,6 +148,9 @@ class PaperRun:
         t3 = time.perf_counter()
         plan = plan_steps(gm, self.env, cfg.plan, self.st)  # from here on the map as it is now
         t4 = time.perf_counter()
+        if self.recording is not None:  # outside the stage timings
+            self.recording.view(cycle, view_time_s(walker, self.executed), images, poses, depth, self.disparity_px,
+                                gm, plan)
         for k, dt in zip(self.timing, (t1 - t0, t2 - t1, t3 - t2, t4 - t3)):
             self.timing[k] += dt
         take, final = self._steps_to_take(plan, scanning)
@@ -158,7 +170,6 @@ class PaperRun:
                             "neck_pitch_rad": round(float(q[self.neck_q]), 4), "steps_executed": len(take),
                             "steps_planned": len(plan.steps), "stereo_density_pct": round(density, 2),
                             "plan_stop": None if plan.stop is None else plan.stop.reason})
-        bar.set_postfix(x=f"{self.st.x_m:.2f}m", steps=len(self.executed))
         if final:
             self.stop = plan.stop
             return True, idle
@@ -208,6 +219,7 @@ class PaperRun:
         """(depth [m] of the left camera, density [%]): stereo, or the renderer's exact depth."""
         if self.matcher is not None:
             res = self.matcher.match(images["left"], images["right"], images["top"])
+            self.disparity_px = res.disparity_px
             return res.depth_m(self.f_px, self.B), res.density_pct
         return depth_gt, 100.0 * float(np.isfinite(depth_gt).mean())
 

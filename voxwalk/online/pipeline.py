@@ -97,18 +97,50 @@ class RunConfig:
               self.goal_yaw_rad)
 
 
+def progress_bar_m(desc: str, total_m: float, enabled: bool):
+    """The run's progress bar, in metres towards where it ends (``n`` set by the caller), with a
+    postfix for the view, steps and gaze."""
+    from tqdm import tqdm
+
+    return tqdm(total=round(max(total_m, 0.0), 2), desc=desc, unit="m", disable=not enabled,
+                bar_format="{l_bar}{bar}| {n:.2f}/{total:.2f} m [{elapsed}]{postfix}")
+
+
 def run_online(scene: SceneConfig, robot: RobotConfig, cfg: RunConfig, out_dir: str | Path,
-               overwrite: bool = False, progress: bool = True) -> dict:
-    """Run the online perception-planning loop on ``scene``; returns the summary."""
+               overwrite: bool = False, progress: bool = True, rerun_path: str | Path | None = None) -> dict:
+    """Run the online perception-planning loop on ``scene``; returns the summary. ``rerun_path``:
+    also record the run as a Rerun ``.rrd`` (outside ``out_dir``; :mod:`voxwalk.online.recording`),
+    written under a temporary name and dropped on any error."""
+    from ..formats.plan import load_plan
     from .paper_run import PaperRun
 
-    if cfg.goal_xy_m is not None:
-        from .navigation import run_navigation
-
-        return run_navigation(scene, robot, cfg, out_dir, overwrite=overwrite, progress=progress)
     out_dir = Path(out_dir)
     if out_dir.exists() and any(out_dir.iterdir()) and not overwrite:
         raise VoxwalkError(f"{out_dir}: not empty; pass --overwrite to replace its run")
-    if abs(scene.start_yaw_rad) > 1e-9:
+    if cfg.goal_xy_m is None and abs(scene.start_yaw_rad) > 1e-9:
         raise VoxwalkError(f"scene {scene.name}: start_yaw_rad = {scene.start_yaw_rad}: the planner walks along +x")
-    return PaperRun(scene, robot, cfg, out_dir, progress).run()
+    recording = None
+    if rerun_path is not None:
+        from ..rerun_log import check_rerun_path
+        from .recording import RunRecording
+
+        check_rerun_path(rerun_path, out_dir, [])
+        recording = RunRecording(rerun_path, robot)
+    try:
+        if cfg.goal_xy_m is not None:
+            from .navigation import run_navigation
+
+            summary = run_navigation(scene, robot, cfg, out_dir, overwrite=overwrite, progress=progress,
+                                     recording=recording)
+        else:
+            run = PaperRun(scene, robot, cfg, out_dir, progress)
+            run.recording = recording
+            summary = run.run()
+    except BaseException:
+        if recording is not None:
+            recording.log.close(ok=False)  # no partial recording under the final name
+        raise
+    if recording is not None:
+        recording.close(list(load_plan(out_dir / "plan.json").steps), out_dir / "walk" / "log.npz")
+        summary["rerun"] = str(rerun_path)
+    return summary

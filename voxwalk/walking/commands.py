@@ -29,8 +29,11 @@ WALK_OPTIONS = ConfigOptions(WalkConfig, "compensation", "stabilizer")
 @WALK_OPTIONS
 @click.option("--overwrite", is_flag=True, help="replace a non-empty --out (the old folder goes once the new one is "
                                               "complete)")
+@click.option("--rerun", "rerun_path", type=click.Path(dir_okay=False, path_type=Path), default=None,
+              help="also record the walk into FILE.rrd (robot bodies, footsteps, CoM/ZMP; open with `rerun FILE.rrd`)")
 @click.option("--quiet", is_flag=True, help="no progress bar")
-def walk_cmd(steps, out, robot, scene, config_file, gui, no_video, compensation, stabilizer, overwrite, quiet):
+def walk_cmd(steps, out, robot, scene, config_file, gui, no_video, compensation, stabilizer, overwrite, rerun_path,
+             quiet):
     """Walk STEPS (plan.json, or a walk spec YAML such as configs/walk/straight_3m.yaml) with the
     ZMP preview-control pattern generator, in PyBullet.
 
@@ -49,6 +52,10 @@ def walk_cmd(steps, out, robot, scene, config_file, gui, no_video, compensation,
     from .spec import load_walk_input, peek_robot
 
     check_out(out, [steps], overwrite)
+    if rerun_path is not None:
+        from ..rerun_log import check_rerun_path
+
+        check_rerun_path(rerun_path, out, [steps])
     robot_name = robot or peek_robot(steps) or "talos"
     from ..config import load_yaml
     from ..robot.config import robot_config_path
@@ -65,10 +72,16 @@ def walk_cmd(steps, out, robot, scene, config_file, gui, no_video, compensation,
     scene_cfg = load_scene(scene) if scene else None
     with staged_output(out, overwrite=overwrite, inputs=[steps]) as tmp:  # written as a set
         res = walk(plan, robot_cfg, cfg, tmp, scene=scene_cfg, gui=gui, progress=not quiet)
+        if rerun_path is not None:
+            from .pipeline import record_walk
+
+            record_walk(rerun_path, plan, robot_cfg, tmp / "log.npz")
     keys = ("fell", "fall_time_s", "fall_cause", "distance_m", "zmp_inside_share", "com_error_rms_m",
             "zmp_error_rms_m", "max_abs_roll_rad", "max_abs_pitch_rad", "min_clearance_m", "real_time_factor")
     click.echo(json.dumps({k: res[k] for k in keys}, indent=1))
     click.echo(f"wrote {Path(out) / 'result.json'}")
+    if rerun_path is not None:
+        click.echo(f"wrote {rerun_path} (Rerun recording; open with `rerun {rerun_path}`)")
 
 
 COMMANDS = [walk_cmd]

@@ -289,6 +289,22 @@ def walk(plan: Plan, robot_cfg: RobotConfig, walk_cfg: WalkConfig, out_dir: str 
     return result
 
 
+def record_walk(rerun_path: str | Path, plan: Plan, robot_cfg: RobotConfig, log_npz: str | Path) -> Path:
+    """A Rerun recording (``.rrd``, :mod:`voxwalk.rerun_log`) of a walk from its ``log.npz``: the
+    plan's footsteps with their posture, the robot's collision bodies and the CoM/ZMP series on the
+    ``time_s`` timeline. Written under a temporary name, renamed when complete."""
+    from ..rerun_log import RerunLog, log_walk_npz
+
+    log = RerunLog(rerun_path, application_id="voxwalk walk")
+    try:
+        log.footsteps("world/steps", plan.steps, robot_cfg.foot_length_m, robot_cfg.foot_width_m, static=True)
+        log_walk_npz(log, log_npz, robot_cfg)
+    except BaseException:
+        log.close(ok=False)
+        raise
+    return log.close()
+
+
 def _sway(a: dict) -> float:
     """Largest sideways distance [m] of the measured waist from the line through the feet
     (midpoint of the two sole references, across their mean heading): what a planner's width
