@@ -13,7 +13,7 @@ from .config import WalkConfig
 
 # the options taken from WalkConfig's fields (help and default: config.py; a robot's configs/walk/ROBOT.yaml
 # or the walk spec may set them otherwise)
-WALK_OPTIONS = ConfigOptions(WalkConfig, "compensation", "stabilizer")
+WALK_OPTIONS = ConfigOptions(WalkConfig, "compensation", "stabilizer", "video")
 
 
 @click.command("walk")
@@ -25,14 +25,13 @@ WALK_OPTIONS = ConfigOptions(WalkConfig, "compensation", "stabilizer")
 @click.option("--config", "config_file", type=click.Path(path_type=Path),
               help="WalkConfig YAML; overrides configs/walk/<robot>.yaml and the spec's walk: section")
 @click.option("--gui", is_flag=True, help="show the PyBullet GUI (needs a display)")
-@click.option("--no-video", is_flag=True, help="skip video.mp4")
 @WALK_OPTIONS
 @click.option("--overwrite", is_flag=True, help="replace a non-empty --out (the old folder goes once the new one is "
                                               "complete)")
 @click.option("--rerun", "rerun_path", type=click.Path(dir_okay=False, path_type=Path), default=None,
               help="also record the walk into FILE.rrd (robot bodies, footsteps, CoM/ZMP; open with `rerun FILE.rrd`)")
 @click.option("--quiet", is_flag=True, help="no progress bar")
-def walk_cmd(steps, out, robot, scene, config_file, gui, no_video, compensation, stabilizer, overwrite, rerun_path,
+def walk_cmd(steps, out, robot, scene, config_file, gui, compensation, stabilizer, video, overwrite, rerun_path,
              quiet):
     """Walk STEPS (plan.json, or a walk spec YAML such as configs/walk/straight_3m.yaml) with the
     ZMP preview-control pattern generator, in PyBullet.
@@ -67,7 +66,7 @@ def walk_cmd(steps, out, robot, scene, config_file, gui, no_video, compensation,
     plan, spec_over = load_walk_input(steps, robot_cfg)
     if plan.robot and robot is None and plan.robot != robot_cfg.name:
         raise VoxwalkError(f"{steps}: robot {plan.robot!r} has no config; pass --robot")
-    flags = {"video": False if no_video else None, **WALK_OPTIONS.overrides(locals())}
+    flags = WALK_OPTIONS.overrides(locals())
     cfg = load_walk_config(robot_cfg.name, config_file, flags, spec_over, envelope_robot=str(robot_name))
     scene_cfg = load_scene(scene) if scene else None
     with staged_output(out, overwrite=overwrite, inputs=[steps]) as tmp:  # written as a set
