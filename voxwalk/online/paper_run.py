@@ -186,22 +186,20 @@ class PaperRun:
         the last executed step (or the simulated robot's measured one), the neck pitched by the
         scan offset (while scanning, or after views that allowed no step)."""
         cfg, pm, st, body, neck_q, yaw_q = self.cfg, self.pm, self.st, self.body, self.neck_q, self.yaw_q
-        q, _ = pm.pose(Posture(st.waist_height_m, body.torso_yaw_rad, None, body.arms,
-                               step_length_m=st.left_x_m - st.right_x_m))
         n_scan = len(cfg.scan_offsets_deg)
         k_scan = cycle if scanning else idle - 1
         scan = math.radians(cfg.scan_offsets_deg[k_scan % n_scan]) if (scanning or idle > 0) and n_scan else 0.0
         lo, hi = pm.lo[neck_q], pm.hi[neck_q]
+        q = walker.q_meas() if walker is not None else None
+        if q is not None:  # the simulated robot's measured head (no posture IK); a scan offset moves only the neck
+            q[neck_q] = float(np.clip(q[neck_q] + scan, lo, hi))
+            return q, pm.robot.world_from_rig(q)
+        q, _ = pm.pose(Posture(st.waist_height_m, body.torso_yaw_rad, None, body.arms,
+                               step_length_m=st.left_x_m - st.right_x_m))
         q[neck_q] = float(np.clip(body.neck_pitch_rad + scan, lo, hi))
         # gaze stays on the walking axis while the waist twists: neck yaw = - waist yaw
         q[yaw_q] = float(np.clip(-body.torso_yaw_rad, pm.lo[yaw_q], pm.hi[yaw_q]))
-        world_from_rig = make_transform(np.eye(3), (st.x_m, st.y_m, 0.0)) @ pm.robot.world_from_rig(q)
-        q_sim = walker.q_meas() if walker is not None else None
-        if q_sim is not None:  # the simulated robot's measured head; a scan offset moves only the neck
-            q_sim[neck_q] = float(np.clip(q_sim[neck_q] + scan, lo, hi))
-            q = q_sim
-            world_from_rig = pm.robot.world_from_rig(q)
-        return q, world_from_rig
+        return q, make_transform(np.eye(3), (st.x_m, st.y_m, 0.0)) @ pm.robot.world_from_rig(q)
 
     def _render(self, world, world_from_rig: np.ndarray) -> tuple[dict, dict, np.ndarray]:
         """(grey images, world_from_cam, the left camera's exact depth) of the rig's cameras."""

@@ -67,6 +67,8 @@ class WalkConfig:
     video_fps: int = field(10, "video frames per second of simulated time")
     video_size_px: tuple[int, int] = field((320, 240), "video frame width, height [px]")
     snapshot_every_s: float = field(2.5, "snapshot strip period [s]")
+    video_process: bool = field(True, "render the video and snapshots in a second process, in parallel with the "
+                                      "simulation (the same images; off: on the simulation's thread)")
     clearance_every_s: float = field(0.05, "scene clearance check period [s]")
 
     def __post_init__(self):

@@ -105,7 +105,11 @@ class WalkSession:
                                                    self.scene_names)
         self.fall = monitor.FallDetector(cfg.fall_height_ratio, cfg.fall_tilt_rad)
         self.renderer = None
-        if self.write_outputs:
+        if self.write_outputs and cfg.video_process and not gui and (cfg.video or cfg.snapshot_every_s > 0):
+            from .video import ParallelRecorder
+
+            self.renderer = ParallelRecorder(robot_cfg, scene, cfg, self.out_dir)
+        elif self.write_outputs:
             from .plots import Recorder
 
             self.renderer = Recorder(cid, hum.body, cfg, self.out_dir)
@@ -226,7 +230,7 @@ class WalkSession:
         log["q_meas"].append(q_meas[7:])
         if self.renderer is not None:
             t0 = time.perf_counter()
-            self.renderer.maybe_capture(t_now, q_meas[:3])
+            self.renderer.maybe_capture(t_now, q_meas)
             self.t_render += time.perf_counter() - t0
         self.pbar.update(1)
         if self.fall.update(t_now, float(q_meas[2]), s.waist_z_m, float(rpy[0]), float(rpy[1]),
@@ -249,7 +253,7 @@ class WalkSession:
         sim_s = self.k * self.cfg.dt_s
         try:
             if self.renderer is not None:
-                self.renderer.maybe_capture(sim_s, self.hum.q()[:3], force=True)
+                self.renderer.maybe_capture(sim_s, self.hum.q(), force=True)
         finally:
             if self.own_client:
                 self.pb.disconnect(physicsClientId=self.cid)
@@ -268,6 +272,8 @@ class WalkSession:
 
             plot_com_zmp(arr, out / "walking_com_zmp.png", title=str(plan.extra.get("name", "")))
             result["outputs"] = self.renderer.finish() if self.renderer is not None else {}
+            if hasattr(self.renderer, "wait_s"):
+                result["video_wait_s"] = round(self.renderer.wait_s, 3)  # the video process after the walk
             result["outputs"].update({"log": "log.npz", "plot": "walking_com_zmp.png", "config": "config.yaml"})
             atomic_write_json(out / "result.json", result)
             atomic_write_json(out / "summary.json", result)

@@ -79,15 +79,34 @@ def plot_compensation(logs: dict[str, dict], path: str | Path, arm_start_s: floa
     return Path(path)
 
 
+class CaptureSchedule:
+    """When the walk's video frames (every 1/fps of simulated time) and snapshots (every
+    ``snapshot_every_s``) fall: :meth:`due` says which of the two are due at ``t_s``."""
+
+    def __init__(self, cfg):
+        self.cfg = cfg
+        self.next_frame = 0.0
+        self.next_snap = 0.0
+
+    def due(self, t_s: float, force: bool = False) -> tuple[bool, bool]:
+        frame = bool(self.cfg.video) and (t_s >= self.next_frame or force)
+        if frame:
+            self.next_frame += 1.0 / self.cfg.video_fps
+        snap = self.cfg.snapshot_every_s > 0 and (t_s >= self.next_snap or force)
+        if snap:
+            self.next_snap += self.cfg.snapshot_every_s
+        return frame, snap
+
+
 class Recorder:
-    """Video frames every 1/fps of simulated time and a snapshot strip every few seconds."""
+    """Video frames every 1/fps of simulated time and a snapshot strip every few seconds, rendered
+    from the simulator's client ``cid`` as it is now (the robot ``body`` in view)."""
 
     def __init__(self, cid: int, body: int, cfg, out_dir: Path):
         self.cid, self.body, self.cfg, self.out = cid, body, cfg, Path(out_dir)
         self.frames: list[np.ndarray] = []
         self.snaps: list[tuple[float, np.ndarray]] = []
-        self.next_frame = 0.0
-        self.next_snap = 0.0
+        self.schedule = CaptureSchedule(cfg)
 
     def _render(self, target, w: int, h: int) -> np.ndarray:
         import pybullet as pb
@@ -99,14 +118,16 @@ class Recorder:
         img = pb.getCameraImage(w, h, view, proj, renderer=pb.ER_TINY_RENDERER, physicsClientId=self.cid)
         return np.reshape(np.asarray(img[2], dtype=np.uint8), (h, w, 4))[:, :, :3].copy()
 
-    def maybe_capture(self, t_s: float, base_xyz, force: bool = False) -> None:
-        w, h = self.cfg.video_size_px
-        if self.cfg.video and (t_s >= self.next_frame or force):
-            self.frames.append(self._render(base_xyz, w, h))
-            self.next_frame += 1.0 / self.cfg.video_fps
-        if self.cfg.snapshot_every_s > 0 and (t_s >= self.next_snap or force):
+    def capture(self, t_s: float, base_xyz, frame: bool, snap: bool) -> None:
+        if frame:
+            self.frames.append(self._render(base_xyz, *self.cfg.video_size_px))
+        if snap:
             self.snaps.append((t_s, self._render(base_xyz, 240, 320)))
-            self.next_snap += self.cfg.snapshot_every_s
+
+    def maybe_capture(self, t_s: float, q, force: bool = False) -> None:
+        """Capture what is due at ``t_s`` (``q``: the robot's configuration, its base at ``q[:3]``)."""
+        frame, snap = self.schedule.due(t_s, force)
+        self.capture(t_s, np.asarray(q)[:3], frame, snap)
 
     def finish(self) -> dict:
         out = {}
