@@ -53,7 +53,7 @@ def check_steps(nav, plan):
             assert s.body_clearance_m >= -1e-6, s
 
 
-def test_compiled_first_fit_matches_numpy_reference(nav):
+def test_compiled_first_fit_and_fits_match_numpy_reference(nav):
     rng = np.random.default_rng(3)
     body = nav.body
     layers, rows, cols = len(body.cfg.levels_m), 2 * body.radius_cells + 12, 2 * body.radius_cells + 14
@@ -77,6 +77,8 @@ def test_compiled_first_fit_matches_numpy_reference(nav):
         both = nav.core.fits(free2, i, j, hb) & body.fits(free, i, j, hb)
         ok = both[order]
         n_diff += c != (int(order[int(np.argmax(ok))]) if ok.any() else -1)
+        n_diff += not np.array_equal(body.fits_compiled(free, i, j, hb), body.fits(free, i, j, hb))
+        n_diff += not np.array_equal(nav.core.fits_compiled(free2, i, j, hb), nav.core.fits(free2, i, j, hb))
     assert n_diff == 0
 
 
@@ -328,3 +330,27 @@ def test_blind_disk_around_the_robot_stops_at_an_overhangs_underside(nav):
     assert np.allclose(known[near], 1.19, atol=0.03), "up to the underside near it"
     assert np.all(known[far] > 1.9)
     assert np.all(nav.free_space(gm, None).unpadded("known")[near] < 0.1), "without the disk nothing is free"
+
+
+def test_compiled_overhang_scan_matches_numpy_reference():
+    """freespace.overhang_bottoms (Numba, one scan up each column) against its NumPy reference on
+    seeded maps: random labels and counts, with hand-set beams over free runs."""
+    from voxwalk.planning.freespace import overhang_bottoms, overhang_bottoms_numpy
+
+    rng = np.random.default_rng(11)
+    found = 0
+    for trial in range(20):
+        shape = (int(rng.integers(3, 30)), int(rng.integers(3, 30)), int(rng.integers(4, 60)))
+        labels = rng.choice([int(Label.OBSERVED), int(Label.HIDDEN), int(Label.OUT_OF_VIEW)], size=shape,
+                            p=[0.8, 0.1, 0.1]).astype(np.uint8)
+        occ = rng.integers(0, 4, shape).astype(np.uint16)
+        vac = rng.integers(0, 6, shape).astype(np.uint16)
+        beam_z = int(rng.integers(0, shape[2]))
+        occ[:, :, beam_z], vac[:, :, beam_z] = 5, 0  # a beam
+        vac[:, :, :beam_z], occ[:, :, :beam_z] = np.where(rng.random((shape[0], shape[1], beam_z)) < 0.7, 4, 0), 0
+        thd, k_lo = float(rng.uniform(0.3, 0.9)), int(rng.integers(0, shape[2]))
+        a = overhang_bottoms_numpy(labels, occ, vac, thd, k_lo)
+        b = overhang_bottoms(labels, occ, vac, thd, k_lo, int(Label.OBSERVED))
+        assert np.array_equal(a, b), trial
+        found += int((a >= 0).sum())
+    assert found > 100  # the maps have overhangs to find

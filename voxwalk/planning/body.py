@@ -281,6 +281,17 @@ class BodyModel:
         return first_fit_both(free.reshape(-1), free_other.reshape(-1), i * cols + j, *a, *b,
                               np.asarray(order, np.int64))
 
+    def fits_compiled(self, free: np.ndarray, i: int, j: int, hbin: int) -> np.ndarray:
+        """(K,) bool: which classes fit at padded column (i, j), heading bin ``hbin`` (compiled:
+        :func:`voxwalk.planning.fitcheck.fits_all`; :meth:`fits` is its reference)."""
+        from .fitcheck import fits_all
+
+        _, rows, cols = free.shape
+        ptr, offs, tops = self.csr_table(hbin, rows, cols)[4:]
+        out = np.zeros(len(self.classes), np.bool_)
+        fits_all(free.reshape(-1), i * cols + j, ptr, offs, tops, out)
+        return out
+
     def fits(self, free: np.ndarray, i: int, j: int, hbin: int) -> np.ndarray:
         """(K,) bool: which classes fit at padded column (i, j), heading bin ``hbin`` (NumPy)."""
         di, dj, tops, levs = self.table(hbin)

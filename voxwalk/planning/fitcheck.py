@@ -62,6 +62,21 @@ def first_fit_both(free_a: np.ndarray, free_b: np.ndarray, base: int,
     return -1
 
 
+@njit(cache=True, nogil=True)
+def fits_all(free: np.ndarray, base: int, ptr: np.ndarray, offs: np.ndarray, tops: np.ndarray,
+             out: np.ndarray) -> None:
+    """``out[k]`` = whether class ``k``'s cells ``offs[ptr[k]:ptr[k+1]]`` all fit the flat map
+    at ``base`` (free height >= top): every class, not just the first (NumPy reference:
+    :meth:`voxwalk.planning.body.BodyModel.fits`)."""
+    for k in range(ptr.shape[0] - 1):
+        good = True
+        for c in range(ptr[k], ptr[k + 1]):
+            if not free[base + offs[c]] >= tops[c]:
+                good = False
+                break
+        out[k] = good
+
+
 @functools.lru_cache(maxsize=None)
 def no_tables(n_classes: int) -> tuple[np.ndarray, ...]:
     """The tables of a body with no cells (it fits anywhere): the B side of a one-body check

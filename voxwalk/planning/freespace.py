@@ -20,6 +20,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 from ..errors import VoxwalkError
 from ..mapping.grid import GridMap, Label
@@ -108,6 +109,48 @@ NO_CAP_M = 1.0e3         # no overhang near: no cap
 OVERHANG_MIN_M = 0.3     # an occupied voxel at least this high with observed free space under it is an overhang
 
 
+def overhang_bottoms_numpy(labels, cnt_occupied, cnt_vacant, thd: float, k_lo: int) -> np.ndarray:
+    """(ni, nj) int: per column the index of its lowest overhang voxel (-1: none): occupied
+    (OBSERVED with p >= ``thd``), at index ``k_lo`` or higher, above the end of the column's first
+    run of three voxels observed free. NumPy reference of :func:`overhang_bottoms`."""
+    lab = labels == int(Label.OBSERVED)
+    oa, va = cnt_occupied.astype(np.float32), cnt_vacant.astype(np.float32)
+    occ = lab & (oa > 0) & (oa >= thd * (oa + va))
+    free = lab & (va > 0) & (oa < thd * (oa + va))
+    run = free[:, :, :-2] & free[:, :, 1:-1] & free[:, :, 2:]  # 3 free voxels in a row start here
+    nz = labels.shape[2]
+    k_min = np.where(run.any(axis=2), np.maximum(np.argmax(run, axis=2) + 3, k_lo), nz)
+    over = occ & (np.arange(nz)[None, None, :] >= k_min[:, :, None])
+    return np.where(over.any(axis=2), np.argmax(over, axis=2), -1)
+
+
+@njit(cache=True, nogil=True)
+def overhang_bottoms(labels, cnt_occupied, cnt_vacant, thd: float, k_lo: int, observed: int) -> np.ndarray:
+    """Compiled :func:`overhang_bottoms_numpy` (one scan up each column, stopping at the first
+    overhang voxel; ``observed``: the OBSERVED label's value)."""
+    ni, nj, nz = labels.shape
+    out = np.full((ni, nj), -1, np.int64)
+    thd32 = np.float32(thd)
+    for i in range(ni):
+        for j in range(nj):
+            run, k_min = 0, nz
+            for k in range(nz):
+                o = np.float32(cnt_occupied[i, j, k])
+                n = o + np.float32(cnt_vacant[i, j, k])
+                is_obs = labels[i, j, k] == observed
+                if k >= k_min and is_obs and o > 0 and o >= thd32 * n:
+                    out[i, j] = k
+                    break
+                if k_min == nz:
+                    if is_obs and cnt_vacant[i, j, k] > 0 and o < thd32 * n:
+                        run += 1
+                        if run == 3:
+                            k_min = max(k + 1, k_lo)
+                    else:
+                        run = 0
+    return out
+
+
 def overhang_cap(gm: GridMap, cfg: MovableConfig, window: tuple[int, int, int, int]) -> np.ndarray:
     """(bi, bj) float32 [m] over ``window`` (i0, i1, j0, j1): the lowest underside of an observed
     overhang within ``OVERHANG_SHADOW_M`` (an occupied voxel at least ``OVERHANG_MIN_M`` high over a
@@ -122,18 +165,10 @@ def overhang_cap(gm: GridMap, cfg: MovableConfig, window: tuple[int, int, int, i
     zs = s.axis_centers(2)
     k_lo = int(np.searchsorted(zs, OVERHANG_MIN_M))
     thd = gm.p_thd if cfg.p_thd is None else cfg.p_thd
-    lab = gm.labels[a0:a1, b0:b1] == int(Label.OBSERVED)
-    oa, va = gm.cnt_occupied[a0:a1, b0:b1].astype(np.float32), gm.cnt_vacant[a0:a1, b0:b1].astype(np.float32)
-    occ = lab & (oa > 0) & (oa >= thd * (oa + va))
-    free = lab & (va > 0) & (oa < thd * (oa + va))
-    run = free[:, :, :-2] & free[:, :, 1:-1] & free[:, :, 2:]  # 3 free voxels in a row start here
-    run = np.concatenate([run, np.zeros(run.shape[:2] + (2,), bool)], axis=2)
-    below = np.maximum.accumulate(run, axis=2)
-    start_ok = np.concatenate([np.zeros(below.shape[:2] + (3,), bool), below[:, :, :-3]], axis=2)
-    over = occ & start_ok
-    over[:, :, :k_lo] = False
-    has = over.any(axis=2)
-    bottom = np.where(has, zs[np.argmax(over, axis=2)] - s.resolution_m / 2, NO_CAP_M).astype(np.float32)
+    k = overhang_bottoms(gm.labels[a0:a1, b0:b1], gm.cnt_occupied[a0:a1, b0:b1], gm.cnt_vacant[a0:a1, b0:b1],
+                         float(thd), k_lo, int(Label.OBSERVED))
+    has = k >= 0
+    bottom = np.where(has, zs[np.maximum(k, 0)] - s.resolution_m / 2, NO_CAP_M).astype(np.float32)
     if has.any():
         ker = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * g + 1, 2 * g + 1))
         bottom = cv2.erode(bottom, ker, borderType=cv2.BORDER_CONSTANT, borderValue=NO_CAP_M)

@@ -125,9 +125,9 @@ class PoseChecker:
             return np.zeros(k, bool), np.zeros(k, bool)
         ok_k, ok_o = np.ones(k, bool), np.ones(k, bool)
         for hb in self.bins(yaw):
-            o = self.body.fits(self.fs.optimistic, i, j, hb)
+            o = self.body.fits_compiled(self.fs.optimistic, i, j, hb)
             ok_o &= o
-            ok_k &= self.core.fits(self.fs.known, i, j, hb) & o
+            ok_k &= self.core.fits_compiled(self.fs.known, i, j, hb) & o
         return ok_k, ok_o
 
     def best(self, x: float, y: float, yaw: float) -> tuple[int, bool]:
