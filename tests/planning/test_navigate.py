@@ -125,7 +125,11 @@ def test_detours_around_a_beam_when_it_is_cheaper(nav):
     assert plan.stop.kind == StopKind.GOAL_REACHED
     path = np.asarray(plan.extra["path"])
     assert np.abs(path[:, 1]).max() > 0.8 + 0.3  # went around the beam's end (|y| <= 0.8)
-    assert min(s.waist_height_m for s in plan.steps) > nav.env.standard_waist_height_m - 0.07
+    # not ducked under it: passing below the beam takes the waist down by at least the standard
+    # body's excess over the underside (0.14 m); near the beam's end the twist and its change may
+    # take a few centimetres (a posture change is checked with every posture in between)
+    duck_under_m = nav.env.standard_height_m - BEAM_UNDERSIDE_M
+    assert min(s.waist_height_m for s in plan.steps) > nav.env.standard_waist_height_m - duck_under_m
 
 
 def test_typed_stops_for_impossible_goals(nav):
@@ -354,3 +358,40 @@ def test_compiled_overhang_scan_matches_numpy_reference():
         assert np.array_equal(a, b), trial
         found += int((a >= 0).sum())
     assert found > 100  # the maps have overhangs to find
+
+
+def test_posture_change_body_holds_the_postures_in_between(nav):
+    """The body of a change from folded arms to standard arms with more waist twist (the walker
+    blends yaw and fold share together over the step) holds both ends and, beyond them, where the
+    hand swings out in between: measured on the posed robot (the walker's own blend of the joints)."""
+    from voxwalk.planning.body import TRANSITION_SAMPLES, changes_upper_body
+    from voxwalk.robot.envelope import Posture, PostureModel
+
+    body = nav.body
+    cls = body.classes
+    a = next(c for c in cls if c.arms == "folded" and abs(c.torso_yaw_rad) > 0.2)
+    b = max((c for c in cls if c.arms == "standard" and abs(c.waist_height_m - a.waist_height_m) < 1e-6),
+            key=lambda c: abs(c.torso_yaw_rad))
+    assert changes_upper_body(a, b) and not changes_upper_body(a, a)
+    core_t, full_t = (t.model(a.index, b.index) for t in nav.transitions)
+    n = len(full_t.classes)
+    assert n == TRANSITION_SAMPLES - 1 and list(nav.transitions[0].intervals(0.55, 0.6)) == [4]
+    assert list(nav.transitions[0].intervals(0.0, 1.0)) == list(range(n))
+    assert np.all(full_t.images[0] >= body.images[a.index] - 1e-6), "the change starts at a"
+    assert np.all(full_t.images[-1] >= body.images[b.index] - 1e-6), "and ends at b"
+    union = np.maximum(body.images[a.index], body.images[b.index])
+    outside = (full_t.images.max(axis=0) > 0) & (union <= 0)
+    assert outside.sum() > 10, "the postures in between reach beyond both ends"
+    # the walker at mid change: the left hand's floor cell is in the change's body, not in either end's
+    pm = PostureModel(load_robot("talos"))
+    s = 0.6
+    q, _ = pm.pose(Posture(a.waist_height_m, a.torso_yaw_rad + (b.torso_yaw_rad - a.torso_yaw_rad) * s, None,
+                           fold=1.0 - s))
+    hand = pm.robot.frame_pose(q, "gripper_left_base_link")[:3, 3]
+    i, j = int(round(hand[0] / body.res_m)) + body.half_x, int(round(hand[1] / body.res_m)) + body.half_y
+    k = int(s * n)  # the interval holding share 0.6 (shares 0.5..0.625 with 9 samples: k = 4)
+    assert full_t.images[k, i, j] >= hand[2] and core_t.images[k, i, j] >= hand[2]
+    assert union[i, j] < hand[2], "neither end holds the hand there"
+    # the fold share is refused outside [0, 1]
+    with pytest.raises(VoxwalkError, match="fold: expected a share in"):
+        pm.pose(Posture(a.waist_height_m, fold=1.5))

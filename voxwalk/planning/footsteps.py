@@ -25,6 +25,7 @@ legs cannot follow (``kinematics``).
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 
@@ -54,6 +55,12 @@ class PostureRules:
     nominal_step_length_m: float
     step_reach_fraction: float
     min_step_length_m: float
+    width_lead: float = 2.0  # a width change starts when the steps left <= width_lead x the levels to go + 1
+
+
+# place_steps' attempts when the posture could not change in time: (width_lead, posture changes
+# checked with the body's own margin only instead of the sway margins), in order
+PLACEMENT_ATTEMPTS = ((2.0, False), (8.0, False), (2.0, True), (8.0, True))
 
 
 @dataclass
@@ -217,9 +224,9 @@ class _Placer:
         ul_next = ul
         if len(need):
             n = np.maximum(np.ceil((self.s[ahead] - self.s[b]) / max(L, r.min_step_length_m) - 1e-9), 1.0)
-            # one width level per step, started when the steps left are no more than twice the
-            # levels still to go (early, not at the last moment)
-            late = (need > ul) & (n <= 2 * (need - ul) + 1)
+            # one width level per step, started when the steps left are no more than width_lead
+            # times the levels still to go (early, not at the last moment)
+            late = (need > ul) & (n <= r.width_lead * (need - ul) + 1)
             if late.any():
                 ul_next = min(ul + 1, lad.nu - 1)
         if ul_next == ul and ul > 0 and (not len(need) or need.max() <= ul - 1) and self.ul_tab[b, wl_next] <= ul - 1:
@@ -249,6 +256,14 @@ class _Placer:
         if not all(self.fk[i, c0] or self.fk[i, c1] for i in sweep) or not self.fk[sweep[-1], c1]:
             return False
         if self.checker is not None:
+            # a change of arms or waist yaw: at each pose of the sweep the postures in between that
+            # the walker passes through near it (the change's share there, +- one pose) fit
+            if c0 != c1:
+                m = max(len(sweep) - 1, 1)
+                for n, i in enumerate(sweep):
+                    lo, hi = (0.0, 1.0) if len(sweep) == 1 else ((n - 1) / m, (n + 1) / m)
+                    if not self.checker.transition_fits(*self.dense[i], c0, c1, max(lo, 0.0), min(hi, 1.0)):
+                        return False
             ok_k, _ = self.checker.fits(*bp)
             return bool(ok_k[c1])
         return True
@@ -321,7 +336,27 @@ def place_steps(dense: np.ndarray, fits_known: np.ndarray, fits_opt: np.ndarray,
     """Greedy footstep placement along ``dense`` (see the module docstring). ``feet``: the current
     'left'/'right' :class:`Pose2D`; ``swing``: the next swing foot; ``waist_m``/``u_level``: the
     current posture. The body starts at dense[0]. ``target_cls`` (M,): the search's cheapest
-    fitting class per dense pose (-1 none), the goal of in-place posture changes."""
+    fitting class per dense pose (-1 none), the goal of in-place posture changes. When the
+    posture could not change in time (a posture change, e.g. folding the arms, needs room that
+    the last steps before an opening do not have), the placement is redone with the width
+    changes started earlier and then with the postures in between checked with the body's own
+    margin only (``PLACEMENT_ATTEMPTS``; the classes themselves keep their sway margins)."""
+    for k, (lead, core_only) in enumerate(PLACEMENT_ATTEMPTS):
+        if checker is not None:
+            checker.transition_core_only = core_only
+        elif core_only:
+            break
+        pl = _place_once(dense, fits_known, fits_opt, body, env, lim, dataclasses.replace(rules, width_lead=lead),
+                         dict(feet), swing, waist_m, u_level, max_steps, checker, target_cls)
+        if pl.stop_kind != StopKind.KINEMATICS:
+            break
+    if checker is not None:
+        checker.transition_core_only = False
+    return pl
+
+
+def _place_once(dense, fits_known, fits_opt, body: BodyModel, env, lim: StepLimits, rules: PostureRules, feet: dict,
+                swing: str, waist_m: float, u_level: int, max_steps: int, checker, target_cls) -> Placement:
     P = _Placer(dense, fits_known, fits_opt, body, env, lim, rules, checker, target_cls)
     N = P.N
     idx = {"left": 0, "right": 0}

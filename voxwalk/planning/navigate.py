@@ -70,6 +70,9 @@ class NavConfig:
     duck_cost: float = field(2.0, "extra cost factor at the lowest safe waist height (linear in between)")
     twist_cost: float = field(0.5, "extra cost factor at the largest waist twist (linear in between)")
     fold_cost: float = field(1.0, "extra cost factor with the arms folded")
+    check_transitions: bool = field(True, "a step that moves the arms or twists the waist must fit the body of every "
+                                          "posture in between (the hand swings out while the arms fold), not just "
+                                          "the postures before and after")
     nominal_step_length_m: float = field(0.20, "step length at the standard waist height [m]")
     step_reach_fraction: float = field(0.7, "at most this fraction of the joint ranges' longest step")
     min_step_length_m: float = field(0.03, "shortest step [m]")
@@ -183,7 +186,7 @@ def navigator(robot, env: Envelope, res_m: float, cfg: NavConfig = NavConfig(), 
     import dataclasses
 
     from ..robot.envelope import EnvelopeConfig
-    from .body import CORE_BODY, body_model
+    from .body import CORE_BODY, TransitionImages, body_model
 
     ec = env_cfg if env_cfg is not None else EnvelopeConfig()
     full = body_model(robot, env, res_m, cfg.body, ec)
@@ -199,18 +202,23 @@ def navigator(robot, env: Envelope, res_m: float, cfg: NavConfig = NavConfig(), 
 
         r = nearest_floor_seen_m(PostureModel(robot, ec), env.standard_waist_height_m)
         cfg = dataclasses.replace(cfg, start_seen_radius_m=round(r, 3) if math.isfinite(r) else 0.0)
-    return Navigator(env, full, cfg, core)
+    transitions = (TransitionImages(robot, core, ec), TransitionImages(robot, full, ec)) \
+        if cfg.check_transitions else None
+    return Navigator(env, full, cfg, core, transitions)
 
 
 class Navigator:
     """Plans on one robot and one map resolution; keeps the body models and the costs."""
 
-    def __init__(self, env: Envelope, body: BodyModel, cfg: NavConfig = NavConfig(), core: BodyModel | None = None):
+    def __init__(self, env: Envelope, body: BodyModel, cfg: NavConfig = NavConfig(), core: BodyModel | None = None,
+                 transitions: tuple | None = None):
         if cfg.start_free_radius_m is None or cfg.start_seen_radius_m is None:
             raise VoxwalkError("Navigator: start_free_radius_m, start_seen_radius_m: expected radii in metres "
                                "(navigator() resolves null from the body and the cameras)")
         self.env, self.body, self.cfg = env, body, cfg
         self.core = core if core is not None else body
+        # (core, full) TransitionImages: the bodies of posture changes (None: not checked)
+        self.transitions = transitions
         h_std, h_min = env.standard_waist_height_m, env.lowest_waist_height_m
         ymax = max((abs(w.torso_yaw_rad) for w in env.width_postures if w.arms == "standard"), default=0.0) or 1.0
         cost, tpm = [], []
@@ -261,7 +269,8 @@ class Navigator:
                                f"{env.standard_waist_height_m:.3f} m, got {h}")
         start = state.body_pose
         fs = fs if fs is not None else self.free_space(gm, start[:2])
-        checker = PoseChecker(fs, self.body, self.class_cost, self.time_per_m, cfg.unknown_penalty, self.core)
+        checker = PoseChecker(fs, self.body, self.class_cost, self.time_per_m, cfg.unknown_penalty, self.core,
+                              self.transitions)
         extra = {"goal": {"x_m": goal.x_m, "y_m": goal.y_m, "yaw_rad": goal.yaw_rad},
                  "start_state": state.to_json(), "planner": "navigate"}
         if not fs.inside(goal.x_m, goal.y_m):

@@ -22,7 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import VoxwalkError
-from .body import BodyModel
+from .body import BodyModel, changes_upper_body
 from .freespace import FreeSpace
 
 
@@ -76,9 +76,11 @@ class PoseChecker:
     fits the optimistic map when the full body fits it."""
 
     def __init__(self, fs: FreeSpace, body: BodyModel, class_cost: np.ndarray, time_per_m: np.ndarray,
-                 unknown_penalty: float = 0.0, core: BodyModel | None = None):
+                 unknown_penalty: float = 0.0, core: BodyModel | None = None, transitions: tuple | None = None):
         self.fs, self.body = fs, body
         self.core = core if core is not None else body
+        self.transitions = transitions  # (core, full) voxwalk.planning.body.TransitionImages, or None
+        self.transition_core_only = False  # check posture changes with the core body on both maps
         self.unknown_penalty = unknown_penalty
         self.class_cost, self.time_per_m = class_cost, time_per_m
         self.order = np.argsort(class_cost * time_per_m, kind="stable")  # cheapest first
@@ -129,6 +131,28 @@ class PoseChecker:
             ok_o &= o
             ok_k &= self.core.fits_compiled(self.fs.known, i, j, hb) & o
         return ok_k, ok_o
+
+    def transition_fits(self, x: float, y: float, yaw: float, a: int, b: int, s_lo: float = 0.0,
+                        s_hi: float = 1.0) -> bool:
+        """Whether the body of the posture change from class ``a`` to ``b`` between shares ``s_lo``
+        and ``s_hi`` of it (the postures the walker passes through then:
+        :class:`voxwalk.planning.body.TransitionImages`) fits the known map at a pose, as
+        :meth:`best` checks a class: the core body in observed free space, the full body in space
+        not observed occupied; True without transition images or for a change of waist height only."""
+        if self.transitions is None or a == b or not changes_upper_body(self.body.classes[a], self.body.classes[b]):
+            return True
+        i, j = self.fs.index(x, y)
+        if not self.fs.in_padded(i, j):
+            return False
+        core, full = (t.model(a, b) for t in self.transitions)
+        if self.transition_core_only:
+            full = core
+        for k in self.transitions[0].intervals(s_lo, s_hi):
+            one = np.array([k], np.int64)
+            if not all(core.first_fit_with(self.fs.known, full, self.fs.optimistic, i, j, hb, one) == k
+                       for hb in self.bins(yaw)):
+                return False
+        return True
 
     def best(self, x: float, y: float, yaw: float) -> tuple[int, bool]:
         """(class, unknown): the cheapest class fitting on the known map, else on the optimistic

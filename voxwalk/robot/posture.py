@@ -34,6 +34,7 @@ class Posture:
     torso_pitch_rad: float | None = None   # None = the standard posture's torso pitch
     arms: str = "standard"                  # 'standard' | 'folded'
     step_length_m: float = 0.0              # feet apart along x (left ahead), 0 = side by side
+    fold: float | None = None               # arm fold share 0..1 between standard and folded (None: from arms)
 
 
 @dataclass(frozen=True)
@@ -127,7 +128,12 @@ class PostureModel:
         q[self.robot.idx_q(j.waist_yaw)] = p.torso_yaw_rad
         q[self.robot.idx_q(j.waist_pitch)] = (self.std_torso_pitch_rad if p.torso_pitch_rad is None
                                                else p.torso_pitch_rad)
-        if p.arms == "folded":
+        if p.fold is not None:  # part way, joint by joint, as the walker blends them (walking.compensation)
+            if not 0.0 <= p.fold <= 1.0:
+                raise VoxwalkError(f"fold: expected a share in [0, 1], got {p.fold!r}")
+            q = self.robot.set_joints(q, {j: float(q[self.robot.idx_q(j)]) + (a - float(q[self.robot.idx_q(j)])) * p.fold
+                                          for j, a in self.cfg.folded_arms.items()})
+        elif p.arms == "folded":
             q = self.robot.set_joints(q, dict(self.cfg.folded_arms))
         elif p.arms != "standard":
             raise VoxwalkError(f"arms: expected 'standard' or 'folded', got {p.arms!r}")
