@@ -373,6 +373,8 @@ def test_posture_change_body_holds_the_postures_in_between(nav):
     b = max((c for c in cls if c.arms == "standard" and abs(c.waist_height_m - a.waist_height_m) < 1e-6),
             key=lambda c: abs(c.torso_yaw_rad))
     assert changes_upper_body(a, b) and not changes_upper_body(a, a)
+    small = next(c for c in cls if c.arms == a.arms and 0 < abs(c.torso_yaw_rad - a.torso_yaw_rad) < 0.2)
+    assert not changes_upper_body(a, small)  # a small twist, arms kept: inside both ends
     core_t, full_t = (t.model(a.index, b.index) for t in nav.transitions)
     n = len(full_t.classes)
     assert n == TRANSITION_SAMPLES - 1 and list(nav.transitions[0].intervals(0.55, 0.6)) == [4]

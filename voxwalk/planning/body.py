@@ -377,11 +377,15 @@ def compute_body_model(robot: RobotConfig, env: Envelope, res_m: float, cfg: Bod
 TRANSITION_SAMPLES = 9  # postures sampled along a posture change (both ends included)
 
 
+TWIST_CHANGE_TOL_RAD = 0.2  # a waist twist by less, arms unchanged, stays inside its two ends' images
+# (the body turned in between bulges out by r (1 - cos(dyaw / 2)): 3 mm at 0.6 m, under the margins)
+
+
 def changes_upper_body(a: PostureClass, b: PostureClass) -> bool:
-    """Whether the step from class ``a`` to ``b`` moves the arms or twists the waist: the body
-    passes through postures that neither image holds (the hand swings out while the arms fold
-    and the waist turns)."""
-    return a.arms != b.arms or abs(a.torso_yaw_rad - b.torso_yaw_rad) > 1e-6
+    """Whether the step from class ``a`` to ``b`` takes the body through postures that neither
+    image holds: the arms move (the hand swings out while they fold and the waist turns), or the
+    waist twists by more than ``TWIST_CHANGE_TOL_RAD``."""
+    return a.arms != b.arms or abs(a.torso_yaw_rad - b.torso_yaw_rad) > TWIST_CHANGE_TOL_RAD
 
 
 class TransitionImages:
