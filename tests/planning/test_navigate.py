@@ -364,7 +364,7 @@ def test_posture_change_body_holds_the_postures_in_between(nav):
     """The body of a change from folded arms to standard arms with more waist twist (the walker
     blends yaw and fold share together over the step) holds both ends and, beyond them, where the
     hand swings out in between: measured on the posed robot (the walker's own blend of the joints)."""
-    from voxwalk.planning.body import TRANSITION_SAMPLES, changes_upper_body
+    from voxwalk.planning.transitions import TRANSITION_SAMPLES, changes_upper_body
     from voxwalk.robot.envelope import Posture, PostureModel
 
     body = nav.body

@@ -96,8 +96,8 @@ class NavigationRun:
         self.walked: list[Step] = []   # the executed steps in the true world frame (what the walker got)
         self.corrections, self.correction_m, self.largest_correction_m = 0, [0.0, 0.0], 0.0
         self.walker_error: str | None = None
-        self.recording = None  # a RunRecording (--rerun FILE.rrd), set by run_online
-        self.view_record = None  # (images, world_from_cam, depth, disparity) of the last view, when recording
+        # --rerun: a RunRecording (set by run_online) and the last view (images, poses, depth, disparity)
+        self.recording, self.view_record = None, None
 
     # --- one view ------------------------------------------------------------------------
     def head_q(self, walker) -> tuple[np.ndarray, np.ndarray]:
@@ -146,12 +146,9 @@ class NavigationRun:
                 depth_gt = z
         writer.add_frame(images, depth_gt, world_from_rig, poses, stamp_s=float(view))
         t1 = time.perf_counter()
-        disparity = None
-        if self.matcher is not None:
-            res = self.matcher.match(images["left"], images["right"], images["top"])
-            depth, density, disparity = res.depth_m(self.f_px, self.B), res.density_pct, res.disparity_px
-        else:
-            depth, density = depth_gt, 100.0 * float(np.isfinite(depth_gt).mean())
+        res = self.matcher.match(images["left"], images["right"], images["top"]) if self.matcher is not None else None
+        depth, density, disparity = (depth_gt, 100.0 * float(np.isfinite(depth_gt).mean()), None) if res is None \
+            else (res.depth_m(self.f_px, self.B), res.density_pct, res.disparity_px)
         est_from_true = lift2d(self.drift)
         depth = self.self_filter(depth, est_from_true @ poses["left"])
         if self.recording is not None:  # the view as the map sees it (in the estimated frame)

@@ -336,7 +336,7 @@ def _geometry_points(pm: PostureModel, q: np.ndarray) -> list[np.ndarray]:
 IMAGE_REACH_M = 1.2  # half extent of a body image [m]: Talos's arms reach < 0.6 m from the feet centre
 
 
-def _posture_image(pm: PostureModel, postures: list[Posture], res_m: float, cfg: BodyConfig, half: int):
+def posture_image(pm: PostureModel, postures: list[Posture], res_m: float, cfg: BodyConfig, half: int):
     """(top image with margins, layer levels, raw top, raw bottom) of the union of ``postures``."""
     top, bottom = None, None
     for p in postures:
@@ -361,7 +361,7 @@ def compute_body_model(robot: RobotConfig, env: Envelope, res_m: float, cfg: Bod
     classes, images, levels = [], [], []
     for k, (h, u) in enumerate(_ladder(env, cfg)):
         wp = env.posture_at(u)
-        img, lev, top, _ = _posture_image(pm, [Posture(h, wp.torso_yaw_rad, None, wp.arms)], res_m, cfg, half)
+        img, lev, top, _ = posture_image(pm, [Posture(h, wp.torso_yaw_rad, None, wp.arms)], res_m, cfg, half)
         body = top > 0
         xs = (np.nonzero(body.any(axis=1))[0] - half) * res_m
         ys = (np.nonzero(body.any(axis=0))[0] - half) * res_m
@@ -372,62 +372,6 @@ def compute_body_model(robot: RobotConfig, env: Envelope, res_m: float, cfg: Bod
         images.append(img)
         levels.append(lev)
     return BodyModel(classes, np.stack(images), np.stack(levels), res_m, cfg, robot.name)
-
-
-TRANSITION_SAMPLES = 9  # postures sampled along a posture change (both ends included)
-
-
-TWIST_CHANGE_TOL_RAD = 0.2  # a waist twist by less, arms unchanged, stays inside its two ends' images
-# (the body turned in between bulges out by r (1 - cos(dyaw / 2)): 3 mm at 0.6 m, under the margins)
-
-
-def changes_upper_body(a: PostureClass, b: PostureClass) -> bool:
-    """Whether the step from class ``a`` to ``b`` takes the body through postures that neither
-    image holds: the arms move (the hand swings out while they fold and the waist turns), or the
-    waist twists by more than ``TWIST_CHANGE_TOL_RAD``."""
-    return a.arms != b.arms or abs(a.torso_yaw_rad - b.torso_yaw_rad) > TWIST_CHANGE_TOL_RAD
-
-
-class TransitionImages:
-    """Body images of posture *changes*: for classes ``a`` -> ``b`` of a ladder, the postures the
-    walker passes through during the step (waist height, waist yaw and arm fold share blended
-    together from ``a`` to ``b``, as :class:`voxwalk.walking.pattern.Timeline` does), sampled at
-    ``TRANSITION_SAMPLES`` shares, with the margins of the ladder's config: a
-    :class:`BodyModel` whose class ``k`` is the union of the postures at shares ``k / n`` and
-    ``(k + 1) / n`` (``n = TRANSITION_SAMPLES - 1``); computed on first use and kept (about 0.1 s
-    per sample)."""
-
-    def __init__(self, robot: RobotConfig, body: BodyModel, env_cfg: EnvelopeConfig = EnvelopeConfig()):
-        self.robot, self.body, self.env_cfg = robot, body, env_cfg
-        self._pm: PostureModel | None = None
-        self._models: dict[tuple[int, int], BodyModel] = {}
-
-    @staticmethod
-    def intervals(s_lo: float, s_hi: float) -> range:
-        """The classes (share intervals) of a change model that overlap shares [s_lo, s_hi]."""
-        n = TRANSITION_SAMPLES - 1
-        return range(max(0, min(n - 1, int(math.floor(s_lo * n)))), max(0, min(n - 1, int(math.ceil(s_hi * n) - 1))) + 1)
-
-    def model(self, a: int, b: int) -> BodyModel:
-        key = (a, b)
-        if key not in self._models:
-            if self._pm is None:
-                self._pm = PostureModel(self.robot, self.env_cfg)
-            ca, cb = self.body.classes[a], self.body.classes[b]
-            fa, fb = float(ca.arms == "folded"), float(cb.arms == "folded")
-            shares = np.linspace(0.0, 1.0, TRANSITION_SAMPLES)
-            at = [Posture(ca.waist_height_m + (cb.waist_height_m - ca.waist_height_m) * s,
-                          ca.torso_yaw_rad + (cb.torso_yaw_rad - ca.torso_yaw_rad) * s, None, fold=fa + (fb - fa) * s)
-                  for s in shares]
-            res, classes, images, levels = self.body.res_m, [], [], []
-            for k in range(len(shares) - 1):
-                img, lev, top, _ = _posture_image(self._pm, at[k:k + 2], res, self.body.cfg, self.body.half_x)
-                classes.append(dataclasses.replace(ca, index=k, height_m=round(float(top.max()), 4)))
-                images.append(img)
-                levels.append(lev)
-            self._models[key] = BodyModel(classes, np.stack(images), np.stack(levels), res, self.body.cfg,
-                                          self.body.robot)
-        return self._models[key]
 
 
 def _cache_path(robot: RobotConfig, env: Envelope, res_m: float, cfg: BodyConfig, env_cfg: EnvelopeConfig) -> Path:

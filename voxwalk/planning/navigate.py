@@ -21,6 +21,7 @@ The plan's ``extra["nav_state"]`` is the robot's state after the last step: the 
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import asdict, dataclass
 
@@ -31,7 +32,7 @@ from ..errors import VoxwalkError
 from ..formats.plan import Plan, Pose2D, Step, Stop, StopKind
 from ..mapping.grid import GridMap
 from ..robot.envelope import Envelope
-from .body import BodyConfig, BodyModel
+from .body import CORE_BODY, BodyConfig, BodyModel, body_model
 from .footsteps import PostureRules, StepLimits, densify, foot_at, mid_pose, place_steps, spread_fits
 from .freespace import FreeSpace, free_space
 from .movable import MovableConfig
@@ -70,9 +71,8 @@ class NavConfig:
     duck_cost: float = field(2.0, "extra cost factor at the lowest safe waist height (linear in between)")
     twist_cost: float = field(0.5, "extra cost factor at the largest waist twist (linear in between)")
     fold_cost: float = field(1.0, "extra cost factor with the arms folded")
-    check_transitions: bool = field(True, "a step that moves the arms or twists the waist must fit the body of every "
-                                          "posture in between (the hand swings out while the arms fold), not just "
-                                          "the postures before and after")
+    check_transitions: bool = field(True, "a step that moves the arms or twists the waist must fit every posture in "
+                                          "between (the hand swings out while the arms fold), not just both ends")
     nominal_step_length_m: float = field(0.20, "step length at the standard waist height [m]")
     step_reach_fraction: float = field(0.7, "at most this fraction of the joint ranges' longest step")
     min_step_length_m: float = field(0.03, "shortest step [m]")
@@ -183,10 +183,8 @@ class NavState:
 def navigator(robot, env: Envelope, res_m: float, cfg: NavConfig = NavConfig(), env_cfg=None) -> "Navigator":
     """A :class:`Navigator` for ``robot`` at a map resolution: the full body model (margins and
     sway from ``cfg.body``) and the core one (the body itself), both cached."""
-    import dataclasses
-
     from ..robot.envelope import EnvelopeConfig
-    from .body import CORE_BODY, TransitionImages, body_model
+    from .transitions import TransitionImages
 
     ec = env_cfg if env_cfg is not None else EnvelopeConfig()
     full = body_model(robot, env, res_m, cfg.body, ec)
@@ -202,9 +200,8 @@ def navigator(robot, env: Envelope, res_m: float, cfg: NavConfig = NavConfig(), 
 
         r = nearest_floor_seen_m(PostureModel(robot, ec), env.standard_waist_height_m)
         cfg = dataclasses.replace(cfg, start_seen_radius_m=round(r, 3) if math.isfinite(r) else 0.0)
-    transitions = (TransitionImages(robot, core, ec), TransitionImages(robot, full, ec)) \
-        if cfg.check_transitions else None
-    return Navigator(env, full, cfg, core, transitions)
+    changes = (TransitionImages(robot, core, ec), TransitionImages(robot, full, ec)) if cfg.check_transitions else None
+    return Navigator(env, full, cfg, core, changes)
 
 
 class Navigator:
@@ -217,8 +214,7 @@ class Navigator:
                                "(navigator() resolves null from the body and the cameras)")
         self.env, self.body, self.cfg = env, body, cfg
         self.core = core if core is not None else body
-        # (core, full) TransitionImages: the bodies of posture changes (None: not checked)
-        self.transitions = transitions
+        self.transitions = transitions  # (core, full) TransitionImages of posture changes (None: not checked)
         h_std, h_min = env.standard_waist_height_m, env.lowest_waist_height_m
         ymax = max((abs(w.torso_yaw_rad) for w in env.width_postures if w.arms == "standard"), default=0.0) or 1.0
         cost, tpm = [], []
@@ -269,8 +265,7 @@ class Navigator:
                                f"{env.standard_waist_height_m:.3f} m, got {h}")
         start = state.body_pose
         fs = fs if fs is not None else self.free_space(gm, start[:2])
-        checker = PoseChecker(fs, self.body, self.class_cost, self.time_per_m, cfg.unknown_penalty, self.core,
-                              self.transitions)
+        checker = PoseChecker(fs, self.body, self.class_cost, self.time_per_m, cfg.unknown_penalty, self.core, self.transitions)
         extra = {"goal": {"x_m": goal.x_m, "y_m": goal.y_m, "yaw_rad": goal.yaw_rad},
                  "start_state": state.to_json(), "planner": "navigate"}
         if not fs.inside(goal.x_m, goal.y_m):

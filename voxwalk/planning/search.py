@@ -22,7 +22,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import VoxwalkError
-from .body import BodyModel, changes_upper_body
+from .body import BodyModel
+from .transitions import changes_upper_body
 from .freespace import FreeSpace
 
 
@@ -79,7 +80,7 @@ class PoseChecker:
                  unknown_penalty: float = 0.0, core: BodyModel | None = None, transitions: tuple | None = None):
         self.fs, self.body = fs, body
         self.core = core if core is not None else body
-        self.transitions = transitions  # (core, full) voxwalk.planning.body.TransitionImages, or None
+        self.transitions = transitions  # (core, full) voxwalk.planning.transitions.TransitionImages, or None
         self.transition_core_only = False  # check posture changes with the core body on both maps
         self.unknown_penalty = unknown_penalty
         self.class_cost, self.time_per_m = class_cost, time_per_m
@@ -136,7 +137,7 @@ class PoseChecker:
                         s_hi: float = 1.0) -> bool:
         """Whether the body of the posture change from class ``a`` to ``b`` between shares ``s_lo``
         and ``s_hi`` of it (the postures the walker passes through then:
-        :class:`voxwalk.planning.body.TransitionImages`) fits the known map at a pose, as
+        :class:`voxwalk.planning.transitions.TransitionImages`) fits the known map at a pose, as
         :meth:`best` checks a class: the core body in observed free space, the full body in space
         not observed occupied; True without transition images or for a change of waist height only."""
         if self.transitions is None or a == b or not changes_upper_body(self.body.classes[a], self.body.classes[b]):
