@@ -318,11 +318,16 @@ class _Placer:
                 i_bad = i
                 break
         where = f"({d[i_bad, 0]:.2f}, {d[i_bad, 1]:.2f}) m"
-        if self.hl_tab[i_bad] < 0 and self.hl_opt[i_bad] >= 0:
+        # the body fits beyond a longest step from here, yet no step was found: the posture could
+        # not change in time (not the space ahead)
+        stalled = self.s[i_bad] - self.s[b] > self.lim.max_distance_m
+        if self.hl_tab[i_bad] < 0 and not stalled and self.hl_opt[i_bad] >= 0:
             return StopKind.UNOBSERVED, f"the body at {where} would enter space not observed enough"
-        if self.hl_tab[i_bad] < 0:
+        if self.hl_tab[i_bad] < 0 and not stalled:
             return StopKind.BLOCKED, f"no posture of the robot fits at {where}"
-        return StopKind.KINEMATICS, (f"cannot adapt the posture in time before {where} (waist {h:.3f} m, "
+        if stalled:
+            where = f"({d[b, 0]:.2f}, {d[b, 1]:.2f}) m"
+        return StopKind.KINEMATICS, (f"cannot adapt the posture in time at {where} (waist {h:.3f} m, "
                                      f"width level {ul})")
 
 
