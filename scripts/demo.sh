@@ -3,7 +3,7 @@
 # navigation run beside them (two cores: the navigation run works while the loop runs):
 #  1. `voxwalk run --closed-loop`: the online loop (view -> stereo -> 3D grid map -> plan -> step),
 #     with Talos walking in PyBullet while it perceives (views from the simulated head);
-#  2. `voxwalk run --goal` (in parallel): whole-body navigation to the goal of nav/offset_opening
+#  2. `voxwalk run --goal` (in parallel): whole-body navigation to the goal of nav/duck_twist_fold
 #     (exact depth; cameras placed from the planned posture, no walk: add --closed-loop to walk it);
 #  3. the loop's views chained stage by stage through files: stereo -> map -> plan.
 # Usage: scripts/demo.sh PYTHON OUTDIR
@@ -14,9 +14,9 @@ VW="$PY -m voxwalk.cli"
 mkdir -p "$OUT"
 t0=$(date +%s)
 
-echo "== 2. (in the background) navigation to a goal through an opening off the start line:"
+echo "== 2. (in the background) navigation to a goal through a low, narrow opening (duck, twist, fold):"
 echo "      whole-body planner, exact depth; log in $OUT/goal.log"
-$VW run --scene nav/offset_opening --goal-from-scene --depth gt --out "$OUT/goal" --overwrite --quiet \
+$VW run --scene nav/duck_twist_fold --goal-from-scene --depth gt --out "$OUT/goal" --overwrite --quiet \
   > "$OUT/goal.log" 2>&1 &
 nav=$!
 trap 'kill $nav 2>/dev/null || true' EXIT

@@ -399,10 +399,11 @@ def test_posture_change_body_holds_the_postures_in_between(nav):
         pm.pose(Posture(a.waist_height_m, fold=1.5))
 
 
-def test_a_stalled_placement_is_a_kinematics_stop_where_the_robot_stands(nav):
+def test_a_stalled_placement_says_where_it_stalled(nav):
     """When no step can be placed although the body fits further than a longest step ahead, the
-    stop is the posture's (``kinematics``, at the robot), not the far space the path needs later."""
-    from voxwalk.planning.footsteps import _Placer
+    stop names where the posture could not change (the placement retries on it) beside the space
+    ahead (whose kind it keeps: the loop goes on looking)."""
+    from voxwalk.planning.footsteps import STALL_MARK, _Placer
 
     body = nav.body
     dense = np.column_stack([np.linspace(0.0, 3.0, 61), np.zeros(61), np.zeros(61)])
@@ -411,7 +412,8 @@ def test_a_stalled_placement_is_a_kinematics_stop_where_the_robot_stands(nav):
     fk[50:] = False  # from x = 2.5 m the body needs space not observed yet
     P = _Placer(dense, fk, fo, body, nav.env, nav.limits, nav.rules, None)
     kind, reason = P.stop_at(0, nav.env.standard_waist_height_m, 0)
-    assert kind == StopKind.KINEMATICS and "at (0.00, 0.00) m" in reason, reason
-    near = int(round(0.5 * nav.limits.max_distance_m / 0.05))  # within a step: the space ahead is the reason
-    kind, reason = P.stop_at(50 - near, nav.env.standard_waist_height_m, 0)
     assert kind == StopKind.UNOBSERVED and "(2.50, 0.00) m" in reason, reason
+    assert f"{STALL_MARK} (0.00, 0.00) m" in reason, reason
+    near = int(round(0.5 * nav.limits.max_distance_m / 0.05))  # within a step: no stall, the space ahead
+    kind, reason = P.stop_at(50 - near, nav.env.standard_waist_height_m, 0)
+    assert kind == StopKind.UNOBSERVED and "(2.50, 0.00) m" in reason and STALL_MARK not in reason, reason

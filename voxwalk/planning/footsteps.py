@@ -58,6 +58,7 @@ class PostureRules:
     width_lead: float = 2.0  # a width change starts when the steps left <= width_lead x the levels to go + 1
 
 
+STALL_MARK = "no step placed from"  # in a stop reason: the placement stalled on a posture change
 # place_steps' attempts when the posture could not change in time: (width_lead, posture changes
 # checked with the body's own margin only instead of the sway margins), in order
 PLACEMENT_ATTEMPTS = ((2.0, False), (8.0, False), (2.0, True), (8.0, True))
@@ -319,15 +320,15 @@ class _Placer:
                 break
         where = f"({d[i_bad, 0]:.2f}, {d[i_bad, 1]:.2f}) m"
         # the body fits beyond a longest step from here, yet no step was found: the posture could
-        # not change in time (not the space ahead)
-        stalled = self.s[i_bad] - self.s[b] > self.lim.max_distance_m
-        if self.hl_tab[i_bad] < 0 and not stalled and self.hl_opt[i_bad] >= 0:
-            return StopKind.UNOBSERVED, f"the body at {where} would enter space not observed enough"
-        if self.hl_tab[i_bad] < 0 and not stalled:
-            return StopKind.BLOCKED, f"no posture of the robot fits at {where}"
-        if stalled:
-            where = f"({d[b, 0]:.2f}, {d[b, 1]:.2f}) m"
-        return StopKind.KINEMATICS, (f"cannot adapt the posture in time at {where} (waist {h:.3f} m, "
+        # not change in time here (the placement retries on it; the stop keeps the space ahead's
+        # kind, so that the loop goes on looking: a later map may leave room for the change)
+        stalled = "" if self.s[i_bad] - self.s[b] <= self.lim.max_distance_m else \
+            f"; no step placed from ({d[b, 0]:.2f}, {d[b, 1]:.2f}) m: the posture could not change in time there"
+        if self.hl_tab[i_bad] < 0 and self.hl_opt[i_bad] >= 0:
+            return StopKind.UNOBSERVED, f"the body at {where} would enter space not observed enough{stalled}"
+        if self.hl_tab[i_bad] < 0:
+            return StopKind.BLOCKED, f"no posture of the robot fits at {where}{stalled}"
+        return StopKind.KINEMATICS, (f"cannot adapt the posture in time before {where} (waist {h:.3f} m, "
                                      f"width level {ul})")
 
 
@@ -353,7 +354,7 @@ def place_steps(dense: np.ndarray, fits_known: np.ndarray, fits_opt: np.ndarray,
             break
         pl = _place_once(dense, fits_known, fits_opt, body, env, lim, dataclasses.replace(rules, width_lead=lead),
                          dict(feet), swing, waist_m, u_level, max_steps, checker, target_cls)
-        if pl.stop_kind != StopKind.KINEMATICS:
+        if pl.stop_kind != StopKind.KINEMATICS and STALL_MARK not in pl.stop_reason:
             break
     if checker is not None:
         checker.transition_core_only = False
