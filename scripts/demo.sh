@@ -26,8 +26,13 @@ $VW run --scene gates --out "$OUT/run" --closed-loop --overwrite
 
 echo "== 3. the loop's views, stage by stage through files"
 $VW stereo "$OUT/run/capture" --out "$OUT/stereo" --overwrite --quiet
-$VW map "$OUT/run/capture" --stereo "$OUT/stereo" --config configs/run/map.yaml --out "$OUT/map" --overwrite --quiet
+$VW map "$OUT/run/capture" --stereo "$OUT/stereo" --config configs/run/map.yaml --out "$OUT/map" --overwrite --quiet \
+  --no-render
+# the map's PNG renders (Open3D, ~12 s) beside the plan
+$VW map --render "$OUT/map/map.npz" --quiet > "$OUT/map_render.log" 2>&1 &
+render=$!
 $VW plan "$OUT/map/map.npz" --robot talos --scene gates --config configs/run/plan.yaml --out "$OUT/plan" --overwrite
+wait $render || { echo "demo: the map renders failed:"; tail -3 "$OUT/map_render.log"; exit 1; }
 
 if ! wait $nav; then
   echo "demo: the navigation run failed:"; tail -5 "$OUT/goal.log"; exit 1
