@@ -27,7 +27,7 @@ def main() -> None:
 
     from voxwalk.robot.config import load_robot
     from voxwalk.robot.model import load_model
-    from voxwalk.sim.humanoid import Humanoid, HumanoidSimParams, add_plane, connect
+    from voxwalk.sim.humanoid import Humanoid, add_plane, connect
     from voxwalk.walking.config import load_walk_config
     from voxwalk.walking.pipeline import walk
     from voxwalk.walking.spec import spec_to_plan
@@ -67,9 +67,7 @@ def main() -> None:
     sim_s = m * cfg.dt_s
     cid = connect(False, cfg.sim_dt_s, cfg.solver_iterations)
     add_plane(cid)
-    hum = Humanoid(cid, model, HumanoidSimParams(cfg.position_gain, cfg.velocity_gain, cfg.force_scale,
-                                                 cfg.foot_friction, cfg.sim_urdf, cfg.spinning_friction,
-                                                 cfg.contact_stiffness, cfg.contact_damping))
+    hum = Humanoid(cid, model, cfg.humanoid_params())
     q0 = model.standard_q()
     hum.reset(q0)
     steps = int(round(sim_s / cfg.sim_dt_s))

@@ -71,6 +71,14 @@ class WalkConfig:
                                       "simulation (the same images; off: on the simulation's thread)")
     clearance_every_s: float = field(0.05, "scene clearance check period [s]")
 
+    def humanoid_params(self):
+        """The simulated humanoid's joint control and contact parameters
+        (:class:`voxwalk.sim.humanoid.HumanoidSimParams`) from this config."""
+        from ..sim.humanoid import HumanoidSimParams
+
+        return HumanoidSimParams(self.position_gain, self.velocity_gain, self.force_scale, self.foot_friction,
+                                 self.sim_urdf, self.spinning_friction, self.contact_stiffness, self.contact_damping)
+
     def __post_init__(self):
         check(self.dt_s > 0, "dt_s", "a positive period in seconds", self.dt_s)
         check(self.sim_dt_s > 0 and abs(self.dt_s / self.sim_dt_s - round(self.dt_s / self.sim_dt_s)) < 1e-6,

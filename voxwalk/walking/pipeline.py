@@ -55,7 +55,7 @@ class WalkSession:
         import pybullet as pb
 
         from ..sim import monitor
-        from ..sim.humanoid import Humanoid, HumanoidSimParams, connect
+        from ..sim.humanoid import Humanoid, connect
 
         self.pb, self.monitor = pb, monitor
         self.plan, self.robot_cfg, self.cfg = plan, robot_cfg, walk_cfg
@@ -84,9 +84,7 @@ class WalkSession:
         self.cid = cid = connect(gui, cfg.sim_dt_s, cfg.solver_iterations) if client_id is None else client_id
         try:
             self._scene_bodies(scene, world)
-            self.hum = hum = Humanoid(cid, model, HumanoidSimParams(
-                cfg.position_gain, cfg.velocity_gain, cfg.force_scale, cfg.foot_friction, cfg.sim_urdf,
-                cfg.spinning_friction, cfg.contact_stiffness, cfg.contact_damping))
+            self.hum = hum = Humanoid(cid, model, cfg.humanoid_params())
             # start posture: the generator's first tick, then let it settle
             self.tick_ = gen.tick()
             q_start = self.tick_.q

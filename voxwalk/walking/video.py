@@ -37,7 +37,7 @@ def _serve(stdin, result) -> None:
     import pybullet as pb
 
     from ..robot.model import load_model
-    from ..sim.humanoid import Humanoid, HumanoidSimParams, add_plane
+    from ..sim.humanoid import Humanoid, add_plane
     from .plots import Recorder
 
     robot_cfg, scene, cfg, out_dir = pickle.load(stdin)
@@ -49,9 +49,7 @@ def _serve(stdin, result) -> None:
         floors = build_world(scene, cid).floor_ids
     if not floors:
         add_plane(cid, cfg.foot_friction)
-    hum = Humanoid(cid, load_model(robot_cfg), HumanoidSimParams(
-        cfg.position_gain, cfg.velocity_gain, cfg.force_scale, cfg.foot_friction, cfg.sim_urdf,
-        cfg.spinning_friction, cfg.contact_stiffness, cfg.contact_damping))
+    hum = Humanoid(cid, load_model(robot_cfg), cfg.humanoid_params())
     rec = Recorder(cid, hum.body, cfg, Path(out_dir))
     while (job := pickle.load(stdin)) is not None:
         t_s, q, frame, snap = job
@@ -131,8 +129,8 @@ def _main() -> None:
     _serve(sys.stdin.buffer, result)
 
 
+__all__ = ["ParallelRecorder"]
+
+
 if __name__ == "__main__":
     _main()
-
-
-__all__ = ["ParallelRecorder"]
