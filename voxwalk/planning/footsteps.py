@@ -181,9 +181,11 @@ def _progress(dense: np.ndarray, turn_equiv_m: float) -> np.ndarray:
 class _Placer:
     """State of one greedy placement (see :func:`place_steps`)."""
 
-    def __init__(self, dense, fits_known, fits_opt, body, env, lim, rules, checker, target_cls=None):
+    def __init__(self, dense, fits_known, fits_opt, body, env, lim, rules, checker, target_cls=None,
+                 core_only: bool = False):
         self.dense, self.fk, self.fo, self.body, self.env = dense, fits_known, fits_opt, body, env
         self.target_cls = target_cls
+        self.core_only = core_only  # posture changes checked with the core body on both maps
         self.lim, self.rules, self.checker = lim, rules, checker
         self.lad = _Ladder(body)
         self.hl_tab, self.ul_tab = self.lad.allow_tables(fits_known)
@@ -263,7 +265,8 @@ class _Placer:
                 m = max(len(sweep) - 1, 1)
                 for n, i in enumerate(sweep):
                     lo, hi = (0.0, 1.0) if len(sweep) == 1 else ((n - 1) / m, (n + 1) / m)
-                    if not self.checker.transition_fits(*self.dense[i], c0, c1, max(lo, 0.0), min(hi, 1.0)):
+                    if not self.checker.transition_fits(*self.dense[i], c0, c1, max(lo, 0.0), min(hi, 1.0),
+                                                        self.core_only):
                         return False
             ok_k, _ = self.checker.fits(*bp)
             return bool(ok_k[c1])
@@ -347,23 +350,20 @@ def place_steps(dense: np.ndarray, fits_known: np.ndarray, fits_opt: np.ndarray,
     the last steps before an opening do not have), the placement is redone with the width
     changes started earlier and then with the postures in between checked with the body's own
     margin only (``PLACEMENT_ATTEMPTS``; the classes themselves keep their sway margins)."""
-    for k, (lead, core_only) in enumerate(PLACEMENT_ATTEMPTS):
-        if checker is not None:
-            checker.transition_core_only = core_only
-        elif core_only:
+    for lead, core_only in PLACEMENT_ATTEMPTS:
+        if core_only and checker is None:  # no posture changes are checked: nothing else to try
             break
         pl = _place_once(dense, fits_known, fits_opt, body, env, lim, dataclasses.replace(rules, width_lead=lead),
-                         dict(feet), swing, waist_m, u_level, max_steps, checker, target_cls)
+                         dict(feet), swing, waist_m, u_level, max_steps, checker, target_cls, core_only)
         if pl.stop_kind != StopKind.KINEMATICS and STALL_MARK not in pl.stop_reason:
             break
-    if checker is not None:
-        checker.transition_core_only = False
     return pl
 
 
 def _place_once(dense, fits_known, fits_opt, body: BodyModel, env, lim: StepLimits, rules: PostureRules, feet: dict,
-                swing: str, waist_m: float, u_level: int, max_steps: int, checker, target_cls) -> Placement:
-    P = _Placer(dense, fits_known, fits_opt, body, env, lim, rules, checker, target_cls)
+                swing: str, waist_m: float, u_level: int, max_steps: int, checker, target_cls,
+                core_only: bool) -> Placement:
+    P = _Placer(dense, fits_known, fits_opt, body, env, lim, rules, checker, target_cls, core_only)
     N = P.N
     idx = {"left": 0, "right": 0}
     b, h, ul = 0, float(waist_m), int(u_level)

@@ -81,7 +81,6 @@ class PoseChecker:
         self.fs, self.body = fs, body
         self.core = core if core is not None else body
         self.transitions = transitions  # (core, full) voxwalk.planning.transitions.TransitionImages, or None
-        self.transition_core_only = False  # check posture changes with the core body on both maps
         self.unknown_penalty = unknown_penalty
         self.class_cost, self.time_per_m = class_cost, time_per_m
         self.order = np.argsort(class_cost * time_per_m, kind="stable")  # cheapest first
@@ -134,20 +133,20 @@ class PoseChecker:
         return ok_k, ok_o
 
     def transition_fits(self, x: float, y: float, yaw: float, a: int, b: int, s_lo: float = 0.0,
-                        s_hi: float = 1.0) -> bool:
+                        s_hi: float = 1.0, core_only: bool = False) -> bool:
         """Whether the body of the posture change from class ``a`` to ``b`` between shares ``s_lo``
         and ``s_hi`` of it (the postures the walker passes through then:
         :class:`voxwalk.planning.transitions.TransitionImages`) fits the known map at a pose, as
         :meth:`best` checks a class: the core body in observed free space, the full body in space
-        not observed occupied; True without transition images or for a change of waist height only."""
+        not observed occupied (``core_only``: the core body on both); True without transition images
+        or for a change that :func:`~voxwalk.planning.transitions.changes_upper_body` does not count."""
         if self.transitions is None or a == b or not changes_upper_body(self.body.classes[a], self.body.classes[b]):
             return True
         i, j = self.fs.index(x, y)
         if not self.fs.in_padded(i, j):
             return False
-        core, full = (t.model(a, b) for t in self.transitions)
-        if self.transition_core_only:
-            full = core
+        core = self.transitions[0].model(a, b)
+        full = core if core_only else self.transitions[1].model(a, b)
         for k in self.transitions[0].intervals(s_lo, s_hi):
             one = np.array([k], np.int64)
             if not all(core.first_fit_with(self.fs.known, full, self.fs.optimistic, i, j, hb, one) == k
