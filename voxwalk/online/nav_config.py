@@ -129,30 +129,28 @@ def moved(a, b) -> bool:
             or abs((hb or 0) - (ha or 0)) > 1e-4 or ua != ub)
 
 
-def traversed_mask(spec, poses: list[tuple[float, float, float]], r: float, body=None,
-                   classes: list[int] | None = None) -> np.ndarray:
+def traversed_mask(spec, poses: list[tuple[float, float, float]], r: float, body, classes: list[int]) -> np.ndarray:
     """(nx, ny) float32 [m]: how high the robot's own body has filled each column (0 = never):
-    within ``r`` of each body pose its top there, and with ``body`` (the core
-    :class:`~voxwalk.planning.body.BodyModel`) the cells of the posture class ``classes[k]`` at
-    pose ``k`` up to their tops (an obstacle there would have been in contact; above the body,
-    e.g. a beam the robot ducked under, nothing is learnt)."""
+    the cells of ``body`` (the core :class:`~voxwalk.planning.body.BodyModel`) in posture class
+    ``classes[k]`` at pose ``k`` up to their tops, and within ``r`` of each pose the body's top
+    there (an obstacle there would have been in contact; above the body, e.g. a beam the robot
+    ducked under, nothing is learnt)."""
     xs, ys = spec.axis_centers(0), spec.axis_centers(1)
     m = np.zeros((len(xs), len(ys)), np.float32)
     res = spec.resolution_m
     for k, (x, y, yaw) in enumerate(poses):
-        top = 0.0
-        if body is not None and classes is not None:
-            di, dj, tops, _ = body.table(body.heading_bin(yaw))
-            t = tops[classes[k]]
-            has = t > 0
-            top = float(t.max()) if has.any() else 0.0
-            ci = int(math.floor((x - xs[0]) / res + 0.5)) + di[has]
-            cj = int(math.floor((y - ys[0]) / res + 0.5)) + dj[has]
-            ok = (ci >= 0) & (ci < len(xs)) & (cj >= 0) & (cj < len(ys))
-            np.maximum.at(m, (ci[ok], cj[ok]), t[has][ok])
+        di, dj, tops, _ = body.table(body.heading_bin(yaw))
+        t = tops[classes[k]]
+        has = t > 0
+        if not has.any():
+            continue
+        ci = int(math.floor((x - xs[0]) / res + 0.5)) + di[has]
+        cj = int(math.floor((y - ys[0]) / res + 0.5)) + dj[has]
+        ok = (ci >= 0) & (ci < len(xs)) & (cj >= 0) & (cj < len(ys))
+        np.maximum.at(m, (ci[ok], cj[ok]), t[has][ok])
         i0, i1 = np.searchsorted(xs, [x - r, x + r])
         j0, j1 = np.searchsorted(ys, [y - r, y + r])
-        if i1 > i0 and j1 > j0 and top > 0:
+        if i1 > i0 and j1 > j0:
             disk = (xs[i0:i1, None] - x) ** 2 + (ys[None, j0:j1] - y) ** 2 <= r * r
-            m[i0:i1, j0:j1] = np.where(disk, np.maximum(m[i0:i1, j0:j1], top), m[i0:i1, j0:j1])
+            m[i0:i1, j0:j1] = np.where(disk, np.maximum(m[i0:i1, j0:j1], float(t.max())), m[i0:i1, j0:j1])
     return m
