@@ -152,7 +152,7 @@ class RerunLog:
             paths.append(path)
         return paths
 
-    def walk(self, arrays: dict, model, meshes: bool = True) -> int:
+    def walk(self, arrays: dict, model) -> int:
         """A walk's log (``log.npz`` of :class:`voxwalk.walking.pipeline.WalkSession`) on the
         ``time_s`` timeline: the robot's collision bodies at ``ROBOT_LOG_HZ``, CoM and ZMP
         (reference and measured) as scalars and as 3-D paths; returns the samples logged."""
@@ -177,8 +177,7 @@ class RerunLog:
             pin.updateGeometryPlacements(model.model, model.data, geo, gdata)
             for g in range(geo.ngeoms):
                 T[g, n] = gdata.oMg[g].homogeneous
-        if meshes:
-            self.robot_meshes(model)
+        self.robot_meshes(model)
         for g, obj in enumerate(geo.geometryObjects):
             self.rec.send_columns(f"world/robot/{obj.name}", indexes=times,
                                   columns=rr.Transform3D.columns(translation=T[g, :, :3, 3], mat3x3=T[g, :, :3, :3]))

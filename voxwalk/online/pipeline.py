@@ -138,7 +138,7 @@ def run_online(scene: SceneConfig, robot: RobotConfig, cfg: RunConfig, out_dir: 
             summary = run.run()
     except BaseException:
         if recording is not None:
-            recording.log.close(ok=False)  # no partial recording under the final name
+            recording.close([], None, ok=False)  # no partial recording under the final name
         raise
     if recording is not None:
         recording.close(list(load_plan(out_dir / "plan.json").steps), out_dir / "walk" / "log.npz")
