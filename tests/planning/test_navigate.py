@@ -336,6 +336,32 @@ def test_blind_disk_around_the_robot_stops_at_an_overhangs_underside(nav):
     assert np.all(nav.free_space(gm, None).unpadded("known")[near] < 0.1), "without the disk nothing is free"
 
 
+def test_swept_column_is_free_on_above_the_body_where_observed_free(nav):
+    """A column the robot's body filled to 1.0 m (``prior_heights_m``: free a priori up to there),
+    HIDDEN near the floor (behind its own feet) and observed free above: the known free run goes
+    on past 1.0 m as far as the map observed it free (it used to end at the prior's 1.0 m, which
+    stopped the robot in front of its own arm's sweep). An unobserved band above stops it there;
+    an obstacle below the prior's height still ends it at the obstacle."""
+    gm = gt_map([], lo=(2.0, -0.5), hi=(3.0, 0.5))
+    zs = gm.spec.axis_centers(2)
+    low = np.broadcast_to((zs < 0.3)[None, None, :], gm.spec.shape)
+    gm.labels[low], gm.cnt_occupied[low], gm.cnt_vacant[low] = Label.HIDDEN, 0, 0
+    ph = np.full(gm.spec.shape[:2], 1.0, np.float32)
+    ph[:, : gm.spec.shape[1] // 2] = 0.0  # half the columns were never swept
+    swept = ph > 0
+    known = nav.free_space(gm, None, prior_heights_m=ph).unpadded("known", 0)
+    assert np.all(known[swept] > 1.9) and np.all(known[~swept] < 0.1)
+    band = np.broadcast_to(((zs > 1.3) & (zs < 1.4))[None, None, :], gm.spec.shape)
+    gm.labels[band], gm.cnt_vacant[band] = Label.UNKNOWN, 0
+    known = nav.free_space(gm, None, prior_heights_m=ph).unpadded("known", 0)
+    assert np.allclose(known[swept], zs[zs > 1.3][0] - RES / 2, atol=1e-4), "up to the unobserved band"
+    obst = np.zeros(gm.spec.shape, bool)
+    obst[:, :, np.argmax(zs > 0.6)] = True
+    gm.labels[obst], gm.cnt_occupied[obst], gm.cnt_vacant[obst] = Label.OBSERVED, 3, 0
+    known = nav.free_space(gm, None, prior_heights_m=ph).unpadded("known", 0)
+    assert np.allclose(known[swept], zs[zs > 0.6][0] - RES / 2, atol=1e-4), "an obstacle under the prior's top"
+
+
 def test_compiled_overhang_scan_matches_numpy_reference():
     """freespace.overhang_bottoms (Numba, one scan up each column) against its NumPy reference on
     seeded maps: random labels and counts, with hand-set beams over free runs."""

@@ -175,6 +175,39 @@ def overhang_cap(gm: GridMap, cfg: MovableConfig, window: tuple[int, int, int, i
     return bottom[i0 - a0:i1 - a0, j0 - b0:j1 - b0]
 
 
+def known_run_from(gm: GridMap, cfg: MovableConfig, start_m: np.ndarray, mask: np.ndarray) -> np.ndarray:
+    """(nx, ny) float32: in the columns of ``mask``, the height [m] where the free run of the
+    reading ``cfg`` that starts at ``start_m`` (nx, ny) ends (the bottom face of its first voxel
+    that is not free; the map's top, or inf with ``free_above_map``, where there is none), 0
+    elsewhere. Only those columns are read (gathered, as (n, 1, nz) columns for
+    :func:`~.movable.planning_masks`)."""
+    from ..mapping.grid import GridSpec
+    from .movable import planning_masks
+
+    spec = gm.spec
+    out = np.zeros(spec.shape[:2], np.float32)
+    ii, jj = np.nonzero(mask)
+    if len(ii) == 0:
+        return out
+    res, nz = spec.resolution_m, spec.shape[2]
+    z_top0 = spec.origin_m[2] + res / 2  # top face of voxel 0
+    # the first voxel not wholly below start_m; a few below it for the unknown-gap rule's context
+    k = np.clip(np.floor((start_m[ii, jj] - z_top0) / res + 1e-4).astype(np.int64) + 1, 0, nz)
+    k0 = max(int(k.min()) - cfg.unknown_gap_voxels - 1, 0)
+    if k0 >= nz:
+        out[ii, jj] = np.inf if cfg.free_above_map else spec.origin_m[2] + (nz - 0.5) * res
+        return out
+    sub_spec = GridSpec((spec.origin_m[0], spec.origin_m[1], spec.origin_m[2] + k0 * res), res, (len(ii), 1, nz - k0))
+    col = lambda a: np.ascontiguousarray(a[ii, jj, k0:])[:, None, :]  # noqa: E731
+    occ, unobs = planning_masks(GridMap(sub_spec, col(gm.labels), col(gm.cnt_occupied), col(gm.cnt_vacant),
+                                        gm.p_thd), cfg)
+    notfree = (occ | unobs)[:, 0, :] & (np.arange(nz - k0)[None, :] >= (k - k0)[:, None])
+    kb = np.argmax(notfree, axis=1)
+    top = np.inf if cfg.free_above_map else spec.origin_m[2] + (nz - 0.5) * res
+    out[ii, jj] = np.where(notfree.any(axis=1), spec.origin_m[2] + (k0 + kb - 0.5) * res, top)
+    return out
+
+
 def free_space(gm: GridMap, cfg: MovableConfig, pad: int, levels_m: tuple[float, ...] = (0.0,),
                prior_disks_m=(), prior_mask: np.ndarray | None = None,
                seen_prior_mask: np.ndarray | None = None, seen_prior_disks_m=(),
@@ -222,9 +255,13 @@ def free_space(gm: GridMap, cfg: MovableConfig, pad: int, levels_m: tuple[float,
         prior_heights_m = cap if prior_heights_m is None else np.maximum(prior_heights_m, cap)
     if prior.any():
         known = np.where(prior[None], np.maximum(known, opt), known)
-    if prior_heights_m is not None:  # free up to a height only (the robot's own body filled it)
-        ph = prior_heights_m[None]
+    if prior_heights_m is not None:  # free up to a height only (the robot's own body filled it) ...
         base = np.asarray(levels_m, np.float32)[:, None, None]
-        known = np.where(ph > base, np.maximum(known, np.minimum(opt, ph)), known)
+        # ... and on from there as far as the map has observed it free (a column free a priori to
+        # the top of the arm that swept it and observed free above is free all the way up)
+        cont = known_run_from(gm, dataclasses.replace(cfg, unobserved_is_free=False, hidden_blocks=False),
+                              prior_heights_m, prior_heights_m > base[0, 0, 0])
+        ph = np.maximum(prior_heights_m, cont)[None]
+        known = np.where(prior_heights_m[None] > base, np.maximum(known, np.minimum(opt, ph)), known)
     padf = lambda a: np.pad(a, ((0, 0), (pad, pad), (pad, pad)), constant_values=0.0)  # noqa: E731
     return FreeSpace(padf(known), padf(opt), float(xs[0]), float(ys[0]), spec.resolution_m, pad, tuple(levels_m))
