@@ -362,6 +362,30 @@ def test_swept_column_is_free_on_above_the_body_where_observed_free(nav):
     assert np.allclose(known[swept], zs[zs > 0.6][0] - RES / 2, atol=1e-4), "an obstacle under the prior's top"
 
 
+def test_looked_over_columns_close_holes_no_ray_crossed():
+    """seen_columns: a column no ray crossed, between columns rays did cross, counts as looked over
+    up to looked_over_gap_m (5 cm: holes of 1 and 2 columns at 2 cm); a wider hole does not (its
+    middle), and nothing outside the asked mask is returned."""
+    import dataclasses
+
+    from voxwalk.planning.freespace import seen_columns
+    from voxwalk.planning.movable import MovableConfig
+
+    gm = gt_map([], lo=(0.0, -0.5), hi=(1.0, 0.5))
+    nx, ny = gm.spec.shape[:2]
+    holes = {(10, 10): 1, (20, 10): 2, (30, 10): 5}  # (i, j) corner: hole width in columns
+    for (i, j), n in holes.items():
+        gm.labels[i:i + n, j:j + n], gm.cnt_vacant[i:i + n, j:j + n] = Label.OUT_OF_VIEW, 0
+    mask = np.zeros((nx, ny), bool)
+    mask[: nx - 5] = True
+    seen = seen_columns(gm, MovableConfig(), mask)
+    assert seen[10, 10] and seen[20:22, 10:12].all(), "1- and 2-column holes count as looked over"
+    assert not seen[32, 12] and seen[30:35, 10:15].sum() < 25, "a 10 cm hole does not"
+    assert not seen[nx - 5:].any() and seen[: nx - 5].sum() > 0.9 * (nx - 5) * ny
+    off = seen_columns(gm, dataclasses.replace(MovableConfig(), looked_over_gap_m=0.0), mask)
+    assert not off[10, 10] and not off[20:22, 10:12].any(), "gap 0: only columns a ray crossed"
+
+
 def test_compiled_overhang_scan_matches_numpy_reference():
     """freespace.overhang_bottoms (Numba, one scan up each column) against its NumPy reference on
     seeded maps: random labels and counts, with hand-set beams over free runs."""

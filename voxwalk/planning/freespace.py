@@ -92,14 +92,26 @@ def _heights(gm: GridMap, cfg: MovableConfig, levels_m) -> np.ndarray:
 
 def seen_columns(gm: GridMap, cfg: MovableConfig, mask: np.ndarray) -> np.ndarray:
     """(nx, ny) bool: the columns of ``mask`` in which some voxel above the ground clearance was
-    observed vacant at least once (a ray passed through it: the cameras have looked over it)."""
+    observed vacant at least once (a ray passed through it: the cameras have looked over it), or
+    that lie in a hole of at most ``cfg.looked_over_gap_m`` between such columns (a binary closing:
+    the view swept over it, no ray happened to cross it)."""
     out = np.zeros(mask.shape, bool)
     if not mask.any():
         return out
+    r = int(cfg.looked_over_gap_m / gm.spec.resolution_m + 1e-6) // 2  # closing radius in cells
     ii, jj = np.nonzero(mask)
-    i0, i1, j0, j1 = ii.min(), ii.max() + 1, jj.min(), jj.max() + 1
+    nx, ny = mask.shape
+    i0, i1 = max(int(ii.min()) - r, 0), min(int(ii.max()) + 1 + r, nx)
+    j0, j1 = max(int(jj.min()) - r, 0), min(int(jj.max()) + 1 + r, ny)
     k_floor = int(np.searchsorted(gm.spec.axis_centers(2), cfg.ground_clearance_m - 1e-9))
     seen = (gm.cnt_vacant[i0:i1, j0:j1, k_floor:] > 0).any(axis=2)
+    if r > 0:
+        from scipy import ndimage
+
+        box = np.ones((3, 3), bool)
+        # dilate with nothing beyond the map, erode with the map's edge not eroding
+        seen = ndimage.binary_erosion(ndimage.binary_dilation(seen, box, iterations=r, border_value=0),
+                                      box, iterations=r, border_value=1)
     out[i0:i1, j0:j1] = seen & mask[i0:i1, j0:j1]
     return out
 

@@ -54,6 +54,9 @@ class MovableConfig:
     unobserved_free_above_m: float | None = field(None, "without unobserved_is_free: voxels not observed but not "
                                                         "HIDDEN either (UNKNOWN, OUT_OF_VIEW) whose centre is above "
                                                         "this height count as free [m]; null = none")
+    looked_over_gap_m: float = field(0.05, "navigation's blind disk: a hole up to this wide in the columns the "
+                                           "cameras have looked over (a column no ray happened to cross, between "
+                                           "columns rays did cross) counts as looked over [m]; 0 = none")
     backend: Literal["taichi", "numpy"] = field("taichi", "column scan: Taichi kernel, or the NumPy reference")
 
     def __post_init__(self):
@@ -62,6 +65,8 @@ class MovableConfig:
         check(isinstance(self.unknown_gap_voxels, int) and 0 <= self.unknown_gap_voxels <= 16, "unknown_gap_voxels",
               "an integer in 0..16", self.unknown_gap_voxels)
         check(self.min_observations >= 1, "min_observations", "an integer >= 1", self.min_observations)
+        check(math.isfinite(self.looked_over_gap_m) and self.looked_over_gap_m >= 0, "looked_over_gap_m",
+              "a non-negative length in metres", self.looked_over_gap_m)
         check(self.p_thd is None or 0.0 <= self.p_thd <= 1.0, "p_thd", "null or a probability in [0, 1]", self.p_thd)
         check(self.ground_clearance_m >= 0, "ground_clearance_m", "a non-negative height in metres",
               self.ground_clearance_m)
