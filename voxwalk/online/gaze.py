@@ -24,14 +24,17 @@ def gaze(head_xyz: np.ndarray, heading_rad: float, target_xyz: np.ndarray, pitch
 
 GAZE_PITCH_STEPS = 6   # candidate neck pitches between the limits
 GAZE_YAW_STEPS = 9     # candidate neck yaws between the limits
-GAZE_BAND_FACTOR = 1.1  # a target counts as seeable from this factor of band_min_m on
+GAZE_BAND_FACTOR = 1.1  # a target counts as seeable from this factor of the nearest measured depth on
 
 
 class Gaze:
     """Where the next view looks (see the module docstring)."""
 
-    def __init__(self, nav_cfg, env, pm, robot):
+    def __init__(self, nav_cfg, env, pm, robot, min_range_m: float | None = None):
         self.cfg, self.env, self.pm = nav_cfg, env, pm
+        # the nearest depth a view measures: the band's near end, or the stereo matcher's nearest
+        # depth (its largest disparity) when that is farther
+        self.min_range_m = max(float(nav_cfg.band_min_m), float(min_range_m or 0.0))
         self.neck_q = pm.robot.idx_q(robot.joints.neck_pitch)
         self.yaw_q = pm.robot.idx_q(robot.joints.neck_yaw)
         m = 0.02
@@ -41,8 +44,8 @@ class Gaze:
     def best_view(self, cam_pose, pts: np.ndarray):
         """(pitch, yaw, weight, count): of candidate neck angles, the one whose left camera
         (``cam_pose(pitch, yaw)`` -> world_from_cam, from the robot's kinematics) sees the largest
-        weight of ``pts`` ([x, y, z, weight] rows) inside the image and the depth band; None if
-        none sees any."""
+        weight of ``pts`` ([x, y, z, weight] rows) inside the image and the depth band (from
+        ``GAZE_BAND_FACTOR`` x :attr:`min_range_m`); None if none sees any."""
         cam = self.pm.cfg.rig.camera
         K = cam.K
         w = pts[:, 3] if pts.shape[1] > 3 else np.ones(len(pts))
@@ -55,7 +58,7 @@ class Gaze:
                 with np.errstate(divide="ignore", invalid="ignore"):
                     u = K[0, 0] * pc[0] / z + K[0, 2]
                     v = K[1, 1] * pc[1] / z + K[1, 2]
-                seen = ((z >= GAZE_BAND_FACTOR * self.cfg.band_min_m) & (z <= self.cfg.band_max_m) & (u >= 0)
+                seen = ((z >= GAZE_BAND_FACTOR * self.min_range_m) & (z <= self.cfg.band_max_m) & (u >= 0)
                         & (u < cam.width_px) & (v >= 0) & (v < cam.height_px))
                 n = float(w[seen].sum())
                 if n > 0 and (best is None or n > best[2] + 1e-9 or (abs(n - best[2]) <= 1e-9 and abs(y) < abs(best[1]))):

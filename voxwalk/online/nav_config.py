@@ -40,7 +40,8 @@ class NavRunConfig:
     start_sector_half_angle_deg: float = field(60.0, "... within this angle of the start heading (the initial scan "
                                                      "sees the upper part of anything there) [deg]")
     observe_distance_m: float = field(0.8, "while the plan waits for unobserved space, steps end at least this far "
-                                           "from it (from nearer it is below the view) [m]")
+                                           "from it (from nearer it is below the view; with stereo at least "
+                                           "the matcher's nearest depth) [m]")
     traversed_radius_m: float = field(0.20, "columns within this of a body pose the robot has stood on are free "
                                             "(its own body swept them) [m]")
     max_views: int = field(300, "give up after this many views")

@@ -75,7 +75,10 @@ class NavigationRun:
         self.matcher = StereoMatcher(cfg.stereo, self.f_px, self.B, rig.top_offset_m) if cfg.depth == "stereo" else None
         self.nav = navigator(robot, self.env, self.spec.resolution_m, cfg.nav.planner, cfg.plan.envelope)
         self.body = self.nav.body
-        self.gaze = Gaze(cfg.nav, self.env, self.pm, robot)
+        near = None
+        if self.matcher is not None:  # stereo measures nothing nearer than its largest disparity's depth
+            near = self.f_px * self.B / max(self.matcher.dmin + self.matcher.nd - 1, 1)
+        self.gaze = Gaze(cfg.nav, self.env, self.pm, robot, near)
         self.state = NavState.standing(*self.start, self.env.feet_spread_m, self.env.standard_waist_height_m)
         self.start_prior = start_sector(self.spec, self.start, cfg.nav.start_sector_radius_m,
                                         math.radians(cfg.nav.start_sector_half_angle_deg))
@@ -259,9 +262,10 @@ class NavigationRun:
             # stop short of the unobserved space while it can be seen from here (not from beneath it);
             # what cannot be seen from here, or was not seen after OBSERVE_TRIES views, may be seen from nearer
             keep = 0
+            near = max(self.cfg.nav.observe_distance_m, self.gaze.min_range_m)  # nor nearer than it measures
             for k in range(1, len(take) + 1):
                 x, y, _ = nav_state_after(plan, k).body_pose
-                if math.hypot(plan.stop.x_m - x, plan.stop.y_m - y) >= self.cfg.nav.observe_distance_m:
+                if math.hypot(plan.stop.x_m - x, plan.stop.y_m - y) >= near:
                     keep = k
             take = take[:keep]
         # what the plan needs observed is out of the neck's reach (beside or behind): turn towards it
