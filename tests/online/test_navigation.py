@@ -146,3 +146,27 @@ def _check_run_recording(rrd, out, s):
     # a view is stamped at the walk's simulated time when it was taken: in time order, inside the walk
     stamps = [v[0].total_seconds() for v in rrd_values(rrd, "/world/camera/left/image", "Image:buffer", "time_s")]
     assert len(stamps) == views and stamps == sorted(stamps) and stamps[-1] <= float(walk["t_s"][-1])
+
+
+def test_gaze_counts_targets_seeable_only_from_the_nearest_measured_depth():
+    """The gaze's depth band starts at the nearest depth the views measure: the band's near end with
+    exact depth, the stereo matcher's nearest depth (f B / its largest disparity) when farther. A
+    target 0.6 m in front of the camera is seeable with the first and not with stereo's 1 m (the
+    loop then does not walk up to it expecting to see it)."""
+    from voxwalk.online.gaze import GAZE_BAND_FACTOR, Gaze
+    from voxwalk.robot.config import load_robot
+    from voxwalk.robot.envelope import PostureModel, robot_envelope
+
+    robot = load_robot("talos")
+    cfg = NavRunConfig()
+    env, pm = robot_envelope(robot), PostureModel(robot)
+    # a camera at the origin looking along +x (optical z = world x, image y = world -z)
+    T = np.eye(4)
+    T[:3, :3] = np.array([[0.0, 0.0, 1.0], [-1.0, 0.0, 0.0], [0.0, -1.0, 0.0]])
+    pts = np.array([[0.6, 0.0, 0.0, 1.0]])
+    exact = Gaze(cfg, env, pm, robot)
+    assert exact.min_range_m == cfg.band_min_m and GAZE_BAND_FACTOR * cfg.band_min_m < 0.6
+    assert exact.best_view(lambda p, y: T, pts) is not None
+    stereo = Gaze(cfg, env, pm, robot, min_range_m=1.0)
+    assert stereo.min_range_m == 1.0 and stereo.best_view(lambda p, y: T, pts) is None
+    assert stereo.best_view(lambda p, y: T, pts * [2.0, 1, 1, 1]) is not None, "1.2 m away: seeable"
