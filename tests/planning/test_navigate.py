@@ -386,6 +386,34 @@ def test_looked_over_columns_close_holes_no_ray_crossed():
     assert not off[10, 10] and not off[20:22, 10:12].any(), "gap 0: only columns a ray crossed"
 
 
+def test_an_obstacle_measured_once_does_not_end_the_run_but_blocks_the_steps(nav):
+    """optimistic_min_observations (3 in the navigation config): a cluster of voxels observed
+    occupied in one view (a stereo outlier) in the goal's body does not make the goal unreachable
+    (the search may plan through it), but the body's margins where it steps stay clear of it (the
+    pose fits only 'through unobserved space'); measured occupied three times it is an obstacle."""
+    from voxwalk.planning.search import PoseChecker
+
+    assert nav.cfg.movable.optimistic_min_observations == 3
+    gm = gt_map([], lo=(-1.0, -1.0), hi=(4.0, 1.0))
+    xs, ys, zs = (gm.spec.axis_centers(a) for a in range(3))
+    blob = ((np.abs(xs - 3.0) < 0.1)[:, None, None] & (np.abs(ys) < 0.1)[None, :, None]
+            & ((zs > 1.0) & (zs < 1.2))[None, None, :])
+    goal = Goal(3.0, 0.0)
+    for n_views, want in ((1, None), (3, StopKind.UNREACHABLE_GOAL)):
+        gm.labels[blob], gm.cnt_occupied[blob], gm.cnt_vacant[blob] = Label.OBSERVED, n_views, 0
+        fs = nav.free_space(gm, (0.0, 0.0))
+        i, j = fs.index(3.0, 0.0)
+        assert fs.not_occupied[0, i, j] < 1.1, "the margins' reading sees it from one measurement on"
+        plan = nav.plan(gm, start_state(nav), goal, fs)
+        ck = PoseChecker(fs, nav.body, nav.class_cost, nav.time_per_m, 0.0, nav.core)
+        cls, unknown = ck.best(3.0, 0.0, 0.0)
+        if want is None:
+            assert fs.optimistic[0, i, j] > 1.9 and plan.stop.kind != StopKind.UNREACHABLE_GOAL
+            assert cls >= 0 and unknown, "fits only as unobserved space: no step stands there"
+        else:
+            assert plan.stop.kind == want and cls < 0
+
+
 def test_compiled_overhang_scan_matches_numpy_reference():
     """freespace.overhang_bottoms (Numba, one scan up each column) against its NumPy reference on
     seeded maps: random labels and counts, with hand-set beams over free runs."""

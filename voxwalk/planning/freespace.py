@@ -4,7 +4,8 @@ floor, under three readings of what was not observed.
 * ``known``: only observed free space is free (OBSERVED often enough with p < p_thd, or a single
   view's VACANT); anything else blocks. Steps are executed on this one.
 * ``optimistic``: all space not observed enough is free (HIDDEN voxels too: behind a wall is where a
-  corridor turns). The path search looks through unexplored space on it (with a cost penalty),
+  corridor turns), and an occupied voxel counts after ``optimistic_min_observations`` measurements
+  (``margins``: after one; the body's margins and sway are checked on it where it steps). The path search looks through unexplored space on it (with a cost penalty),
   and it is the known reading inside the regions free a priori (the near field the cameras
   look over at the start, and the volume the robot's body has already swept).
 
@@ -41,6 +42,14 @@ class FreeSpace:
     res_m: float
     pad: int
     levels_m: tuple[float, ...]
+    margins: np.ndarray | None = None  # space not observed occupied even once (None: ``optimistic``)
+
+    @property
+    def not_occupied(self) -> np.ndarray:
+        """The reading the body's margins and sway are checked on where it steps: space not
+        observed occupied in any view (``optimistic`` counts an occupied voxel only after
+        ``MovableConfig.optimistic_min_observations`` measurements)."""
+        return self.optimistic if self.margins is None else self.margins
 
     @property
     def shape(self) -> tuple[int, int]:
@@ -238,6 +247,12 @@ def free_space(gm: GridMap, cfg: MovableConfig, pad: int, levels_m: tuple[float,
         raise VoxwalkError(f"free_space: pad: expected >= 0, got {pad}")
     known = _heights(gm, dataclasses.replace(cfg, unobserved_is_free=False, hidden_blocks=False), levels_m)
     opt = _heights(gm, dataclasses.replace(cfg, unobserved_is_free=True, hidden_blocks=False), levels_m)
+    # the search and the final decisions (no path, goal in an obstacle): an occupied voxel counts
+    # after optimistic_min_observations measurements (one stereo outlier does not end a run)
+    k_opt = max(cfg.min_observations, cfg.optimistic_min_observations)
+    search = opt if k_opt == cfg.min_observations else \
+        _heights(gm, dataclasses.replace(cfg, unobserved_is_free=True, hidden_blocks=False, min_observations=k_opt),
+                 levels_m)
     spec = gm.spec
     xs, ys = spec.axis_centers(0), spec.axis_centers(1)
     shape = known.shape[1:]
@@ -276,4 +291,5 @@ def free_space(gm: GridMap, cfg: MovableConfig, pad: int, levels_m: tuple[float,
         ph = np.maximum(prior_heights_m, cont)[None]
         known = np.where(prior_heights_m[None] > base, np.maximum(known, np.minimum(opt, ph)), known)
     padf = lambda a: np.pad(a, ((0, 0), (pad, pad), (pad, pad)), constant_values=0.0)  # noqa: E731
-    return FreeSpace(padf(known), padf(opt), float(xs[0]), float(ys[0]), spec.resolution_m, pad, tuple(levels_m))
+    return FreeSpace(padf(known), padf(search), float(xs[0]), float(ys[0]), spec.resolution_m, pad, tuple(levels_m),
+                     None if search is opt else padf(opt))

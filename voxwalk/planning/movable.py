@@ -54,6 +54,11 @@ class MovableConfig:
     unobserved_free_above_m: float | None = field(None, "without unobserved_is_free: voxels not observed but not "
                                                         "HIDDEN either (UNKNOWN, OUT_OF_VIEW) whose centre is above "
                                                         "this height count as free [m]; null = none")
+    optimistic_min_observations: int = field(1, "navigation's optimistic reading (the path search, and its final "
+                                                "stops: no path, goal in an obstacle): an observed voxel counts as "
+                                                "occupied after this many observations (CNT_o + CNT_v; one stereo "
+                                                "outlier far away does not end a run); where the robot steps, its "
+                                                "margins and sway stay clear of voxels observed occupied once")
     looked_over_gap_m: float = field(0.05, "navigation's blind disk: a hole up to this wide in the columns the "
                                            "cameras have looked over (a column no ray happened to cross, between "
                                            "columns rays did cross) counts as looked over [m]; 0 = none")
@@ -65,6 +70,8 @@ class MovableConfig:
         check(isinstance(self.unknown_gap_voxels, int) and 0 <= self.unknown_gap_voxels <= 16, "unknown_gap_voxels",
               "an integer in 0..16", self.unknown_gap_voxels)
         check(self.min_observations >= 1, "min_observations", "an integer >= 1", self.min_observations)
+        check(isinstance(self.optimistic_min_observations, int) and self.optimistic_min_observations >= 1,
+              "optimistic_min_observations", "an integer >= 1", self.optimistic_min_observations)
         check(math.isfinite(self.looked_over_gap_m) and self.looked_over_gap_m >= 0, "looked_over_gap_m",
               "a non-negative length in metres", self.looked_over_gap_m)
         check(self.p_thd is None or 0.0 <= self.p_thd <= 1.0, "p_thd", "null or a probability in [0, 1]", self.p_thd)

@@ -51,9 +51,10 @@ REUSE_TOL_RAD = 0.30   # ... with a heading this close
 @dataclass(frozen=True)
 class NavConfig:
     movable: MovableConfig = field(MovableConfig(p_thd=0.8, min_observations=1, free_above_map=True,
-                                                 unknown_gap_voxels=2),
+                                                 unknown_gap_voxels=2, optimistic_min_observations=3),
                                    "what is free in the map (unobserved_is_free is ignored: both readings are used; "
-                                   "stereo holes of up to 2 voxels inside observed free columns count as free)")
+                                   "stereo holes of up to 2 voxels inside observed free columns count as free; the "
+                                   "search and its final stops count an occupied voxel after 3 measurements)")
     body: BodyConfig = field(BodyConfig(), "the body images of the posture ladder (margins, sway)")
     stride_m: float = field(0.20, "search: length of a stride [m]")
     short_stride_m: float = field(0.10, "search: length of a short stride [m]")
@@ -359,7 +360,7 @@ class Navigator:
         """(least free height above the posed body incl. margins and sway on the map's space not
         observed occupied, least free height over its footprint on the known map) [m]."""
         i, j = fs.index(pose[0], pose[1])
-        di, dj, h, t, lev = self.body.cells(fs.optimistic, cls, i, j, self.body.heading_bin(pose[2]))
+        di, dj, h, t, lev = self.body.cells(fs.not_occupied, cls, i, j, self.body.heading_bin(pose[2]))
         floor_h = fs.known[0, i + di, j + dj]
         return float(np.min(h - t)), float(np.min(floor_h))
 

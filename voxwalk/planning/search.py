@@ -127,9 +127,9 @@ class PoseChecker:
             return np.zeros(k, bool), np.zeros(k, bool)
         ok_k, ok_o = np.ones(k, bool), np.ones(k, bool)
         for hb in self.bins(yaw):
-            o = self.body.fits_compiled(self.fs.optimistic, i, j, hb)
-            ok_o &= o
-            ok_k &= self.core.fits_compiled(self.fs.known, i, j, hb) & o
+            ok_o &= self.body.fits_compiled(self.fs.optimistic, i, j, hb)
+            ok_k &= self.core.fits_compiled(self.fs.known, i, j, hb) & \
+                self.body.fits_compiled(self.fs.not_occupied, i, j, hb)
         return ok_k, ok_o
 
     def transition_fits(self, x: float, y: float, yaw: float, a: int, b: int, s_lo: float = 0.0,
@@ -149,7 +149,7 @@ class PoseChecker:
         full = core if core_only else self.transitions[1].model(a, b)
         for k in self.transitions[0].intervals(s_lo, s_hi):
             one = np.array([k], np.int64)
-            if not all(core.first_fit_with(self.fs.known, full, self.fs.optimistic, i, j, hb, one) == k
+            if not all(core.first_fit_with(self.fs.known, full, self.fs.not_occupied, i, j, hb, one) == k
                        for hb in self.bins(yaw)):
                 return False
         return True
@@ -168,13 +168,13 @@ class PoseChecker:
             # executable: the body itself on observed free space, its margins and sway on space not
             # observed occupied
             hb = hbs[0]
-            k = self.core.first_fit_with(self.fs.known, self.body, self.fs.optimistic, i, j, hb, self.order)
+            k = self.core.first_fit_with(self.fs.known, self.body, self.fs.not_occupied, i, j, hb, self.order)
             out = (k, False) if k >= 0 else (self.body.first_fit(self.fs.optimistic, i, j, hb, self.order), True)
             if out[0] < 0:
                 out = (-1, False)
         else:  # between two bins: the cheapest class whose images at both fit
             known = lambda hb, order: self.core.first_fit_with(  # noqa: E731
-                self.fs.known, self.body, self.fs.optimistic, i, j, hb, order)
+                self.fs.known, self.body, self.fs.not_occupied, i, j, hb, order)
             opt = lambda hb, order: self.body.first_fit(self.fs.optimistic, i, j, hb, order)  # noqa: E731
             k = self._first_fit_all(known, hbs)
             out = (k, False) if k >= 0 else (self._first_fit_all(opt, hbs), True)
