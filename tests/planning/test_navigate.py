@@ -414,6 +414,27 @@ def test_an_obstacle_measured_once_does_not_end_the_run_but_blocks_the_steps(nav
             assert plan.stop.kind == want and cls < 0
 
 
+def test_the_robots_own_pose_fits_where_it_stands_between_two_heading_bins(nav):
+    """traversed_mask (the columns the robot's body filled are free a priori up to its top) covers
+    both heading bins' images of a pose between two bins, as the planner checks such a pose: with
+    nothing else observed, the standing posture fits the known map at the robot's own pose (with
+    one bin's image only, the other bin's shoulder cells were unobserved and the planner demanded a
+    posture change before the first step: `examples/navigate_in_code.py` stopped 'kinematics')."""
+    from voxwalk.online.nav_config import traversed_mask
+    from voxwalk.planning.search import PoseChecker
+
+    gm = gt_map([], lo=(-1.0, -1.0), hi=(1.0, 1.0))
+    gm.labels[:], gm.cnt_occupied[:], gm.cnt_vacant[:] = Label.UNKNOWN, 0, 0
+    for yaw in (-0.6152, 0.0):
+        assert len(PoseChecker(nav.free_space(gm, None), nav.body, nav.class_cost, nav.time_per_m, 0.0,
+                               nav.core).bins(yaw)) == (2 if yaw else 1)
+        trav = traversed_mask(gm.spec, [(0.1, -0.05, yaw)], 0.0, nav.core, [0])
+        fs = nav.free_space(gm, None, prior_heights_m=trav)
+        ck = PoseChecker(fs, nav.body, nav.class_cost, nav.time_per_m, 0.0, nav.core)
+        ok_known, _ = ck.fits(0.1, -0.05, yaw)
+        assert ok_known[0], f"yaw {yaw}: the standing body fits where it stands"
+
+
 def test_compiled_overhang_scan_matches_numpy_reference():
     """freespace.overhang_bottoms (Numba, one scan up each column) against its NumPy reference on
     seeded maps: random labels and counts, with hand-set beams over free runs."""

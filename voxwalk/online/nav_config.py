@@ -133,22 +133,30 @@ def moved(a, b) -> bool:
 def traversed_mask(spec, poses: list[tuple[float, float, float]], r: float, body, classes: list[int]) -> np.ndarray:
     """(nx, ny) float32 [m]: how high the robot's own body has filled each column (0 = never):
     the cells of ``body`` (the core :class:`~voxwalk.planning.body.BodyModel`) in posture class
-    ``classes[k]`` at pose ``k`` up to their tops, and within ``r`` of each pose the body's top
-    there (an obstacle there would have been in contact; above the body, e.g. a beam the robot
-    ducked under, nothing is learnt)."""
+    ``classes[k]`` at pose ``k`` up to their tops (at both heading bins around a pose between two),
+    and within ``r`` of each pose the body's top there (an obstacle there would have been in
+    contact; above the body, e.g. a beam the robot ducked under, nothing is learnt)."""
+    from ..planning.search import pose_bins
+
     xs, ys = spec.axis_centers(0), spec.axis_centers(1)
     m = np.zeros((len(xs), len(ys)), np.float32)
     res = spec.resolution_m
     for k, (x, y, yaw) in enumerate(poses):
-        di, dj, tops, _ = body.table(body.heading_bin(yaw))
-        t = tops[classes[k]]
-        has = t > 0
-        if not has.any():
+        # the images of every heading bin the planner checks this pose with (between two bins:
+        # both, whose union it requires free): the robot's own pose must fit where it stands
+        t = np.zeros(0, np.float32)
+        for hb in pose_bins(yaw, body.cfg.heading_bins):
+            di, dj, tops, _ = body.table(hb)
+            t = tops[classes[k]]
+            has = t > 0
+            if not has.any():
+                continue
+            ci = int(math.floor((x - xs[0]) / res + 0.5)) + di[has]
+            cj = int(math.floor((y - ys[0]) / res + 0.5)) + dj[has]
+            ok = (ci >= 0) & (ci < len(xs)) & (cj >= 0) & (cj < len(ys))
+            np.maximum.at(m, (ci[ok], cj[ok]), t[has][ok])
+        if not (t > 0).any():
             continue
-        ci = int(math.floor((x - xs[0]) / res + 0.5)) + di[has]
-        cj = int(math.floor((y - ys[0]) / res + 0.5)) + dj[has]
-        ok = (ci >= 0) & (ci < len(xs)) & (cj >= 0) & (cj < len(ys))
-        np.maximum.at(m, (ci[ok], cj[ok]), t[has][ok])
         i0, i1 = np.searchsorted(xs, [x - r, x + r])
         j0, j1 = np.searchsorted(ys, [y - r, y + r])
         if i1 > i0 and j1 > j0:

@@ -66,6 +66,19 @@ def sweep_samples(dist_m: float, turn_rad: float) -> int:
     return max(1, int(math.ceil(max(dist_m / SWEEP_SAMPLE_M, abs(turn_rad) / SWEEP_SAMPLE_RAD) - 1e-9)))
 
 
+def pose_bins(yaw: float, n: int) -> tuple[int, ...]:
+    """The body-image heading bins (of ``n``) a pose at ``yaw`` is checked with (see
+    :meth:`PoseChecker.bins`): its own within ``BIN_CENTRE_TOL_RAD`` of the bin's centre, else
+    the two on either side."""
+    w = 2 * math.pi / n
+    f = yaw / w
+    k = int(round(f))
+    if abs(f - k) * w <= BIN_CENTRE_TOL_RAD:
+        return (k % n,)
+    lo = int(math.floor(f))
+    return (lo % n, (lo + 1) % n)
+
+
 def wrap(a: float) -> float:
     return (a + math.pi) % (2 * math.pi) - math.pi
 
@@ -110,14 +123,7 @@ class PoseChecker:
         rotated in between lies inside their union, but for a radial bulge of r (1 - cos(bin / 2))
         (1.3 mm at 0.6 m for 48 bins), wherever it is wider along the turn than a bin moves it
         (r sin(bin / 2): 3.9 cm at 0.6 m)."""
-        n = self.body.cfg.heading_bins
-        w = 2 * math.pi / n
-        f = yaw / w
-        k = int(round(f))
-        if abs(f - k) * w <= BIN_CENTRE_TOL_RAD:
-            return (k % n,)
-        lo = int(math.floor(f))
-        return (lo % n, (lo + 1) % n)
+        return pose_bins(yaw, self.body.cfg.heading_bins)
 
     def fits(self, x: float, y: float, yaw: float) -> tuple[np.ndarray, np.ndarray]:
         """(known, optimistic) (K,) bool fits at a pose."""
