@@ -167,6 +167,11 @@ def test_gaze_counts_targets_seeable_only_from_the_nearest_measured_depth():
     exact = Gaze(cfg, env, pm, robot)
     assert exact.min_range_m == cfg.band_min_m and GAZE_BAND_FACTOR * cfg.band_min_m < 0.6
     assert exact.best_view(lambda p, y: T, pts) is not None
-    stereo = Gaze(cfg, env, pm, robot, min_range_m=1.0)
-    assert stereo.min_range_m == 1.0 and stereo.best_view(lambda p, y: T, pts) is None
+    from voxwalk.stereo.config import StereoConfig
+    from voxwalk.stereo.matcher import StereoMatcher
+
+    near = StereoMatcher(StereoConfig(min_depth_m=1.0), 1047.4, 0.144).nearest_depth_m
+    assert 0.99 < near <= 1.0, "f B over the largest disparity searched for a 1 m nearest depth"
+    stereo = Gaze(cfg, env, pm, robot, min_range_m=near)
+    assert stereo.min_range_m == near and stereo.best_view(lambda p, y: T, pts) is None
     assert stereo.best_view(lambda p, y: T, pts * [2.0, 1, 1, 1]) is not None, "1.2 m away: seeable"

@@ -75,10 +75,8 @@ class NavigationRun:
         self.matcher = StereoMatcher(cfg.stereo, self.f_px, self.B, rig.top_offset_m) if cfg.depth == "stereo" else None
         self.nav = navigator(robot, self.env, self.spec.resolution_m, cfg.nav.planner, cfg.plan.envelope)
         self.body = self.nav.body
-        near = None
-        if self.matcher is not None:  # stereo measures nothing nearer than its largest disparity's depth
-            near = self.f_px * self.B / max(self.matcher.dmin + self.matcher.nd - 1, 1)
-        self.gaze = Gaze(cfg.nav, self.env, self.pm, robot, near)
+        # with stereo the views measure nothing nearer than the matcher's largest disparity's depth
+        self.gaze = Gaze(cfg.nav, self.env, self.pm, robot, self.matcher.nearest_depth_m if self.matcher else None)
         self.state = NavState.standing(*self.start, self.env.feet_spread_m, self.env.standard_waist_height_m)
         self.start_prior = start_sector(self.spec, self.start, cfg.nav.start_sector_radius_m,
                                         math.radians(cfg.nav.start_sector_half_angle_deg))
@@ -259,10 +257,9 @@ class NavigationRun:
         seeable = kind == StopKind.UNOBSERVED and bool(targets) and self.cam_pose is not None and \
             self.gaze.best_view(self.cam_pose, np.asarray(targets, float)) is not None
         if kind == StopKind.UNOBSERVED and plan.stop.y_m is not None and seeable and self.idle < OBSERVE_TRIES:
-            # stop short of the unobserved space while it can be seen from here (not from beneath it);
-            # what cannot be seen from here, or was not seen after OBSERVE_TRIES views, may be seen from nearer
-            keep = 0
-            near = max(self.cfg.nav.observe_distance_m, self.gaze.min_range_m)  # nor nearer than it measures
+            # stop short of the unobserved space (nor nearer than the views measure) while it can be seen from
+            # here; what cannot be seen from here, or was not seen after OBSERVE_TRIES views, may be seen from nearer
+            keep, near = 0, max(self.cfg.nav.observe_distance_m, self.gaze.min_range_m)
             for k in range(1, len(take) + 1):
                 x, y, _ = nav_state_after(plan, k).body_pose
                 if math.hypot(plan.stop.x_m - x, plan.stop.y_m - y) >= near:

@@ -65,6 +65,14 @@ class StereoMatcher:
         self._post = None
         self._shape = None
 
+    @property
+    def nearest_depth_m(self) -> float | None:
+        """The nearest depth [m] the paper matcher can measure (its largest disparity), None
+        without the rig's focal length and baseline."""
+        if not self.focal_px or not self.baseline_m:
+            return None
+        return float(self.focal_px) * float(self.baseline_m) / max(self.dmin + self.nd - 1, 1)
+
     def check_shape(self, shape: tuple[int, int], where: str = "disparity range") -> None:
         """Refuse an image size that the disparity range and the window do not fit (before any work)."""
         H, W = shape[:2]
