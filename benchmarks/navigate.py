@@ -45,7 +45,7 @@ def exact_path_length(scene, cfg: RunConfig, robot) -> tuple[float | None, str]:
     st = NavState.standing(*scene.start_xy_m, scene.start_yaw_rad, env.feet_spread_m)
     plan = nav.plan(gm, st, goal)
     path = plan.extra.get("path")
-    if not path:
+    if not path or (plan.extra.get("search") or {}).get("partial"):  # a spent search's partial path
         return None, plan.stop.kind.value
     P = np.asarray(path)
     return float(np.hypot(np.diff(P[:, 0]), np.diff(P[:, 1])).sum()), plan.stop.kind.value

@@ -387,13 +387,19 @@ def test_looked_over_columns_close_holes_no_ray_crossed():
 
 
 def test_an_obstacle_measured_once_does_not_end_the_run_but_blocks_the_steps(nav):
-    """optimistic_min_observations (3 in the navigation config): a cluster of voxels observed
+    """optimistic_min_observations (3 in a stereo run's planner config): a cluster of voxels observed
     occupied in one view (a stereo outlier) in the goal's body does not make the goal unreachable
     (the search may plan through it), but the body's margins where it steps stay clear of it (the
     pose fits only 'through unobserved space'); measured occupied three times it is an obstacle."""
+    import dataclasses
+
+    from voxwalk.online.nav_config import NavRunConfig, planner_config
     from voxwalk.planning.search import PoseChecker
 
-    assert nav.cfg.movable.optimistic_min_observations == 3
+    cfg = planner_config(NavRunConfig(), stereo=True)
+    assert cfg.movable.optimistic_min_observations == 3 and nav.cfg.movable.optimistic_min_observations == 1
+    assert planner_config(NavRunConfig(), stereo=False) == NavRunConfig().planner, "exact depth: unchanged"
+    nav = navigator(load_robot("talos"), nav.env, RES, cfg)
     gm = gt_map([], lo=(-1.0, -1.0), hi=(4.0, 1.0))
     xs, ys, zs = (gm.spec.axis_centers(a) for a in range(3))
     blob = ((np.abs(xs - 3.0) < 0.1)[:, None, None] & (np.abs(ys) < 0.1)[None, :, None]
@@ -433,6 +439,28 @@ def test_the_robots_own_pose_fits_where_it_stands_between_two_heading_bins(nav):
         ck = PoseChecker(fs, nav.body, nav.class_cost, nav.time_per_m, 0.0, nav.core)
         ok_known, _ = ck.fits(0.1, -0.05, yaw)
         assert ok_known[0], f"yaw {yaw}: the standing body fits where it stands"
+
+
+def test_a_spent_search_budget_is_not_a_no_path_stop(nav):
+    """When the search spends max_expansions before reaching the goal, that proves nothing: the plan
+    follows the path to the expanded pose nearest the goal (a typed max_steps stop, not final in the
+    loop, with steps towards the goal), and it is never reused as a path to the goal. With the
+    budget the same open floor gives the goal."""
+    import dataclasses
+
+    gm = gt_map([], lo=(-1.0, -1.6), hi=(6.0, 1.6))
+    goal = Goal(5.0, 0.0)
+    small = navigator(load_robot("talos"), nav.env, RES,
+                      dataclasses.replace(nav.cfg, max_expansions=5))
+    fs = small.free_space(gm, (0.0, 0.0))
+    plan = small.plan(gm, start_state(small), goal, fs)
+    assert plan.stop.kind == StopKind.MAX_STEPS and "search budget" in plan.stop.reason
+    assert plan.extra["search"]["partial"] and len(plan.steps) > 0
+    end = plan.extra["path"][-1]
+    assert 0.3 < end[0] < goal.x_m - 0.5, "towards the goal, short of it"
+    assert small._reuse(None, (0.0, 0.0, 0.0), plan.extra["path"], goal) is None, "a partial path is not reused"
+    full = nav.plan(gm, start_state(nav), goal, nav.free_space(gm, (0.0, 0.0)))
+    assert full.stop.kind == StopKind.GOAL_REACHED
 
 
 def test_compiled_overhang_scan_matches_numpy_reference():

@@ -27,6 +27,11 @@ class NavRunConfig:
                                    "defaults use 2 m; navigation needs the near field: what is nearer than the "
                                    "stereo range is still crossed by rays to farther surfaces)")
     band_max_m: float = field(5.0, "... up to this far [m]")
+    stereo_optimistic_min_observations: int = field(3, "with stereo depth, the planner's optimistic reading (path "
+                                                       "search, no-path and goal-in-obstacle stops) counts a voxel "
+                                                       "as occupied after this many observations (a stereo outlier "
+                                                       "seen once far away does not end the run; exact depth keeps "
+                                                       "the planner's own setting, 1)")
     initial_gaze_deg: tuple[tuple[float, float], ...] = field(
         ((20.0, 0.0), (20.0, 35.0), (20.0, -35.0), (20.0, 90.0), (20.0, -90.0), (40.0, 0.0), (40.0, 50.0),
          (40.0, -50.0)),
@@ -63,6 +68,8 @@ class NavRunConfig:
         for k in ("map_margin_m", "map_top_m", "band_max_m", "traversed_radius_m"):
             v = getattr(self, k)
             check(math.isfinite(v) and v > 0, k, "a positive finite length in metres", v)
+        check(isinstance(self.stereo_optimistic_min_observations, int) and self.stereo_optimistic_min_observations >= 1,
+              "stereo_optimistic_min_observations", "an integer >= 1", self.stereo_optimistic_min_observations)
         check(math.isfinite(self.band_min_m) and 0 <= self.band_min_m < self.band_max_m, "band_min_m",
               "0 <= band_min_m < band_max_m", self.band_min_m)
         check(self.gaze_distance_m is None or (math.isfinite(self.gaze_distance_m) and self.gaze_distance_m > 0),
@@ -87,6 +94,15 @@ def nav_map_config(base: MapConfig, nav: NavRunConfig, start_xy, goal_xy) -> Map
                               band_max_m=nav.band_max_m)
     check_memory(cfg.grid_spec(), cfg.max_memory_mb)
     return cfg
+
+
+def planner_config(nav: NavRunConfig, stereo: bool) -> NavConfig:
+    """The run's planner config: ``nav.planner``, with stereo depth its optimistic reading counting a
+    voxel occupied after ``nav.stereo_optimistic_min_observations`` observations."""
+    if not stereo:
+        return nav.planner
+    mv = dataclasses.replace(nav.planner.movable, optimistic_min_observations=nav.stereo_optimistic_min_observations)
+    return dataclasses.replace(nav.planner, movable=mv)
 
 
 def start_sector(spec, start, radius_m: float, half_angle_rad: float) -> np.ndarray:

@@ -37,7 +37,7 @@ from ..planning.search import wrap
 from .frames import apply2d, compose2d, inverse2d, lift2d, step_in
 from .gaze import Gaze
 from .nav_config import (NavRunConfig, mean_target, nav_map_config, nav_state_after,  # noqa: F401 (re-exported)
-                         start_sector, traversed_mask)
+                         planner_config, start_sector, traversed_mask)
 from .nav_config import moved as moved_since
 from .recording import view_time_s
 
@@ -73,9 +73,9 @@ class NavigationRun:
         self.K, self.f_px, self.B = rig.camera.K, float(rig.camera.K[0, 0]), rig.baseline_m
         self.acc = MapAccumulator(self.spec, self.map_cfg, image_size=(rig.camera.width_px, rig.camera.height_px))
         self.matcher = StereoMatcher(cfg.stereo, self.f_px, self.B, rig.top_offset_m) if cfg.depth == "stereo" else None
-        self.nav = navigator(robot, self.env, self.spec.resolution_m, cfg.nav.planner, cfg.plan.envelope)
+        self.nav = navigator(robot, self.env, self.spec.resolution_m, planner_config(cfg.nav, self.matcher is not None),
+                             cfg.plan.envelope)
         self.body = self.nav.body
-        # with stereo the views measure nothing nearer than the matcher's largest disparity's depth
         self.gaze = Gaze(cfg.nav, self.env, self.pm, robot, self.matcher.nearest_depth_m if self.matcher else None)
         self.state = NavState.standing(*self.start, self.env.feet_spread_m, self.env.standard_waist_height_m)
         self.start_prior = start_sector(self.spec, self.start, cfg.nav.start_sector_radius_m,

@@ -51,10 +51,11 @@ REUSE_TOL_RAD = 0.30   # ... with a heading this close
 @dataclass(frozen=True)
 class NavConfig:
     movable: MovableConfig = field(MovableConfig(p_thd=0.8, min_observations=1, free_above_map=True,
-                                                 unknown_gap_voxels=2, optimistic_min_observations=3),
+                                                 unknown_gap_voxels=2),
                                    "what is free in the map (unobserved_is_free is ignored: both readings are used; "
-                                   "stereo holes of up to 2 voxels inside observed free columns count as free; the "
-                                   "search and its final stops count an occupied voxel after 3 measurements)")
+                                   "stereo holes of up to 2 voxels inside observed free columns count as free; "
+                                   "`voxwalk run` with stereo sets optimistic_min_observations from "
+                                   "nav.stereo_optimistic_min_observations)")
     body: BodyConfig = field(BodyConfig(), "the body images of the posture ladder (margins, sway)")
     stride_m: float = field(0.20, "search: length of a stride [m]")
     short_stride_m: float = field(0.10, "search: length of a short stride [m]")
@@ -281,17 +282,19 @@ class Navigator:
         gdist = math.hypot(goal.x_m - start[0], goal.y_m - start[1])
         if gdist <= cfg.goal_tol_m and (goal.yaw_rad is None or abs(wrap(goal.yaw_rad - start[2])) <= cfg.goal_yaw_tol_rad):
             return self._done(state, [], Stop(start[0], "goal reached", StopKind.GOAL_REACHED, start[1]), extra, [])
-        poses = self._reuse(checker, start, previous_path)
+        poses = self._reuse(checker, start, previous_path, goal)
         if poses is not None:
             extra["search"] = {"expansions": 0, "reused": True}
         else:
             res = search(fs, checker, start, (goal.x_m, goal.y_m, goal.yaw_rad), self.params)
             extra["search"] = {"expansions": res.expansions, "reused": False,
                                "cost_s": None if not res.found else round(res.cost_s, 3)}
-            if not res.found:
-                return self._done(state, [], Stop(start[0], res.reason, StopKind.NO_PATH, start[1]), extra, [])
+            if not res.found:  # a spent budget proves nothing: a budget stop, not a final one
+                return self._done(state, [], Stop(start[0], res.reason, StopKind.MAX_STEPS if res.budget_spent
+                                                  else StopKind.NO_PATH, start[1]), extra, [])
+            extra["search"]["partial"] = res.partial
             poses = res.poses.copy()
-        if goal.yaw_rad is not None:
+        if goal.yaw_rad is not None and not (extra["search"].get("partial")):
             poses[-1, 2] = goal.yaw_rad
         extra["path"] = [[round(float(v), 4) for v in p] for p in poses]
         dense, checked = densify(poses)
@@ -325,7 +328,8 @@ class Navigator:
                 extra["u_levels"].append(st.u_level)
         if pl.stop_kind is None:
             bx, by, _ = st.body_pose
-            stop = Stop(round(bx, 4), "goal reached", StopKind.GOAL_REACHED, round(by, 4))
+            stop = Stop(round(bx, 4), res.reason, StopKind.MAX_STEPS, round(by, 4)) if extra["search"].get("partial") \
+                else Stop(round(bx, 4), "goal reached", StopKind.GOAL_REACHED, round(by, 4))
         else:
             i = min(pl.stop_index + 1, len(dense) - 1)
             targets = self.view_targets(fs, checker, dense, pl.stop_index)
@@ -333,11 +337,14 @@ class Navigator:
         return self._done(st, steps, stop, extra, targets)
 
     # ------------------------------------------------------------------------------------
-    def _reuse(self, checker: PoseChecker, start, previous) -> np.ndarray | None:
-        """The rest of ``previous`` from the robot's pose, if the robot is on it and all of it still fits."""
+    def _reuse(self, checker: PoseChecker, start, previous, goal: Goal) -> np.ndarray | None:
+        """The rest of ``previous`` from the robot's pose, if it ends at the goal (not a spent
+        search's partial path), the robot is on it and all of it still fits."""
         if previous is None or len(previous) < 2:
             return None
         P = np.asarray(previous, float)
+        if math.hypot(P[-1, 0] - goal.x_m, P[-1, 1] - goal.y_m) > self.cfg.goal_tol_m + 1e-6:
+            return None
         d = np.hypot(P[:, 0] - start[0], P[:, 1] - start[1])
         k = int(np.argmin(d))
         if d[k] > REUSE_TOL_M or abs(wrap(P[k, 2] - start[2])) > REUSE_TOL_RAD:

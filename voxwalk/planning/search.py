@@ -15,6 +15,7 @@ posture cost is >= 1).
 
 from __future__ import annotations
 
+import dataclasses
 import heapq
 import math
 from dataclasses import dataclass
@@ -47,7 +48,10 @@ class SearchParams:
 class SearchResult:
     """``poses`` (N, 3) x, y, yaw from the start to the goal (empty when none); ``classes`` (N,)
     the cheapest fitting class at each pose (-1 at the start); ``unknown`` (N,) whether the pose
-    fits only through unobserved space; ``cost_s``; ``expansions``; ``reason`` when empty."""
+    fits only through unobserved space; ``cost_s``; ``expansions``; ``reason`` when empty or
+    partial. ``budget_spent``: the search stopped at ``max_expansions`` (no proof that there is no
+    path); ``partial``: ... and ``poses`` lead to the expanded pose nearest the goal by the
+    heuristic instead."""
 
     poses: np.ndarray
     classes: np.ndarray
@@ -55,6 +59,8 @@ class SearchResult:
     cost_s: float
     expansions: int
     reason: str = ""
+    budget_spent: bool = False
+    partial: bool = False
 
     @property
     def found(self) -> bool:
@@ -225,6 +231,7 @@ def heuristic_field(fs: FreeSpace, checker: PoseChecker, goal_xy: tuple[float, f
     return cum * fs.res_m
 
 
+PARTIAL_MIN_GAIN_S = 0.5  # a spent search's path to its best pose is used when it gains this much heuristic time
 SWEEP_SAMPLE_M = 0.05  # a move's body is checked at least this often along it (the margins cover between)
 BIN_CENTRE_TOL_RAD = 0.01  # a pose this close to a body-image bin's heading is checked with that bin alone
 SWEEP_SAMPLE_RAD = 0.13  # ... and at least every 7.5 deg while it turns (one body-image bin)
@@ -294,6 +301,7 @@ def search(fs: FreeSpace, checker: PoseChecker, start: tuple[float, float, float
     k0 = key(sx, sy, syaw)
     g, parent, nodes = {k0: 0.0}, {k0: None}, {k0: (sx, sy, syaw, -1, False)}
     heap, closed, count, expansions = [(h0, 0, k0)], set(), 0, 0
+    best_k, best_h = k0, h0  # the expanded pose nearest the goal by the heuristic
     while heap:
         f, _, k = heapq.heappop(heap)
         if k in closed:
@@ -302,6 +310,9 @@ def search(fs: FreeSpace, checker: PoseChecker, start: tuple[float, float, float
         x, y, yaw, _, _ = nodes[k]
         if at_goal(x, y, yaw):
             return _trace(k, parent, nodes, g[k], expansions)
+        hk = h_of(x, y)
+        if hk < best_h:
+            best_k, best_h = k, hk
         expansions += 1
         if expansions > p.max_expansions:
             break
@@ -340,9 +351,16 @@ def search(fs: FreeSpace, checker: PoseChecker, start: tuple[float, float, float
                 nodes[kk] = (nx_, ny_, nyaw, cls, unk)
                 count += 1
                 heapq.heappush(heap, (ng + p.heuristic_weight * hh, count, kk))
-    why = (f"no path found within {p.max_expansions} expansions" if expansions > p.max_expansions
+    spent = expansions > p.max_expansions
+    if spent and best_k != k0 and best_h < h0 - PARTIAL_MIN_GAIN_S:
+        r = _trace(best_k, parent, nodes, g[best_k], expansions)
+        x, y, _, _, _ = nodes[best_k]
+        return dataclasses.replace(r, budget_spent=True, partial=True,
+                                   reason=f"search budget of {p.max_expansions} expansions spent: the path so far "
+                                          f"ends at ({x:.2f}, {y:.2f}) m")
+    why = (f"no path found within {p.max_expansions} expansions" if spent
            else "no path: every way to the goal is blocked for every posture of the robot")
-    return SearchResult(np.zeros((0, 3)), np.zeros(0, int), np.zeros(0, bool), math.inf, expansions, why)
+    return SearchResult(np.zeros((0, 3)), np.zeros(0, int), np.zeros(0, bool), math.inf, expansions, why, spent)
 
 
 def _trace(k, parent, nodes, cost, expansions) -> SearchResult:
