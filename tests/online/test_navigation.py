@@ -148,30 +148,42 @@ def _check_run_recording(rrd, out, s):
     assert len(stamps) == views and stamps == sorted(stamps) and stamps[-1] <= float(walk["t_s"][-1])
 
 
-def test_gaze_counts_targets_seeable_only_from_the_nearest_measured_depth():
-    """The gaze's depth band starts at the nearest depth the views measure: the band's near end with
-    exact depth, the stereo matcher's nearest depth (f B / its largest disparity) when farther. A
-    target 0.6 m in front of the camera is seeable with the first and not with stereo's 1 m (the
-    loop then does not walk up to it expecting to see it)."""
+def test_gaze_leaves_out_targets_whose_surface_is_nearer_than_stereo_measures():
+    """A voxel nearer than the sensor's nearest depth is still observed through rays to farther
+    surfaces: a target 0.6 m in front of the camera is seeable with stereo's 1 m nearest depth on
+    open ground, but not with a wall 0.8 m away behind it (the ray's surface is not measured: the
+    loop used to walk up to `nav/dead_end`'s wall to look at the space beside it)."""
+    from voxwalk.mapping.grid import GridMap, GridSpec, Label
     from voxwalk.online.gaze import GAZE_BAND_FACTOR, Gaze
     from voxwalk.robot.config import load_robot
     from voxwalk.robot.envelope import PostureModel, robot_envelope
+    from voxwalk.stereo.config import StereoConfig
+    from voxwalk.stereo.matcher import StereoMatcher
 
     robot = load_robot("talos")
     cfg = NavRunConfig()
     env, pm = robot_envelope(robot), PostureModel(robot)
-    # a camera at the origin looking along +x (optical z = world x, image y = world -z)
+    # a camera at (0, 0, 1) looking along +x (optical z = world x, image y = world -z)
     T = np.eye(4)
     T[:3, :3] = np.array([[0.0, 0.0, 1.0], [-1.0, 0.0, 0.0], [0.0, -1.0, 0.0]])
-    pts = np.array([[0.6, 0.0, 0.0, 1.0]])
-    exact = Gaze(cfg, env, pm, robot)
-    assert exact.min_range_m == cfg.band_min_m and GAZE_BAND_FACTOR * cfg.band_min_m < 0.6
-    assert exact.best_view(lambda p, y: T, pts) is not None
-    from voxwalk.stereo.config import StereoConfig
-    from voxwalk.stereo.matcher import StereoMatcher
-
+    T[2, 3] = 1.0
+    pts = np.array([[0.6, 0.0, 1.0, 1.0]])
     near = StereoMatcher(StereoConfig(min_depth_m=1.0), 1047.4, 0.144).nearest_depth_m
     assert 0.99 < near <= 1.0, "f B over the largest disparity searched for a 1 m nearest depth"
-    stereo = Gaze(cfg, env, pm, robot, min_range_m=near)
-    assert stereo.min_range_m == near and stereo.best_view(lambda p, y: T, pts) is None
-    assert stereo.best_view(lambda p, y: T, pts * [2.0, 1, 1, 1]) is not None, "1.2 m away: seeable"
+    gm = GridMap.empty(GridSpec.from_bounds((-0.5, -1.0, 0.0), (3.0, 1.0, 2.0), 0.02), p_thd=0.8)
+    exact, stereo = Gaze(cfg, env, pm, robot), Gaze(cfg, env, pm, robot, min_range_m=near)
+    assert exact.min_range_m == cfg.band_min_m and stereo.min_range_m == near
+    assert GAZE_BAND_FACTOR * cfg.band_min_m < 0.6
+    for g in (exact, stereo):
+        g.grid = gm
+        assert g.best_view(lambda p, y: T, pts) is not None, "open ground: seeable"
+    xs = gm.spec.axis_centers(0)
+    wall = np.abs(xs - 0.8) < 0.011
+    gm.labels[wall], gm.cnt_occupied[wall] = Label.OBSERVED, 3
+    assert stereo.best_view(lambda p, y: T, pts) is None, "its ray meets a wall at 0.8 m: not measured"
+    assert exact.best_view(lambda p, y: T, pts) is not None, "exact depth measures the wall"
+    assert stereo.best_view(lambda p, y: T, pts * [0.5, 1, 1, 1]) is None
+    far = np.array([[1.5, 0.0, 1.0, 1.0]])
+    gm.labels[wall], gm.cnt_occupied[wall] = Label.UNKNOWN, 0
+    gm.labels[np.abs(xs - 2.0) < 0.011], gm.cnt_occupied[np.abs(xs - 2.0) < 0.011] = Label.OBSERVED, 3
+    assert stereo.best_view(lambda p, y: T, far) is not None and stereo.best_view(lambda p, y: T, pts) is not None

@@ -230,7 +230,7 @@ class NavigationRun:
         t0 = time.perf_counter()
         gm = self.acc.to_gridmap()
         fs = self.nav.free_space(gm, self.start[:2], None, self.looked_over(), self.traversed())
-        self.last_fs = fs
+        self.last_fs, self.gaze.grid = fs, gm  # the gaze leaves out targets behind too-near surfaces
         fresh = self.last_plan is None or len(self.cycles) % self.cfg.nav.research_every_views == 0
         prev = None if fresh else self.last_plan.extra.get("path")
         plan = self.nav.plan(gm, self.state, self.goal, fs, previous_path=prev)
