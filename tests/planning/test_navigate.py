@@ -387,7 +387,7 @@ def test_looked_over_columns_close_holes_no_ray_crossed():
 
 
 def test_an_obstacle_measured_once_does_not_end_the_run_but_blocks_the_steps(nav):
-    """optimistic_min_observations (3 in a stereo run's planner config): a cluster of voxels observed
+    """optimistic_min_observations (nav.stereo_optimistic_min_observations: 3 here): a cluster of voxels observed
     occupied in one view (a stereo outlier) in the goal's body does not make the goal unreachable
     (the search may plan through it), but the body's margins where it steps stay clear of it (the
     pose fits only 'through unobserved space'); measured occupied three times it is an obstacle."""
@@ -396,7 +396,7 @@ def test_an_obstacle_measured_once_does_not_end_the_run_but_blocks_the_steps(nav
     from voxwalk.online.nav_config import NavRunConfig, planner_config
     from voxwalk.planning.search import PoseChecker
 
-    cfg = planner_config(NavRunConfig(), stereo=True)
+    cfg = planner_config(NavRunConfig(stereo_optimistic_min_observations=3), stereo=True)
     assert cfg.movable.optimistic_min_observations == 3 and nav.cfg.movable.optimistic_min_observations == 1
     assert planner_config(NavRunConfig(), stereo=False) == NavRunConfig().planner, "exact depth: unchanged"
     nav = navigator(load_robot("talos"), nav.env, RES, cfg)

@@ -27,11 +27,12 @@ class NavRunConfig:
                                    "defaults use 2 m; navigation needs the near field: what is nearer than the "
                                    "stereo range is still crossed by rays to farther surfaces)")
     band_max_m: float = field(5.0, "... up to this far [m]")
-    stereo_optimistic_min_observations: int = field(3, "with stereo depth, the planner's optimistic reading (path "
+    stereo_optimistic_min_observations: int = field(1, "with stereo depth, the planner's optimistic reading (path "
                                                        "search, no-path and goal-in-obstacle stops) counts a voxel "
-                                                       "as occupied after this many observations (a stereo outlier "
-                                                       "seen once far away does not end the run; exact depth keeps "
-                                                       "the planner's own setting, 1)")
+                                                       "as occupied after this many observations (e.g. 3: a stereo "
+                                                       "outlier seen once far away does not end the run; measured, "
+                                                       "3 turned nav/clutter, dead_end and goal_in_obstacle into "
+                                                       "'unobservable' stops; exact depth keeps the planner's own)")
     initial_gaze_deg: tuple[tuple[float, float], ...] = field(
         ((20.0, 0.0), (20.0, 35.0), (20.0, -35.0), (20.0, 90.0), (20.0, -90.0), (40.0, 0.0), (40.0, 50.0),
          (40.0, -50.0)),
