@@ -139,9 +139,10 @@ class PoseChecker:
             return np.zeros(k, bool), np.zeros(k, bool)
         ok_k, ok_o = np.ones(k, bool), np.ones(k, bool)
         for hb in self.bins(yaw):
-            ok_o &= self.body.fits_compiled(self.fs.optimistic, i, j, hb)
-            ok_k &= self.core.fits_compiled(self.fs.known, i, j, hb) & \
-                self.body.fits_compiled(self.fs.not_occupied, i, j, hb)
+            o = self.body.fits_compiled(self.fs.optimistic, i, j, hb)
+            m = o if self.fs.margins is None else self.body.fits_compiled(self.fs.margins, i, j, hb)
+            ok_o &= o
+            ok_k &= self.core.fits_compiled(self.fs.known, i, j, hb) & m
         return ok_k, ok_o
 
     def transition_fits(self, x: float, y: float, yaw: float, a: int, b: int, s_lo: float = 0.0,
