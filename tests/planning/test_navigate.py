@@ -391,8 +391,6 @@ def test_an_obstacle_measured_once_does_not_end_the_run_but_blocks_the_steps(nav
     occupied in one view (a stereo outlier) in the goal's body does not make the goal unreachable
     (the search may plan through it), but the body's margins where it steps stay clear of it (the
     pose fits only 'through unobserved space'); measured occupied three times it is an obstacle."""
-    import dataclasses
-
     from voxwalk.online.nav_config import NavRunConfig, planner_config
     from voxwalk.planning.search import PoseChecker
 
@@ -458,7 +456,10 @@ def test_a_spent_search_budget_is_not_a_no_path_stop(nav):
     assert plan.extra["search"]["partial"] and len(plan.steps) > 0
     end = plan.extra["path"][-1]
     assert 0.3 < end[0] < goal.x_m - 0.5, "towards the goal, short of it"
-    assert small._reuse(None, (0.0, 0.0, 0.0), plan.extra["path"], goal) is None, "a partial path is not reused"
+    from voxwalk.planning.footsteps import reuse_path
+
+    assert reuse_path(None, (0.0, 0.0, 0.0), plan.extra["path"], (goal.x_m, goal.y_m), small.cfg.goal_tol_m) is None, \
+        "a partial path is not reused"
     full = nav.plan(gm, start_state(nav), goal, nav.free_space(gm, (0.0, 0.0)))
     assert full.stop.kind == StopKind.GOAL_REACHED
 

@@ -338,6 +338,34 @@ class _Placer:
 MAX_IN_PLACE_STEPS = 12  # posture changes in place in a row before giving up
 
 
+REUSE_TOL_M = 0.10     # the robot is on a previous path when this close to one of its poses
+REUSE_TOL_RAD = 0.30   # ... with a heading this close
+
+
+def reuse_path(checker: PoseChecker, start, previous, goal_xy: tuple[float, float], goal_tol_m: float
+               ) -> np.ndarray | None:
+    """The rest of the path ``previous`` ((N, 3) poses) from the robot's pose ``start``, if it ends
+    within ``goal_tol_m`` of the goal (not a spent search's partial path), the robot is on it and
+    all of its sweep still fits ``checker``; else None."""
+    if previous is None or len(previous) < 2:
+        return None
+    P = np.asarray(previous, float)
+    if math.hypot(P[-1, 0] - goal_xy[0], P[-1, 1] - goal_xy[1]) > goal_tol_m + 1e-6:
+        return None
+    d = np.hypot(P[:, 0] - start[0], P[:, 1] - start[1])
+    k = int(np.argmin(d))
+    if d[k] > REUSE_TOL_M or abs(wrap(P[k, 2] - start[2])) > REUSE_TOL_RAD:
+        return None
+    rest = np.vstack([np.asarray(start, float)[None, :], P[k + 1:]]) if k + 1 < len(P) else None
+    if rest is None or len(rest) < 2:
+        return None
+    dense, checked = densify(rest)
+    for p in dense[checked][1:]:
+        if checker.best(*p)[0] < 0:
+            return None
+    return rest
+
+
 def place_steps(dense: np.ndarray, fits_known: np.ndarray, fits_opt: np.ndarray, body: BodyModel, env,
                 lim: StepLimits, rules: PostureRules, feet: dict, swing: str, waist_m: float, u_level: int,
                 max_steps: int, checker: PoseChecker | None = None,

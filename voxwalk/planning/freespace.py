@@ -5,9 +5,10 @@ floor, under three readings of what was not observed.
   view's VACANT); anything else blocks. Steps are executed on this one.
 * ``optimistic``: all space not observed enough is free (HIDDEN voxels too: behind a wall is where a
   corridor turns), and an occupied voxel counts after ``optimistic_min_observations`` measurements
-  (``margins``: after one; the body's margins and sway are checked on it where it steps). The path search looks through unexplored space on it (with a cost penalty),
-  and it is the known reading inside the regions free a priori (the near field the cameras
-  look over at the start, and the volume the robot's body has already swept).
+  (``margins``: after one; the body's margins and sway are checked on it where it steps). The path
+  search looks through unexplored space on it (with a cost penalty), and it is the known reading
+  inside the regions free a priori (the near field the cameras look over at the start, and the
+  volume the robot's body has already swept).
 
 Heights are in metres above the floor (the bottom face of the first blocking voxel); ``inf`` =
 free up to the map's top (with ``free_above_map``). The maps are padded by ``pad`` cells of 0
@@ -213,11 +214,9 @@ def known_run_from(gm: GridMap, cfg: MovableConfig, start_m: np.ndarray, mask: n
     res, nz = spec.resolution_m, spec.shape[2]
     z_top0 = spec.origin_m[2] + res / 2  # top face of voxel 0
     # the first voxel not wholly below start_m; a few below it for the unknown-gap rule's context
+    # (k <= nz, so k0 < nz: at least one voxel is read)
     k = np.clip(np.floor((start_m[ii, jj] - z_top0) / res + 1e-4).astype(np.int64) + 1, 0, nz)
     k0 = max(int(k.min()) - cfg.unknown_gap_voxels - 1, 0)
-    if k0 >= nz:
-        out[ii, jj] = np.inf if cfg.free_above_map else spec.origin_m[2] + (nz - 0.5) * res
-        return out
     sub_spec = GridSpec((spec.origin_m[0], spec.origin_m[1], spec.origin_m[2] + k0 * res), res, (len(ii), 1, nz - k0))
     col = lambda a: np.ascontiguousarray(a[ii, jj, k0:])[:, None, :]  # noqa: E731
     occ, unobs = planning_masks(GridMap(sub_spec, col(gm.labels), col(gm.cnt_occupied), col(gm.cnt_vacant),
@@ -245,7 +244,8 @@ def free_space(gm: GridMap, cfg: MovableConfig, pad: int, levels_m: tuple[float,
     within ``OVERHANG_SHADOW_M`` (:func:`overhang_cap`: its depth beyond the front edge is unknown)."""
     if pad < 0:
         raise VoxwalkError(f"free_space: pad: expected >= 0, got {pad}")
-    known = _heights(gm, dataclasses.replace(cfg, unobserved_is_free=False, hidden_blocks=False), levels_m)
+    known_cfg = dataclasses.replace(cfg, unobserved_is_free=False, hidden_blocks=False)
+    known = _heights(gm, known_cfg, levels_m)
     opt = _heights(gm, dataclasses.replace(cfg, unobserved_is_free=True, hidden_blocks=False), levels_m)
     # the search and the final decisions (no path, goal in an obstacle): an occupied voxel counts
     # after optimistic_min_observations measurements (one stereo outlier does not end a run)
@@ -286,8 +286,7 @@ def free_space(gm: GridMap, cfg: MovableConfig, pad: int, levels_m: tuple[float,
         base = np.asarray(levels_m, np.float32)[:, None, None]
         # ... and on from there as far as the map has observed it free (a column free a priori to
         # the top of the arm that swept it and observed free above is free all the way up)
-        cont = known_run_from(gm, dataclasses.replace(cfg, unobserved_is_free=False, hidden_blocks=False),
-                              prior_heights_m, prior_heights_m > base[0, 0, 0])
+        cont = known_run_from(gm, known_cfg, prior_heights_m, prior_heights_m > base[0, 0, 0])
         ph = np.maximum(prior_heights_m, cont)[None]
         known = np.where(prior_heights_m[None] > base, np.maximum(known, np.minimum(opt, ph)), known)
     padf = lambda a: np.pad(a, ((0, 0), (pad, pad), (pad, pad)), constant_values=0.0)  # noqa: E731

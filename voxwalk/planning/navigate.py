@@ -33,7 +33,8 @@ from ..formats.plan import Plan, Pose2D, Step, Stop, StopKind
 from ..mapping.grid import GridMap
 from ..robot.envelope import Envelope
 from .body import CORE_BODY, BodyConfig, BodyModel, body_model
-from .footsteps import PostureRules, StepLimits, densify, foot_at, mid_pose, place_steps, spread_fits
+from .footsteps import (PostureRules, StepLimits, densify, foot_at, mid_pose, place_steps, reuse_path,
+                        spread_fits)
 from .freespace import FreeSpace, free_space
 from .movable import MovableConfig
 from .search import PoseChecker, SearchParams, search, wrap
@@ -44,8 +45,6 @@ VIEW_HORIZON_M = 1.5       # view targets come from this much path beyond where 
 VIEW_POSE_STEP_M = 0.05    # ... one body every this much path
 VIEW_HALF_WEIGHT_M = 0.5   # ... their weight halves every this much path
 VIEW_MAX_POINTS = 400
-REUSE_TOL_M = 0.10     # the robot is on a previous path when this close to one of its poses
-REUSE_TOL_RAD = 0.30   # ... with a heading this close
 
 
 @dataclass(frozen=True)
@@ -282,7 +281,8 @@ class Navigator:
         gdist = math.hypot(goal.x_m - start[0], goal.y_m - start[1])
         if gdist <= cfg.goal_tol_m and (goal.yaw_rad is None or abs(wrap(goal.yaw_rad - start[2])) <= cfg.goal_yaw_tol_rad):
             return self._done(state, [], Stop(start[0], "goal reached", StopKind.GOAL_REACHED, start[1]), extra, [])
-        poses = self._reuse(checker, start, previous_path, goal)
+        poses = reuse_path(checker, start, previous_path, (goal.x_m, goal.y_m), cfg.goal_tol_m)
+        partial = None  # a spent search's SearchResult whose path ends short of the goal
         if poses is not None:
             extra["search"] = {"expansions": 0, "reused": True}
         else:
@@ -293,8 +293,9 @@ class Navigator:
                 return self._done(state, [], Stop(start[0], res.reason, StopKind.MAX_STEPS if res.budget_spent
                                                   else StopKind.NO_PATH, start[1]), extra, [])
             extra["search"]["partial"] = res.partial
+            partial = res if res.partial else None
             poses = res.poses.copy()
-        if goal.yaw_rad is not None and not (extra["search"].get("partial")):
+        if goal.yaw_rad is not None and partial is None:
             poses[-1, 2] = goal.yaw_rad
         extra["path"] = [[round(float(v), 4) for v in p] for p in poses]
         dense, checked = densify(poses)
@@ -328,8 +329,8 @@ class Navigator:
                 extra["u_levels"].append(st.u_level)
         if pl.stop_kind is None:
             bx, by, _ = st.body_pose
-            stop = Stop(round(bx, 4), res.reason, StopKind.MAX_STEPS, round(by, 4)) if extra["search"].get("partial") \
-                else Stop(round(bx, 4), "goal reached", StopKind.GOAL_REACHED, round(by, 4))
+            stop = Stop(round(bx, 4), "goal reached", StopKind.GOAL_REACHED, round(by, 4)) if partial is None \
+                else Stop(round(bx, 4), partial.reason, StopKind.MAX_STEPS, round(by, 4))
         else:
             i = min(pl.stop_index + 1, len(dense) - 1)
             targets = self.view_targets(fs, checker, dense, pl.stop_index)
@@ -337,27 +338,6 @@ class Navigator:
         return self._done(st, steps, stop, extra, targets)
 
     # ------------------------------------------------------------------------------------
-    def _reuse(self, checker: PoseChecker, start, previous, goal: Goal) -> np.ndarray | None:
-        """The rest of ``previous`` from the robot's pose, if it ends at the goal (not a spent
-        search's partial path), the robot is on it and all of it still fits."""
-        if previous is None or len(previous) < 2:
-            return None
-        P = np.asarray(previous, float)
-        if math.hypot(P[-1, 0] - goal.x_m, P[-1, 1] - goal.y_m) > self.cfg.goal_tol_m + 1e-6:
-            return None
-        d = np.hypot(P[:, 0] - start[0], P[:, 1] - start[1])
-        k = int(np.argmin(d))
-        if d[k] > REUSE_TOL_M or abs(wrap(P[k, 2] - start[2])) > REUSE_TOL_RAD:
-            return None
-        rest = np.vstack([np.asarray(start, float)[None, :], P[k + 1:]]) if k + 1 < len(P) else None
-        if rest is None or len(rest) < 2:
-            return None
-        dense, checked = densify(rest)
-        for p in dense[checked][1:]:
-            if checker.best(*p)[0] < 0:
-                return None
-        return rest
-
     def _goal_possible(self, checker: PoseChecker, goal: Goal) -> bool:
         yaws = [goal.yaw_rad] if goal.yaw_rad is not None else \
             [k * 2 * math.pi / self.cfg.heading_bins for k in range(self.cfg.heading_bins)]
