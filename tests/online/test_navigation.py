@@ -47,7 +47,7 @@ def test_goal_reached_around_an_obstacle(nav_run):
         assert not (1.65 - 0.25 < x < 2.15 + 0.25 and -0.2 - 0.3 < y < 0.4 + 0.3), (x, y)
     assert max(abs(p[1]) for p in path) > 0.4  # it went around
     assert all(st.body_clearance_m is None or st.body_clearance_m >= -1e-6 for st in plan.steps)
-    for name in ("topview.png", "map.npz", "config.yaml", "capture/dataset.json"):
+    for name in ("topview.png", "plan.png", "map.npz", "config.yaml", "capture/dataset.json"):
         assert (out / name).is_file(), name
     assert any(c["gaze"].startswith("unobserved space") for c in s["cycles"]), "the head looked where it had to"
     assert "goal_reached" in proc.stdout

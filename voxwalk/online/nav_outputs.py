@@ -25,6 +25,7 @@ def reached(run) -> tuple[bool, float, float]:
 def write_nav_outputs(run, stop: Stop, walk_result, elapsed: float, out_dir: Path) -> dict:
     """plan.json (the walked steps), map.npz, topview.png, config.yaml and summary.json of a
     :class:`~voxwalk.online.navigation.NavigationRun`; returns the summary."""
+    from ..planning.path_profile import path_fig13
     from ..planning.topview import topview_png
 
     cfg = run.cfg
@@ -47,6 +48,12 @@ def write_nav_outputs(run, stop: Stop, walk_result, elapsed: float, out_dir: Pat
                       goal_xy_m=(run.goal.x_m, run.goal.y_m), blocked_kind=StopKind(stop.kind).value,
                       title=f"voxwalk run --goal: {run.env.robot} on {run.scene.name} ({cfg.depth})")
     atomic_write_bytes(out_dir / "topview.png", png)
+    fig13, _ = path_fig13(fs.unpadded("known"), (float(xs[0]), float(xs[-1]), float(ys[0]), float(ys[-1])),
+                          np.asarray(run.poses), run.executed, run.env.standard_height_m, run.env.narrowest_width_m,
+                          fs.res_m, scene=run.scene,
+                          title=f"voxwalk run --goal: {run.env.robot} on {run.scene.name} ({cfg.depth}): "
+                                "movable space and robot size along the walked path")
+    atomic_write_bytes(out_dir / "plan.png", fig13)
     write_config(cfg, out_dir / "config.yaml")
     ok, d, dyaw = reached(run)
     drift = None

@@ -22,9 +22,10 @@ def run_plan_goal(map_path: str | Path, robot: str | Path, out_dir: str | Path, 
                   cfg: NavConfig = NavConfig(), start: tuple[float, float, float] | None = None,
                   scene: str | Path | SceneConfig | None = None) -> dict:
     """Plan from ``start`` (x, y, yaw; default the scene's start, else the origin facing +x) to
-    ``goal`` on ``map_path``; writes plan.json (version 2), topview.png, config.yaml and
+    ``goal`` on ``map_path``; writes plan.json (version 2), topview.png, plan.png (Fig. 13 along the path), config.yaml and
     summary.json into ``out_dir``. Nothing not observed in the map counts as free, except a disk of
     ``cfg.start_free_radius_m`` around the start."""
+    from .path_profile import path_fig13
     from .topview import topview_png
 
     map_path, out_dir = Path(map_path), Path(out_dir)
@@ -57,6 +58,10 @@ def run_plan_goal(map_path: str | Path, robot: str | Path, out_dir: str | Path, 
         fs.unpadded("known"), (float(xs[0]), float(xs[-1]), float(ys[0]), float(ys[-1])), plan.steps, scene=sc,
         path_xy_m=path[:, :2], goal_xy_m=(goal.x_m, goal.y_m), blocked_kind=plan.stop.kind.value,
         title=f"voxwalk plan --goal: {env.robot} on {map_path.name}"))
+    fig13, _ = path_fig13(fs.unpadded("known"), (float(xs[0]), float(xs[-1]), float(ys[0]), float(ys[-1])),
+                          path, plan.steps, env.standard_height_m, env.narrowest_width_m, fs.res_m, scene=sc,
+                          title=f"voxwalk plan --goal: {env.robot} on {map_path.name}: movable space along the path")
+    atomic_write_bytes(out_dir / "plan.png", fig13)
     write_config(cfg, out_dir / "config.yaml")
     summary = {"map": str(map_path), "robot": env.robot, "goal": plan.extra["goal"], "start": list(start),
                "steps": len(plan.steps), "stop": plan.stop.to_json(),
@@ -66,6 +71,6 @@ def run_plan_goal(map_path: str | Path, robot: str | Path, out_dir: str | Path, 
                "folded_arms_steps": sum(s.arms == "folded" for s in plan.steps),
                "min_body_clearance_m": min((s.body_clearance_m for s in plan.steps
                                             if s.body_clearance_m is not None), default=None),
-               "files": ["plan.json", "topview.png", "config.yaml", "summary.json"]}
+               "files": ["plan.json", "topview.png", "plan.png", "config.yaml", "summary.json"]}
     atomic_write_json(out_dir / "summary.json", summary)
     return summary
