@@ -12,7 +12,7 @@ import numpy as np
 
 from ..config import check, field
 from ..errors import VoxwalkError
-from ..formats.plan import Plan
+from ..formats.plan import Plan, Stop, StopKind
 from ..mapping.config import MapConfig, check_memory
 from ..planning.navigate import NavConfig, NavState
 from ..planning.search import wrap
@@ -51,6 +51,10 @@ class NavRunConfig:
     traversed_radius_m: float = field(0.20, "columns within this of a body pose the robot has stood on are free "
                                             "(its own body swept them) [m]")
     max_views: int = field(300, "give up after this many views")
+    stall_views: int = field(30, "stop when the body stayed within stall_radius_m over this many views in a row "
+                                 "(steps back and forth that never get anywhere; each view's few centimetres "
+                                 "reset the max_idle_views count)")
+    stall_radius_m: float = field(0.15, "... of the mean of those views' positions [m]")
     research_every_views: int = field(4, "a full path search every this many views; in between the previous "
                                          "path is kept while all of it still fits the map (footsteps and posture "
                                          "are replanned at every view)")
@@ -66,7 +70,8 @@ class NavRunConfig:
     log_views: bool = field(False, "print one JSON line per view (position, gaze, plan stop, timing)")
 
     def __post_init__(self):
-        for k in ("map_margin_m", "map_top_m", "band_max_m", "traversed_radius_m"):
+        check(2 <= self.stall_views <= 100_000, "stall_views", "an integer in 2..100000", self.stall_views)
+        for k in ("map_margin_m", "map_top_m", "band_max_m", "traversed_radius_m", "stall_radius_m"):
             v = getattr(self, k)
             check(math.isfinite(v) and v > 0, k, "a positive finite length in metres", v)
         check(isinstance(self.stereo_optimistic_min_observations, int) and self.stereo_optimistic_min_observations >= 1,
@@ -180,3 +185,22 @@ def traversed_mask(spec, poses: list[tuple[float, float, float]], r: float, body
             disk = (xs[i0:i1, None] - x) ** 2 + (ys[None, j0:j1] - y) ** 2 <= r * r
             m[i0:i1, j0:j1] = np.where(disk, np.maximum(m[i0:i1, j0:j1], float(t.max())), m[i0:i1, j0:j1])
     return m
+
+
+def stalled(recent_xy_m, views: int, radius_m: float) -> bool:
+    """Whether the last ``views`` body positions of ``recent_xy_m`` ((x, y) per view, oldest first)
+    all lie within ``radius_m`` of their mean (False while fewer views were made)."""
+    if len(recent_xy_m) < views:
+        return False
+    P = np.asarray(recent_xy_m[-views:], dtype=np.float64)
+    return bool(np.max(np.hypot(*(P - P.mean(axis=0)).T)) <= radius_m)
+
+
+def no_progress_stop(plan: Plan, x: float, y: float, what: str) -> Stop:
+    """The run's stop when it makes no progress (``what`` says how): the last plan's kind and
+    reason (``unobservable`` when it was waiting for space not observed enough)."""
+    kind = plan.stop.kind if plan.stop else StopKind.BLOCKED
+    if kind == StopKind.UNOBSERVED:
+        kind = StopKind.UNOBSERVABLE
+    reason = plan.stop.reason if plan.stop else "no step planned"
+    return Stop(round(x, 4), f"{what}: {reason}", kind, round(y, 4))

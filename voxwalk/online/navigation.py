@@ -11,7 +11,8 @@ Gaze: when the plan stops because its next steps need space not observed yet, th
 yaw, within their limits) points the cameras at the centroid of those voxels (the underside of an
 overhead obstacle, the sides of a passage, the floor ahead); otherwise at the path a distance D
 ahead, with the neck pitch of eq. (8)-(10). Before the first step the robot looks around with the
-``initial_gaze_deg`` directions. When ``max_idle_views`` views in a row allow no step, the run stops
+``initial_gaze_deg`` directions. When ``max_idle_views`` views in a row allow no step, or the body
+stays within ``stall_radius_m`` over ``stall_views`` views (steps back and forth), the run stops
 with the plan's reason (``unobservable`` when it was waiting for unobserved space), never by
 walking into it. The neck angles used for a view are those of the rendering: the simulated neck
 is not moved (its mass is small against the 90 kg robot).
@@ -37,7 +38,7 @@ from ..planning.search import wrap
 from .frames import apply2d, compose2d, inverse2d, lift2d, step_in
 from .gaze import Gaze
 from .nav_config import (NavRunConfig, mean_target, nav_map_config, nav_state_after,  # noqa: F401 (re-exported)
-                         planner_config, start_sector, traversed_mask)
+                         planner_config, start_sector, traversed_mask, no_progress_stop, stalled)
 from .nav_config import moved as moved_since
 from .recording import view_time_s
 
@@ -344,7 +345,7 @@ class NavigationRun:
 
         d0 = math.hypot(self.goal.x_m - self.start[0], self.goal.y_m - self.start[1])
         bar = progress_bar_m("to goal", d0, self.progress)
-        idle = 0
+        idle, recent = 0, []
         try:
             for view in range(self.cfg.nav.max_views):
                 before = (self.state.body_pose, self.state.waist_height_m, self.state.u_level)
@@ -393,13 +394,12 @@ class NavigationRun:
                 moved = moved_since(before, (self.state.body_pose, self.state.waist_height_m, self.state.u_level))
                 idle = 0 if moved or view < len(self.cfg.nav.initial_gaze_deg) else idle + 1
                 self.idle = idle
+                recent.append((x, y))
                 if idle >= self.cfg.max_idle_views:
-                    kind = plan.stop.kind if plan.stop else StopKind.BLOCKED
-                    if kind == StopKind.UNOBSERVED:
-                        kind = StopKind.UNOBSERVABLE
-                    reason = plan.stop.reason if plan.stop else "no step planned"
-                    return Stop(round(x, 4), f"no progress after {idle} views from the same place: {reason}", kind,
-                                round(y, 4))
+                    return no_progress_stop(plan, x, y, f"no progress after {idle} views from the same place")
+                if stalled(recent, self.cfg.nav.stall_views, self.cfg.nav.stall_radius_m):
+                    return no_progress_stop(plan, x, y, f"no progress: the body stayed within "
+                                            f"{self.cfg.nav.stall_radius_m:.2f} m over {self.cfg.nav.stall_views} views")
             x, y, _ = self.state.body_pose
             return Stop(round(x, 4), f"max_views = {self.cfg.nav.max_views} reached", StopKind.MAX_STEPS, round(y, 4))
         finally:
