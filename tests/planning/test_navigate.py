@@ -545,3 +545,31 @@ def test_a_stalled_placement_says_where_it_stalled(nav):
     near = int(round(0.5 * nav.limits.max_distance_m / 0.05))  # within a step: no stall, the space ahead
     kind, reason = P.stop_at(50 - near, nav.env.standard_waist_height_m, 0)
     assert kind == StopKind.UNOBSERVED and "(2.50, 0.00) m" in reason and STALL_MARK not in reason, reason
+
+
+def test_a_posture_change_in_place_keeps_the_feet_within_the_new_waists_reach(nav):
+    """A lower waist reaches less: lowering it in place with the feet a long stride apart would
+    give the walker a step beyond its reach (nav/bar_corridor with stereo: 0.197 m against 0.191 m
+    at the lowest waist), so the swing foot is brought beside the stance foot instead."""
+    from voxwalk.formats.plan import Pose2D
+    from voxwalk.planning.footsteps import _Placer
+
+    env, lim, body = nav.env, nav.limits, nav.body
+    dense = np.column_stack([np.linspace(0.0, 1.0, 101), np.zeros(101), np.zeros(101)])
+    fk = np.ones((101, len(body.classes)), bool)
+    P = _Placer(dense, fk, fk.copy(), body, env, lim, nav.rules, None)
+    lo, half = env.lowest_waist_height_m, env.feet_spread_m / 2
+    reach_lo = math.hypot(env.step_length_limit_m(lo), env.feet_spread_m)
+    ahead = math.sqrt((reach_lo + 0.006) ** 2 - env.feet_spread_m ** 2)  # 6 mm beyond the lowest waist's reach
+    k = int(round(ahead / 0.01))
+    feet = {"left": Pose2D(dense[k, 0], half, 0.0), "right": Pose2D(0.0, -half, 0.0)}
+    idx = {"left": k, "right": 0}
+    h_mid = lo + 0.05
+    d = math.hypot(feet["left"].x_m, 2 * half)
+    assert P.dmax(lo, lo) < d <= P.dmax(h_mid, h_mid)
+    # lowering the waist to the lowest: the right foot moves up beside the left one
+    j, land, _, _, _ = P.in_place(feet, idx, "right", k // 2, h_mid, 0, lo, 0)
+    assert j == k and land.x_m == pytest.approx(dense[k, 0]) and land.y_m == pytest.approx(-half)
+    # a change that keeps the reach leaves the foot where it stands
+    j, land, _, _, _ = P.in_place(feet, idx, "right", k // 2, h_mid, 0, h_mid + 0.02, 0)
+    assert j == 0 and land == feet["right"]

@@ -17,10 +17,10 @@ step: :class:`StepLimits`), with a posture chosen by the paper's rules:
   look-ahead allows the wider one.
 
 The step's sweep (the dense poses its body passes) must fit on the known map at the step's
-conservative class (the higher of the two waist heights, the wider of the two widths). A step
-that cannot progress may still be taken in place to change the posture. Placement stops where the
-next pose fits only through unobserved space (``unobserved``) or not at all (``blocked``) or the
-legs cannot follow (``kinematics``).
+conservative class (the higher of the two waist heights, the wider of the two widths). A step in
+place may change the posture (within the new waist's reach). Placement stops where the next pose
+fits only through unobserved space (``unobserved``), not at all (``blocked``) or the legs cannot
+follow (``kinematics``).
 """
 
 from __future__ import annotations
@@ -272,13 +272,30 @@ class _Placer:
             return bool(ok_k[c1])
         return True
 
+    def dmax(self, h: float, hc: float) -> float:
+        """The walker refuses a landing farther from the support foot than the envelope's longest
+        step at the waist height (as a distance between the feet), capped: at the lower of the two."""
+        return min(self.lim.max_distance_m, math.hypot(self.env.step_length_limit_m(min(h, hc)), self.spread))
+
+    def in_place(self, feet, idx, swing, b, h, ul, hc, uc):
+        """A posture change (hc, uc) in place: the swing foot lands where it stands, or beside the
+        stance foot when the new waist no longer reaches it there (a lower waist reaches less);
+        (j, foot, body pose, body index, class) or None."""
+        stance = "right" if swing == "left" else "left"
+        c0, c1 = self.classes(h, ul, hc, uc)
+        L, dmax = self.step_len(min(h, hc)), self.dmax(h, hc)
+        st, stay = feet[stance], feet[swing]
+        for j, land in ((idx[swing], stay), (idx[stance], foot_at(self.dense[idx[stance]], swing, self.spread))):
+            ok = math.hypot(land.x_m - st.x_m, land.y_m - st.y_m) <= dmax + 1e-9 if land is stay else \
+                reachable(st, land, swing, self.lim, L, self.spread, dmax)  # standing: only the walker's distance
+            if ok and self.fits_sweep([b], c0, c1, mid_pose(st, land)):
+                return j, land, mid_pose(st, land), b, c1
+        return None
+
     def landing(self, feet, idx, swing, b, h, ul, hc, uc):
         """The furthest reachable landing (j, foot, body pose, body index) for posture (hc, uc)."""
         stance = "right" if swing == "left" else "left"
-        L = self.step_len(min(h, hc))
-        # the walker refuses a landing farther from the support foot than the envelope's longest
-        # step at the waist height (as a distance between the feet), capped
-        dmax = min(self.lim.max_distance_m, math.hypot(self.env.step_length_limit_m(min(h, hc)), self.spread))
+        L, dmax = self.step_len(min(h, hc)), self.dmax(h, hc)
         c0, c1 = self.classes(h, ul, hc, uc)
         cands = []
         for j in range(idx[swing] + 1, self.N):
@@ -322,9 +339,8 @@ class _Placer:
                 i_bad = i
                 break
         where = f"({d[i_bad, 0]:.2f}, {d[i_bad, 1]:.2f}) m"
-        # the body fits beyond a longest step from here, yet no step was found: the posture could
-        # not change in time here (the placement retries on it; the stop keeps the space ahead's
-        # kind, so that the loop goes on looking: a later map may leave room for the change)
+        # the body fits beyond a longest step from here, yet no step was found: the posture could not change in
+        # time (the placement retries; the stop keeps the space ahead's kind: a later map may leave room)
         stalled = "" if self.s[i_bad] - self.s[b] <= self.lim.max_distance_m else \
             f"; no step placed from ({d[b, 0]:.2f}, {d[b, 1]:.2f}) m: the posture could not change in time there"
         if self.hl_tab[i_bad] < 0 and self.hl_opt[i_bad] >= 0:
@@ -337,9 +353,7 @@ class _Placer:
 
 MAX_IN_PLACE_STEPS = 12  # posture changes in place in a row before giving up
 
-
-REUSE_TOL_M = 0.10     # the robot is on a previous path when this close to one of its poses
-REUSE_TOL_RAD = 0.30   # ... with a heading this close
+REUSE_TOL_M, REUSE_TOL_RAD = 0.10, 0.30  # the robot is on a previous path this close to one of its poses
 
 
 def reuse_path(checker: PoseChecker, start, previous, goal_xy: tuple[float, float], goal_tol_m: float
@@ -411,13 +425,11 @@ def _place_once(dense, fits_known, fits_opt, body: BodyModel, env, lim: StepLimi
         if placed is None and in_place < MAX_IN_PLACE_STEPS:
             # a step in place towards the posture the search found for the next pose that the
             # current posture does not fit
-            stance = "right" if swing == "left" else "left"
             for hc, uc in P.towards_target(b, h, ul) + P.candidates(h, ul, h_pref, ul_pref):
                 if abs(hc - h) < 1e-6 and uc == ul:
                     continue
-                c0, c1 = P.classes(h, ul, hc, uc)
-                if P.fits_sweep([b], c0, c1, mid_pose(feet[stance], feet[swing])):
-                    placed = (idx[swing], feet[swing], mid_pose(feet[stance], feet[swing]), b, c1)
+                placed = P.in_place(feet, idx, swing, b, h, ul, hc, uc)
+                if placed is not None:
                     post = (hc, uc)
                     break
         if placed is None:
