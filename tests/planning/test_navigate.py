@@ -96,6 +96,35 @@ def test_body_images_match_the_envelope(nav):
     assert body.levels[0].max() >= 1 and body.levels[0][body.half_x, body.half_y] == 0
 
 
+def test_each_posture_class_carries_the_sway_measured_for_it(nav):
+    """With ``body.sway_from_gait`` the body images grow by the walker's measured sway of their own
+    posture (configs/robots/talos_gait.yaml); by default by the config's one sway; the core body
+    (what must be observed free) by none."""
+    import dataclasses
+
+    from voxwalk.planning.body import body_model
+    from voxwalk.robot.gait import class_sway_m, load_gait
+
+    cfg0 = nav.body.cfg
+    assert all(c.sway_m == (cfg0.sway_left_m, cfg0.sway_right_m, cfg0.sway_forward_m) for c in nav.body.classes)
+    gait = load_gait("talos")
+    body = body_model(load_robot("talos"), nav.env, RES, dataclasses.replace(cfg0, sway_from_gait=True))
+    u_max = max(len(nav.env.width_postures) - 1, 1)
+    for c in body.classes:
+        assert c.sway_m == pytest.approx(class_sway_m(gait, c.waist_height_m, c.u / u_max)), c
+    std = body.classes[0]
+    ducked = min(body.classes, key=lambda c: (c.waist_height_m, c.u))
+    assert ducked.sway_m[2] < std.sway_m[2] - 0.03  # a ducked walk sways little along the heading
+    assert all(c.sway_m == (0.0, 0.0, 0.0) for c in nav.core.classes)
+    # the image's extent: the raw body plus the class's sway and margins, rounded up to whole cells
+    img = body.images[std.index] > 0
+    core = nav.core.images[std.index] > 0
+    cfg, res = body.cfg, body.res_m
+    grow_left = np.nonzero(img.any(axis=0))[0].max() - np.nonzero(core.any(axis=0))[0].max()
+    want = math.ceil((std.sway_m[0] + cfg.side_margin_m) / res - 1e-9) - math.ceil(nav.core.cfg.side_margin_m / res - 1e-9)
+    assert grow_left == want
+
+
 def test_open_floor_reaches_the_goal_with_a_turn(nav):
     gm = gt_map([])
     plan = nav.plan(gm, start_state(nav), Goal(3.0, 0.8, math.pi / 2))

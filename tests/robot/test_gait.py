@@ -4,7 +4,7 @@ import pytest
 import yaml
 
 from voxwalk.errors import ConfigError, VoxwalkError
-from voxwalk.robot.gait import GaitLimits, SwayEnvelope, gait_path, load_gait
+from voxwalk.robot.gait import GaitLimits, SwayEnvelope, class_sway_m, gait_from_dict, gait_path, load_gait
 
 GOOD = {
     "robot": "toy",
@@ -75,6 +75,31 @@ def test_missing_file_and_wrong_robot(tmp_path):
         load_gait("nobody")
     with pytest.raises(ConfigError, match="absent.yaml: no gait file"):
         load_gait("toy", tmp_path / "absent.yaml")
+
+
+def _sway(left, right, fwd, back):
+    return {"body_left_m": left, "body_right_m": right, "body_forward_m": fwd, "body_back_m": back}
+
+
+def test_class_sway_interpolates_the_measured_postures():
+    data = dict(GOOD, sway={
+        "forward": {"standard": _sway(0.06, 0.09, 0.08, 0.07), "ducked": _sway(0.08, 0.09, 0.01, 0.02),
+                    "twisted_folded": _sway(0.03, 0.12, 0.04, 0.09)},
+        "turn": {"standard": _sway(0.08, 0.05, 0.01, 0.01), "ducked": _sway(0.09, 0.09, 0.01, 0.02),
+                 "twisted_folded": _sway(0.04, 0.10, 0.01, 0.04)},
+        "side": {"standard": _sway(0.30, 0.30, 0.30, 0.30)}})  # side steps are not in a body image's sway
+    g = gait_from_dict(data)
+    # at each measured posture: the largest over forward and turn steps (forward and back either way)
+    assert class_sway_m(g, 1.02, 0.0) == pytest.approx((0.08, 0.09, 0.08))
+    assert class_sway_m(g, 0.70, 0.0) == pytest.approx((0.09, 0.09, 0.02))
+    assert class_sway_m(g, 1.02, 1.0) == pytest.approx((0.04, 0.12, 0.09))
+    # halfway down: halfway between standard and ducked; beyond the measured waists: clamped
+    assert class_sway_m(g, 0.86, 0.0) == pytest.approx((0.085, 0.09, 0.05))
+    assert class_sway_m(g, 0.50, 0.0) == pytest.approx(class_sway_m(g, 0.70, 0.0))
+    # ducked and folded (not measured): the larger of the two per side
+    assert class_sway_m(g, 0.70, 1.0) == pytest.approx((0.09, 0.12, 0.09))
+    with pytest.raises(ConfigError, match="none of the step types"):
+        class_sway_m(g, 1.0, 0.0, step_types=("backward",))
 
 
 def test_measured_talos_file():

@@ -37,7 +37,7 @@ from ..errors import VoxwalkError
 from ..robot.config import RobotConfig
 from ..robot.envelope import Envelope, EnvelopeConfig, Posture, PostureModel
 
-BODY_VERSION = 2
+BODY_VERSION = 3
 NO_BODY_M = 1e3    # bottom of a cell without body
 LEVEL_NONE = 127   # layer of a cell without body (before it is set to 0)
 HEADING_SAMPLES_PER_BIN = 1  # headings within a bin that its rotated table covers (1 = the bin's own)
@@ -53,9 +53,15 @@ class BodyConfig:
     height_margin_m: float = field(0.05, "clearance kept above the body's top [m]")
     side_margin_m: float = field(0.01, "clearance kept beside the body, each side [m] (added to the sway)")
     front_margin_m: float = field(0.02, "clearance kept ahead of and behind the body [m] (added to the sway)")
-    # the sway defaults are the walker's measured upper-body excursions beyond the planned pose, forward
-    # and turning steps at the standard posture, + 1 cm (benchmarks/gait.py -> configs/robots/talos_gait.yaml:
-    # left 0.054, right 0.082, forward 0.067, back 0.075 m; side steps reach 0.11 m a side)
+    # without sway_from_gait: one sway for every class; the defaults are Talos's measured upper-body
+    # excursions beyond the planned pose for forward steps at the standard posture, + 1 cm (an earlier
+    # measurement of benchmarks/gait.py; side steps reach 0.12 m a side)
+    sway_from_gait: bool = field(False, "per posture class, the sway the walker was measured to have (configs/"
+                                        "robots/<robot>_gait.yaml, benchmarks/gait.py: forward, backward and turn "
+                                        "steps at the standard, ducked and twisted-folded postures, interpolated "
+                                        "between them); false, or no gait file: sway_left/right/forward_m for "
+                                        "every class. Off by default: measured on the suite's exact-geometry maps, "
+                                        "3 of 12 plans then stall in the footstep placement")
     sway_left_m: float = field(0.065, "the walker's largest body excursion to the left of the planned pose [m]")
     sway_right_m: float = field(0.092, "the walker's largest body excursion to the right of the planned pose [m]")
     sway_forward_m: float = field(0.085, "the walker's largest body excursion along the heading, either way [m]")
@@ -79,8 +85,8 @@ class BodyConfig:
             check(math.isfinite(v) and 0 <= v <= 1.0, k, "a length in [0, 1] m", v)
 
 
-CORE_BODY = dict(sway_left_m=0.0, sway_right_m=0.0, sway_forward_m=0.0, side_margin_m=0.01, front_margin_m=0.01,
-                 height_margin_m=0.02)  # the body itself and a voxel's rounding: what must be observed free
+CORE_BODY = dict(sway_from_gait=False, sway_left_m=0.0, sway_right_m=0.0, sway_forward_m=0.0, side_margin_m=0.01,
+                 front_margin_m=0.01, height_margin_m=0.02)  # the body itself and a voxel's rounding: what must be observed free
 
 
 @dataclass(frozen=True)
@@ -96,6 +102,10 @@ class PostureClass:
     height_m: float      # body top [m]
     width_m: float       # twice the largest lateral reach [m]
     depth_m: float       # extent along the heading [m]
+    sway_m: tuple[float, float, float] = (0.0, 0.0, 0.0)  # (left, right, along the heading) grown into its image
+
+    def __post_init__(self):
+        object.__setattr__(self, "sway_m", tuple(float(v) for v in self.sway_m))
 
 
 def _rasterise(points_by_geom: list[np.ndarray], res_m: float, half_x: int, half_y: int) -> tuple[np.ndarray, np.ndarray]:
@@ -336,8 +346,21 @@ def _geometry_points(pm: PostureModel, q: np.ndarray) -> list[np.ndarray]:
 IMAGE_REACH_M = 1.2  # half extent of a body image [m]: Talos's arms reach < 0.6 m from the feet centre
 
 
-def posture_image(pm: PostureModel, postures: list[Posture], res_m: float, cfg: BodyConfig, half: int):
-    """(top image with margins, layer levels, raw top, raw bottom) of the union of ``postures``."""
+def class_sway(robot_name: str, cfg: BodyConfig, waist_height_m: float, narrowing: float) -> tuple[float, float, float]:
+    """(left, right, along the heading) sway [m] grown into a posture class's image: measured per
+    posture (:func:`~voxwalk.robot.gait.class_sway_m`, ``narrowing`` 0 = standard width .. 1 =
+    narrowest) with ``cfg.sway_from_gait`` and a gait file for the robot, else the config's."""
+    from ..robot.gait import class_sway_m, gait_path, load_gait
+
+    if cfg.sway_from_gait and gait_path(robot_name).is_file():
+        return class_sway_m(load_gait(robot_name), waist_height_m, narrowing)
+    return (cfg.sway_left_m, cfg.sway_right_m, cfg.sway_forward_m)
+
+
+def posture_image(pm: PostureModel, postures: list[Posture], res_m: float, cfg: BodyConfig, half: int,
+                  sway_m: tuple[float, float, float]):
+    """(top image with margins, layer levels, raw top, raw bottom) of the union of ``postures``,
+    grown by ``sway_m`` (left, right, along the heading) and the config's margins."""
     top, bottom = None, None
     for p in postures:
         for sl in (cfg.step_length_m, -cfg.step_length_m):
@@ -345,8 +368,7 @@ def posture_image(pm: PostureModel, postures: list[Posture], res_m: float, cfg: 
             t, b_ = _rasterise(_geometry_points(pm, q), res_m, half, half)
             top = t if top is None else np.maximum(top, t)
             bottom = b_ if bottom is None else np.minimum(bottom, b_)
-    grow = (cfg.sway_left_m + cfg.side_margin_m, cfg.sway_right_m + cfg.side_margin_m,
-            cfg.sway_forward_m + cfg.front_margin_m)
+    grow = (sway_m[0] + cfg.side_margin_m, sway_m[1] + cfg.side_margin_m, sway_m[2] + cfg.front_margin_m)
     img = _max_filter(top, res_m, *grow)
     low = -_max_filter(-bottom, res_m, *grow)
     img = np.where(img > 0, img + cfg.height_margin_m, 0.0).astype(np.float32)
@@ -359,23 +381,29 @@ def compute_body_model(robot: RobotConfig, env: Envelope, res_m: float, cfg: Bod
     pm = PostureModel(robot, env_cfg)
     half = int(math.ceil(IMAGE_REACH_M / res_m))
     classes, images, levels = [], [], []
+    u_max = max(len(env.width_postures) - 1, 1)
     for k, (h, u) in enumerate(_ladder(env, cfg)):
         wp = env.posture_at(u)
-        img, lev, top, _ = posture_image(pm, [Posture(h, wp.torso_yaw_rad, None, wp.arms)], res_m, cfg, half)
+        sway = class_sway(robot.name, cfg, h, u / u_max)
+        img, lev, top, _ = posture_image(pm, [Posture(h, wp.torso_yaw_rad, None, wp.arms)], res_m, cfg, half, sway)
         body = top > 0
         xs = (np.nonzero(body.any(axis=1))[0] - half) * res_m
         ys = (np.nonzero(body.any(axis=0))[0] - half) * res_m
         classes.append(PostureClass(k, h, u, round(float(wp.torso_yaw_rad), 6), wp.arms,
                                     round(float(top.max()), 4),
                                     round(float(2 * max(-ys.min(), ys.max()) + res_m), 4),
-                                    round(float(xs.max() - xs.min() + res_m), 4)))
+                                    round(float(xs.max() - xs.min() + res_m), 4), sway))
         images.append(img)
         levels.append(lev)
     return BodyModel(classes, np.stack(images), np.stack(levels), res_m, cfg, robot.name)
 
 
 def _cache_path(robot: RobotConfig, env: Envelope, res_m: float, cfg: BodyConfig, env_cfg: EnvelopeConfig) -> Path:
-    blob = json.dumps([BODY_VERSION, to_dict(robot), env.summary(), res_m, to_dict(cfg), to_dict(env_cfg)],
+    from ..robot.gait import gait_path
+
+    gait = gait_path(robot.name)
+    measured = gait.read_text() if cfg.sway_from_gait and gait.is_file() else None
+    blob = json.dumps([BODY_VERSION, to_dict(robot), env.summary(), res_m, to_dict(cfg), to_dict(env_cfg), measured],
                       sort_keys=True, default=str)
     key = hashlib.sha1(blob.encode()).hexdigest()[:16]
     d = Path(os.environ.get("VOXWALK_CACHE", Path(tempfile.gettempdir()) / "voxwalk-cache")) / "body"

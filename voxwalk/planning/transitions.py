@@ -64,8 +64,9 @@ class TransitionImages:
                           ca.torso_yaw_rad + (cb.torso_yaw_rad - ca.torso_yaw_rad) * s, None, fold=fa + (fb - fa) * s)
                   for s in shares]
             res, classes, images, levels = self.body.res_m, [], [], []
+            sway = tuple(max(a_, b_) for a_, b_ in zip(ca.sway_m, cb.sway_m))  # the larger of the two ends'
             for k in range(len(shares) - 1):
-                img, lev, top, _ = posture_image(self._pm, at[k:k + 2], res, self.body.cfg, self.body.half_x)
+                img, lev, top, _ = posture_image(self._pm, at[k:k + 2], res, self.body.cfg, self.body.half_x, sway)
                 classes.append(dataclasses.replace(ca, index=k, height_m=round(float(top.max()), 4)))
                 images.append(img)
                 levels.append(lev)

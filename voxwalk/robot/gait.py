@@ -159,6 +159,33 @@ class GaitLimits:
                 max((getattr(e, f"{part}_right_m") for e in env), default=0.0))
 
 
+BODY_STEP_TYPES = ("forward", "backward", "turn")  # the steps a body image's sway covers (side steps sway more)
+
+
+def class_sway_m(gait: GaitLimits, waist_height_m: float, narrowing: float,
+                 step_types: tuple[str, ...] = BODY_STEP_TYPES) -> tuple[float, float, float]:
+    """(left, right, along the heading either way) upper-body sway [m] of a posture class, the
+    largest over ``step_types``: measured at the standard, ducked and twisted-folded postures,
+    bilinear in the waist height (standard .. ducked waist) and in ``narrowing`` (0 = standard
+    width posture .. 1 = the narrowest, twisted and folded); the corner not measured (ducked and
+    folded) takes the larger of the two measured ones per side."""
+    def corner(posture: str) -> tuple[float, float, float]:
+        env = [gait.sway_for(k, posture) for k in step_types if gait.sway.get(k)]
+        if not env:
+            raise ConfigError(f"gait ({gait.robot}): sway: none of the step types {list(step_types)} measured")
+        return (max(e.body_left_m for e in env), max(e.body_right_m for e in env),
+                max(max(e.body_forward_m, e.body_back_m) for e in env))
+
+    h_std = gait.limits_for("standard").waist_height_m
+    h_duck = gait.limits_for("ducked").waist_height_m
+    a = min(max((h_std - waist_height_m) / (h_std - h_duck), 0.0), 1.0) if h_std > h_duck else 0.0
+    b = min(max(float(narrowing), 0.0), 1.0)
+    std, duck, fold = corner("standard"), corner("ducked"), corner("twisted_folded")
+    both = tuple(max(d, f) for d, f in zip(duck, fold))
+    return tuple(round((1 - b) * ((1 - a) * s + a * d) + b * ((1 - a) * f + a * df), 6)
+                 for s, d, f, df in zip(std, duck, fold, both))
+
+
 def gait_path(robot_name: str) -> Path:
     from .config import CONFIG_DIR
 
