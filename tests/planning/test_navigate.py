@@ -485,7 +485,7 @@ def test_a_spent_search_budget_is_not_a_no_path_stop(nav):
     assert plan.extra["search"]["partial"] and len(plan.steps) > 0
     end = plan.extra["path"][-1]
     assert 0.3 < end[0] < goal.x_m - 0.5, "towards the goal, short of it"
-    from voxwalk.planning.footsteps import reuse_path
+    from voxwalk.planning.reuse import reuse_path
 
     assert reuse_path(None, (0.0, 0.0, 0.0), plan.extra["path"], (goal.x_m, goal.y_m), small.cfg.goal_tol_m) is None, \
         "a partial path is not reused"
@@ -602,3 +602,45 @@ def test_a_posture_change_in_place_keeps_the_feet_within_the_new_waists_reach(na
     # a change that keeps the reach leaves the foot where it stands
     j, land, _, _, _ = P.in_place(feet, idx, "right", k // 2, h_mid, 0, h_mid + 0.02, 0)
     assert j == 0 and land == feet["right"]
+
+
+def test_posture_change_arcs_go_through_unobserved_space_only_as_the_last_attempt(nav):
+    """When every placement keeping a posture change's in-between postures in observed free space
+    stalls (with stereo the space beside the body stays unobserved), the last attempt checks them
+    on space not observed occupied; with ``changes_through_unobserved`` off the placement stops."""
+    import dataclasses
+
+    from voxwalk.planning.footsteps import STALL_MARK, place_steps
+    from voxwalk.planning.search import CHANGE_NOT_OCCUPIED
+
+    body, env = nav.body, nav.env
+    K = len(body.classes)
+    dense = np.column_stack([np.linspace(0.0, 2.0, 201), np.zeros(201), np.zeros(201)])
+    fk = np.ones((201, K), bool)
+    fk[6:, 0] = False  # the standard posture does not fit from 5 cm on: the width must change
+
+    class Checker:
+        asked = []
+
+        def fits(self, *pose):
+            return np.ones(K, bool), np.ones(K, bool)
+
+        def transition_fits(self, x, y, yaw, a, b, s_lo=0.0, s_hi=1.0, check=0):
+            self.asked.append(check)
+            return check == CHANGE_NOT_OCCUPIED  # the arc lies in unobserved space
+
+    feet = {"left": foot_at_(dense[0], "left", env), "right": foot_at_(dense[0], "right", env)}
+    args = (dense, fk, fk.copy(), body, env, nav.limits)
+    tail = (feet, "left", env.standard_waist_height_m, 0, 40)
+    on = place_steps(*args, nav.rules, *tail, Checker(), np.ones(201, int))
+    assert on.steps and on.stop_kind is None and CHANGE_NOT_OCCUPIED in Checker.asked, (on.stop_kind, on.stop_reason)
+    assert all(s.u_level >= 1 for s in on.steps[1:])
+    off = place_steps(*args, dataclasses.replace(nav.rules, changes_through_unobserved=False), *tail, Checker(),
+                      np.ones(201, int))
+    assert off.stop_kind is not None and (off.stop_kind == StopKind.KINEMATICS or STALL_MARK in off.stop_reason)
+
+
+def foot_at_(pose, side, env):
+    from voxwalk.planning.footsteps import foot_at
+
+    return foot_at(pose, side, env.feet_spread_m)

@@ -33,7 +33,7 @@ import numpy as np
 
 from ..formats.plan import Pose2D, StopKind
 from .body import BodyModel
-from .search import PoseChecker, sweep_samples, wrap
+from .search import CHANGE_CORE, CHANGE_FULL, CHANGE_NOT_OCCUPIED, PoseChecker, sweep_samples, wrap
 
 
 @dataclass(frozen=True)
@@ -56,12 +56,14 @@ class PostureRules:
     step_reach_fraction: float
     min_step_length_m: float
     width_lead: float = 2.0  # a width change starts when the steps left <= width_lead x the levels to go + 1
+    changes_through_unobserved: bool = True  # last attempt: a change's arc in space not observed occupied
 
 
 STALL_MARK = "no step placed from"  # in a stop reason: the placement stalled on a posture change
-# place_steps' attempts when the posture could not change in time: (width_lead, posture changes
-# checked with the body's own margin only instead of the sway margins), in order
-PLACEMENT_ATTEMPTS = ((2.0, False), (8.0, False), (2.0, True), (8.0, True))
+# place_steps' attempts when the posture could not change in time, in order: (width_lead, how the
+# postures in between a change are checked: PoseChecker.transition_fits' CHANGE_*)
+PLACEMENT_ATTEMPTS = ((2.0, CHANGE_FULL), (8.0, CHANGE_FULL), (2.0, CHANGE_CORE), (8.0, CHANGE_CORE),
+                      (2.0, CHANGE_NOT_OCCUPIED))
 
 
 @dataclass
@@ -182,10 +184,10 @@ class _Placer:
     """State of one greedy placement (see :func:`place_steps`)."""
 
     def __init__(self, dense, fits_known, fits_opt, body, env, lim, rules, checker, target_cls=None,
-                 core_only: bool = False):
+                 change_check: int = CHANGE_FULL):
         self.dense, self.fk, self.fo, self.body, self.env = dense, fits_known, fits_opt, body, env
         self.target_cls = target_cls
-        self.core_only = core_only  # posture changes checked with the core body on both maps
+        self.change_check = change_check  # how the postures in between a change are checked (CHANGE_*)
         self.lim, self.rules, self.checker = lim, rules, checker
         self.lad = _Ladder(body)
         self.hl_tab, self.ul_tab = self.lad.allow_tables(fits_known)
@@ -266,7 +268,7 @@ class _Placer:
                 for n, i in enumerate(sweep):
                     lo, hi = (0.0, 1.0) if len(sweep) == 1 else ((n - 1) / m, (n + 1) / m)
                     if not self.checker.transition_fits(*self.dense[i], c0, c1, max(lo, 0.0), min(hi, 1.0),
-                                                        self.core_only):
+                                                        self.change_check):
                         return False
             ok_k, _ = self.checker.fits(*bp)
             return bool(ok_k[c1])
@@ -353,33 +355,6 @@ class _Placer:
 
 MAX_IN_PLACE_STEPS = 12  # posture changes in place in a row before giving up
 
-REUSE_TOL_M, REUSE_TOL_RAD = 0.10, 0.30  # the robot is on a previous path this close to one of its poses
-
-
-def reuse_path(checker: PoseChecker, start, previous, goal_xy: tuple[float, float], goal_tol_m: float
-               ) -> np.ndarray | None:
-    """The rest of the path ``previous`` ((N, 3) poses) from the robot's pose ``start``, if it ends
-    within ``goal_tol_m`` of the goal (not a spent search's partial path), the robot is on it and
-    all of its sweep still fits ``checker``; else None."""
-    if previous is None or len(previous) < 2:
-        return None
-    P = np.asarray(previous, float)
-    if math.hypot(P[-1, 0] - goal_xy[0], P[-1, 1] - goal_xy[1]) > goal_tol_m + 1e-6:
-        return None
-    d = np.hypot(P[:, 0] - start[0], P[:, 1] - start[1])
-    k = int(np.argmin(d))
-    if d[k] > REUSE_TOL_M or abs(wrap(P[k, 2] - start[2])) > REUSE_TOL_RAD:
-        return None
-    rest = np.vstack([np.asarray(start, float)[None, :], P[k + 1:]]) if k + 1 < len(P) else None
-    if rest is None or len(rest) < 2:
-        return None
-    dense, checked = densify(rest)
-    for p in dense[checked][1:]:
-        if checker.best(*p)[0] < 0:
-            return None
-    return rest
-
-
 def place_steps(dense: np.ndarray, fits_known: np.ndarray, fits_opt: np.ndarray, body: BodyModel, env,
                 lim: StepLimits, rules: PostureRules, feet: dict, swing: str, waist_m: float, u_level: int,
                 max_steps: int, checker: PoseChecker | None = None,
@@ -387,16 +362,18 @@ def place_steps(dense: np.ndarray, fits_known: np.ndarray, fits_opt: np.ndarray,
     """Greedy footstep placement along ``dense`` (see the module docstring). ``feet``: the current
     'left'/'right' :class:`Pose2D`; ``swing``: the next swing foot; ``waist_m``/``u_level``: the
     current posture. The body starts at dense[0]. ``target_cls`` (M,): the search's cheapest
-    fitting class per dense pose (-1 none), the goal of in-place posture changes. When the
-    posture could not change in time (a posture change, e.g. folding the arms, needs room that
-    the last steps before an opening do not have), the placement is redone with the width
-    changes started earlier and then with the postures in between checked with the body's own
-    margin only (``PLACEMENT_ATTEMPTS``; the classes themselves keep their sway margins)."""
-    for lead, core_only in PLACEMENT_ATTEMPTS:
-        if core_only and checker is None:  # no posture changes are checked: nothing else to try
-            break
+    fitting class per dense pose (-1 none), the goal of in-place posture changes. When the posture
+    could not change in time (folding the arms needs room the last steps before an opening lack),
+    the placement is redone (``PLACEMENT_ATTEMPTS``) with the width changes started earlier, then
+    with the postures in between a change checked with the body's own margin only, and last (with
+    ``rules.changes_through_unobserved``) in space not observed occupied: the classes themselves,
+    at both ends of a change, keep their sway margins and observed free space."""
+    for lead, check in PLACEMENT_ATTEMPTS:
+        if (check != CHANGE_FULL and checker is None) or (check == CHANGE_NOT_OCCUPIED and not
+                                                          rules.changes_through_unobserved):
+            break  # nothing else to try
         pl = _place_once(dense, fits_known, fits_opt, body, env, lim, dataclasses.replace(rules, width_lead=lead),
-                         dict(feet), swing, waist_m, u_level, max_steps, checker, target_cls, core_only)
+                         dict(feet), swing, waist_m, u_level, max_steps, checker, target_cls, check)
         if pl.stop_kind != StopKind.KINEMATICS and STALL_MARK not in pl.stop_reason:
             break
     return pl
@@ -404,8 +381,8 @@ def place_steps(dense: np.ndarray, fits_known: np.ndarray, fits_opt: np.ndarray,
 
 def _place_once(dense, fits_known, fits_opt, body: BodyModel, env, lim: StepLimits, rules: PostureRules, feet: dict,
                 swing: str, waist_m: float, u_level: int, max_steps: int, checker, target_cls,
-                core_only: bool) -> Placement:
-    P = _Placer(dense, fits_known, fits_opt, body, env, lim, rules, checker, target_cls, core_only)
+                change_check: int) -> Placement:
+    P = _Placer(dense, fits_known, fits_opt, body, env, lim, rules, checker, target_cls, change_check)
     N = P.N
     idx = {"left": 0, "right": 0}
     b, h, ul = 0, float(waist_m), int(u_level)

@@ -33,10 +33,11 @@ from ..formats.plan import Plan, Pose2D, Step, Stop, StopKind
 from ..mapping.grid import GridMap
 from ..robot.envelope import Envelope
 from .body import CORE_BODY, BodyConfig, BodyModel, body_model
-from .footsteps import (PostureRules, StepLimits, densify, foot_at, mid_pose, place_steps, reuse_path,
+from .footsteps import (PostureRules, StepLimits, densify, foot_at, mid_pose, place_steps,
                         spread_fits)
 from .freespace import FreeSpace, free_space
 from .movable import MovableConfig
+from .reuse import reuse_path
 from .search import PoseChecker, SearchParams, search, wrap
 from .view import neck_pitch_rad
 
@@ -78,6 +79,11 @@ class NavConfig:
     step_reach_fraction: float = field(0.7, "at most this fraction of the joint ranges' longest step")
     min_step_length_m: float = field(0.03, "shortest step [m]")
     max_waist_change_m: float = field(0.03, "largest waist-height change per step [m]")
+    posture_changes_through_unobserved: bool = field(
+        True, "when no placement keeps the postures in between a change (the arms' and waist's arc between two "
+              "postures that each fit observed free space) in observed free space, place them in space not "
+              "observed occupied (with stereo the space beside the body, nearer than the matcher's range, often "
+              "stays unobserved); false: stop there instead")
     lookahead_m: float = field(3.0, "walking planning space: how far along the path the posture rules look [m]")
     max_side_step_m: float = field(0.10, "largest lateral step beyond the nominal feet spread [m]")
     max_backward_step_m: float = field(0.05, "largest step backwards [m]")
@@ -228,7 +234,8 @@ class Navigator:
         self.limits = StepLimits(cfg.nominal_step_length_m, cfg.max_backward_step_m, cfg.max_side_step_m,
                                  cfg.min_feet_spread_m, cfg.max_turn_step_rad, cfg.max_step_distance_m)
         self.rules = PostureRules(cfg.max_waist_change_m, cfg.lookahead_m, cfg.nominal_step_length_m,
-                                  cfg.step_reach_fraction, cfg.min_step_length_m)
+                                  cfg.step_reach_fraction, cfg.min_step_length_m,
+                                  changes_through_unobserved=cfg.posture_changes_through_unobserved)
         self.params = SearchParams(cfg.stride_m, cfg.short_stride_m, cfg.side_step_m, cfg.key_res_m, cfg.goal_tol_m,
                                    cfg.goal_yaw_tol_rad, cfg.unknown_penalty, cfg.side_cost_factor, cfg.turn_cost_s,
                                    cfg.max_expansions, cfg.heuristic_weight, cfg.heading_bins)

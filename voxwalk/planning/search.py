@@ -27,6 +27,8 @@ from .body import BodyModel
 from .transitions import changes_upper_body
 from .freespace import FreeSpace
 
+CHANGE_FULL, CHANGE_CORE, CHANGE_NOT_OCCUPIED = 0, 1, 2  # PoseChecker.transition_fits' checks, strictest first
+
 
 @dataclass(frozen=True)
 class SearchParams:
@@ -146,23 +148,26 @@ class PoseChecker:
         return ok_k, ok_o
 
     def transition_fits(self, x: float, y: float, yaw: float, a: int, b: int, s_lo: float = 0.0,
-                        s_hi: float = 1.0, core_only: bool = False) -> bool:
+                        s_hi: float = 1.0, check: int = 0) -> bool:
         """Whether the body of the posture change from class ``a`` to ``b`` between shares ``s_lo``
         and ``s_hi`` of it (the postures the walker passes through then:
-        :class:`voxwalk.planning.transitions.TransitionImages`) fits the known map at a pose, as
-        :meth:`best` checks a class: the core body in observed free space, the full body in space
-        not observed occupied (``core_only``: the core body on both); True without transition images
-        or for a change that :func:`~voxwalk.planning.transitions.changes_upper_body` does not count."""
+        :class:`voxwalk.planning.transitions.TransitionImages`) fits the map at a pose. ``check``
+        :data:`CHANGE_FULL`: as :meth:`best` checks a class (the core body in observed free space,
+        the full body in space not observed occupied); :data:`CHANGE_CORE`: the core body on both;
+        :data:`CHANGE_NOT_OCCUPIED`: the core body in space not observed occupied (the arc between
+        two postures that each fit observed free space). True without transition images or for a
+        change that :func:`~voxwalk.planning.transitions.changes_upper_body` does not count."""
         if self.transitions is None or a == b or not changes_upper_body(self.body.classes[a], self.body.classes[b]):
             return True
         i, j = self.fs.index(x, y)
         if not self.fs.in_padded(i, j):
             return False
         core = self.transitions[0].model(a, b)
-        full = core if core_only else self.transitions[1].model(a, b)
+        full = core if check != CHANGE_FULL else self.transitions[1].model(a, b)
+        known = self.fs.not_occupied if check == CHANGE_NOT_OCCUPIED else self.fs.known
         for k in self.transitions[0].intervals(s_lo, s_hi):
             one = np.array([k], np.int64)
-            if not all(core.first_fit_with(self.fs.known, full, self.fs.not_occupied, i, j, hb, one) == k
+            if not all(core.first_fit_with(known, full, self.fs.not_occupied, i, j, hb, one) == k
                        for hb in self.bins(yaw)):
                 return False
         return True
