@@ -32,11 +32,10 @@ from ..errors import VoxwalkError
 from ..formats.dataset import CAMERAS, DatasetWriter
 from ..formats.plan import Plan, Pose2D, Step, Stop, StopKind
 from ..geometry import make_transform, rot_z
-from ..planning.footsteps import foot_at
 from ..planning.navigate import Goal, NavState, navigator
-from ..planning.search import wrap
 from .frames import apply2d, compose2d, inverse2d, lift2d, step_in
 from .gaze import Gaze
+from .look import step_back_to_look, turn_to_look
 from .nav_config import (NavRunConfig, mean_target, nav_map_config, nav_state_after,  # noqa: F401 (re-exported)
                          planner_config, start_sector, traversed_mask, no_progress_stop, stalled)
 from .nav_config import moved as moved_since
@@ -46,7 +45,8 @@ FINAL_KINDS = (StopKind.NO_PATH, StopKind.UNREACHABLE_GOAL)   # no point in look
 SELF_DEPTH_M = 1e-3  # depth given to pixels that see the robot itself: in front of every voxel
 MAX_TURNS_TO_LOOK = 12     # turns in place in a row to look (a full turn at 0.3 rad... twice over)
 OBSERVE_TRIES = 2         # views from the same place before walking closer to space that stays unobserved
-TURN_TO_LOOK_MIN_RAD = 0.5  # turn the body to look when what must be seen is this far off the heading
+MAX_STEP_BACKS = 3        # walks to a viewpoint per run (look.step_back_to_look)
+VIEW_WALK_STEPS = 12      # ... at most this many steps each (all in observed free space)
 RENDER_NEAR_M = 0.2  # near plane of the head cameras: nothing of the head itself (the ray caster also hits
                      # back faces, so a camera pitched inside its own head mesh saw only the head)
 
@@ -88,6 +88,7 @@ class NavigationRun:
         self.timing = {"render_s": 0.0, "stereo_s": 0.0, "map_s": 0.0, "plan_s": 0.0}
         self.last_plan: Plan | None = None
         self.last_fs = None
+        self.step_backs = 0  # walks to a viewpoint so far
         self.turns_in_row = 0
         self.idle = 0
         self.cam_pose = None  # (neck pitch, yaw) -> world_from_cam of the last view's robot posture
@@ -266,56 +267,24 @@ class NavigationRun:
                 if math.hypot(plan.stop.x_m - x, plan.stop.y_m - y) >= near:
                     keep = k
             take = take[:keep]
+        # stuck for views in a row before space that stays unobserved (too near to measure): walk to a
+        # viewpoint from which it can be seen
+        if kind == StopKind.UNOBSERVED and targets and self.idle > OBSERVE_TRIES and self.step_backs < MAX_STEP_BACKS:
+            back = step_back_to_look(self, np.asarray(targets, float), VIEW_WALK_STEPS)
+            if back is not None:
+                self.step_backs += 1
+                return back, False
         # what the plan needs observed is out of the neck's reach (beside or behind): turn towards it
         # before stepping on (stepping closer hides it further); stuck in front of it: turn as well
         if kind == StopKind.UNOBSERVED and targets and (not seeable or (not take and self.idle >= OBSERVE_TRIES)) and \
                 self.turns_in_row < MAX_TURNS_TO_LOOK:
-            turn = self.turn_to_look(np.asarray(targets, float))
+            turn = turn_to_look(self, np.asarray(targets, float))
             if turn is not None:
                 self.turns_in_row += 1
                 return turn, False
         if take:
             self.turns_in_row = 0
         return take, False
-
-    def turn_to_look(self, targets: np.ndarray):
-        """When what the plan needs observed is out of the neck's reach, a turn in place towards it
-        (one step pair, at most the walker's turn per step), if the body turned to face it would see
-        some of it (not what its own arms hide) and the turned body fits the known map: a Plan of
-        the two steps (for :func:`nav_state_after`), else None."""
-        from ..planning.search import PoseChecker
-
-        x, y, yaw = self.state.body_pose
-        c = targets[:, :3].mean(axis=0)
-        az = wrap(math.atan2(c[1] - y, c[0] - x) - yaw)
-        if abs(az) < TURN_TO_LOOK_MIN_RAD or self.last_fs is None:
-            return None
-        if self.cam_pose is not None:  # turning must help: the body turned to face them sees some
-            T = make_transform(rot_z(az), (0.0, 0.0, 0.0))
-            P, Pinv = make_transform(np.eye(3), (x, y, 0.0)), make_transform(np.eye(3), (-x, -y, 0.0))
-            turned = lambda p, q: P @ T @ Pinv @ self.cam_pose(p, q)  # noqa: E731
-            if self.gaze.best_view(turned, targets) is None:
-                return None
-        lim = self.cfg.nav.planner.max_turn_step_rad
-        new = (x, y, wrap(yaw + float(np.clip(az, -lim, lim))))
-        nav = self.nav
-        ck = PoseChecker(self.last_fs, nav.body, nav.class_cost, nav.time_per_m, 0.0, nav.core)
-        cls, unk = ck.best(*new)
-        if cls < 0 or unk:
-            return None
-        last = self.executed[-1] if self.executed else None
-        h = self.state.waist_height_m or self.env.standard_waist_height_m
-        first = "left" if az > 0 else "right"
-        steps = []
-        for k, side in enumerate((first, "right" if first == "left" else "left")):
-            f = foot_at(new, side, self.env.feet_spread_m)
-            base = last if last is not None else Step(0, side, f, nav.cfg.single_support_s, nav.cfg.double_support_s, h)
-            steps.append(dataclasses.replace(base, index=k, swing_foot=side, foot=Pose2D(round(f.x_m, 6), round(f.y_m, 6),
-                                                                                         round(f.yaw_rad, 6)),
-                                             step_length_m=0.0, posture_class=cls))
-        st = dataclasses.replace(self.state, next_swing=first)
-        return Plan(self.env.robot, Pose2D(x, y, yaw), h, tuple(steps), None,
-                    {"start_state": st.to_json(), "u_levels": [self.state.u_level] * 2, "turn_to_look": True})
 
     def execute(self, plan: Plan, take: list[Step], walker, final: bool) -> None:
         n0 = len(self.walked)
@@ -359,7 +328,8 @@ class NavigationRun:
                                         self.acc.to_gridmap(), plan)
                 self.last_plan = plan
                 take, final = self.decide(plan, view)
-                if isinstance(take, Plan):  # a turn in place to look
+                walk_to = take.extra.get("step_back_to_look") if isinstance(take, Plan) else None
+                if isinstance(take, Plan):  # a turn in place or a walk to a viewpoint, to look
                     self.execute(take, list(take.steps), walker, False)
                     take = list(take.steps)
                 else:
@@ -374,7 +344,7 @@ class NavigationRun:
                                 StopKind.FELL, round(y, 4))
                 x, y, yaw_now = self.state.body_pose
                 self.cycles.append({"view": view, "x_m": round(x, 4), "y_m": round(y, 4),
-                                    "yaw_rad": round(yaw_now, 4), "gaze": why,
+                                    "yaw_rad": round(yaw_now, 4), "gaze": why, "walk_to_look": walk_to,
                                     "view_targets": len(plan.extra.get("view_targets_m") or []),
                                     "view_targets_mean_m": mean_target(plan),
                                     "neck_pitch_rad": round(pitch, 4), "steps_executed": len(take),
