@@ -10,7 +10,8 @@ steps → repeat until a typed stop.
 Gaze: when the plan stops because its next steps need space not observed yet, the neck (pitch and
 yaw, within their limits) points the cameras at the centroid of those voxels (the underside of an
 overhead obstacle, the sides of a passage, the floor ahead); otherwise at the path a distance D
-ahead, with the neck pitch of eq. (8)-(10). Before the first step the robot looks around with the
+ahead, with the neck pitch of eq. (8)-(10). When the neck cannot reach it the body turns, and when
+it stays unobserved from here the robot walks to a viewpoint (:mod:`voxwalk.online.look`). Before the first step the robot looks around with the
 ``initial_gaze_deg`` directions. When ``max_idle_views`` views in a row allow no step, or the body
 stays within ``stall_radius_m`` over ``stall_views`` views (steps back and forth), the run stops
 with the plan's reason (``unobservable`` when it was waiting for unobserved space), never by
