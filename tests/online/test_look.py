@@ -88,5 +88,10 @@ def test_step_back_to_look_walks_towards_the_nearest_viewpoint(run):
     end = nav_state_after(plan, len(plan.steps)).body_pose
     start_d = math.hypot(vp[0], vp[1])
     assert math.hypot(end[0] - vp[0], end[1] - vp[1]) < min(0.15, start_d)
+    assert plan.extra["viewpoint_reached"]
     short = step_back_to_look(run, TARGETS, 3)
-    assert len(short.steps) == 3
+    assert len(short.steps) == 3 and not short.extra["viewpoint_reached"]
+    # the walk goes on to the same viewpoint (given as the goal) over the next views
+    other = viewpoints(run, TARGETS)[-1]
+    on = step_back_to_look(run, TARGETS, 3, goal=other)
+    assert on.extra["step_back_to_look"] == pytest.approx(list(other), abs=1e-3)

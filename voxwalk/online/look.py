@@ -100,15 +100,19 @@ def viewpoints(run, targets: np.ndarray) -> list[tuple[float, float, float]]:
     return sorted(out, key=lambda p: math.hypot(p[0] - here[0], p[1] - here[1]))
 
 
-def step_back_to_look(run, targets: np.ndarray, steps: int) -> Plan | None:
+def step_back_to_look(run, targets: np.ndarray, steps: int, goal: tuple[float, float, float] | None = None
+                      ) -> Plan | None:
     """The first ``steps`` steps of a plan on the known map to the nearest reachable viewpoint of
-    ``targets`` (:func:`viewpoints`), or None when there is none (the plan's extra names it)."""
-    for vp in viewpoints(run, targets)[:VIEW_PLAN_TRIES]:
+    ``targets`` (:func:`viewpoints`), or to ``goal``, the viewpoint of an earlier call, while the walk
+    there goes on (``extra['step_back_to_look']``: the viewpoint; ``extra['viewpoint_reached']``:
+    whether these steps end there); None when there is none or the robot is there already."""
+    for vp in [goal] if goal is not None else viewpoints(run, targets)[:VIEW_PLAN_TRIES]:
         plan = run.nav.plan(run.gaze.grid, run.state, Goal(vp[0], vp[1], vp[2]), run.last_fs)
         real = list(plan.steps)
         if plan.extra.get("closing_step") and plan.stop is not None and plan.stop.kind != StopKind.GOAL_REACHED:
             real = real[:-1]  # the closing step of a plan that stops short waits
         if real:
-            return dataclasses.replace(plan, steps=tuple(real[:steps]),
-                                       extra={**plan.extra, "step_back_to_look": [round(v, 3) for v in vp]})
+            there = plan.stop is not None and plan.stop.kind == StopKind.GOAL_REACHED and len(real) <= steps
+            return dataclasses.replace(plan, steps=tuple(real[:steps]), extra={
+                **plan.extra, "step_back_to_look": [round(v, 3) for v in vp], "viewpoint_reached": there})
     return None

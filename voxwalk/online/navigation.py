@@ -89,7 +89,7 @@ class NavigationRun:
         self.timing = {"render_s": 0.0, "stereo_s": 0.0, "map_s": 0.0, "plan_s": 0.0}
         self.last_plan: Plan | None = None
         self.last_fs = None
-        self.step_backs = 0  # walks to a viewpoint so far
+        self.step_backs, self.view_goal = 0, None  # walks to a viewpoint so far, the one walked to now
         self.turns_in_row = 0
         self.idle = 0
         self.cam_pose = None  # (neck pitch, yaw) -> world_from_cam of the last view's robot posture
@@ -269,12 +269,16 @@ class NavigationRun:
                     keep = k
             take = take[:keep]
         # stuck for views in a row before space that stays unobserved (too near to measure): walk to a
-        # viewpoint from which it can be seen
-        if kind == StopKind.UNOBSERVED and targets and self.idle > OBSERVE_TRIES and self.step_backs < MAX_STEP_BACKS:
-            back = step_back_to_look(self, np.asarray(targets, float), VIEW_WALK_STEPS)
+        # viewpoint from which it can be seen (over as many views as the walk there takes)
+        if kind == StopKind.UNOBSERVED and targets and (self.view_goal is not None or (
+                self.idle > OBSERVE_TRIES and self.step_backs < MAX_STEP_BACKS)):
+            back = step_back_to_look(self, np.asarray(targets, float), VIEW_WALK_STEPS, self.view_goal)
+            self.step_backs += back is not None and self.view_goal is None
+            self.view_goal = None if back is None or back.extra["viewpoint_reached"] else \
+                tuple(back.extra["step_back_to_look"])
             if back is not None:
-                self.step_backs += 1
                 return back, False
+        self.view_goal = None
         # what the plan needs observed is out of the neck's reach (beside or behind): turn towards it
         # before stepping on (stepping closer hides it further); stuck in front of it: turn as well
         if kind == StopKind.UNOBSERVED and targets and (not seeable or (not take and self.idle >= OBSERVE_TRIES)) and \
