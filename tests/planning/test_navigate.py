@@ -607,10 +607,11 @@ def test_a_posture_change_in_place_keeps_the_feet_within_the_new_waists_reach(na
 def test_posture_change_arcs_go_through_unobserved_space_only_as_the_last_attempt(nav):
     """When every placement keeping a posture change's in-between postures in observed free space
     stalls (with stereo the space beside the body stays unobserved), the last attempt checks them
-    on space not observed occupied; with ``changes_through_unobserved`` off the placement stops."""
+    on space not observed occupied when ``changes_through_unobserved`` is on (off by default: the
+    placement stops)."""
     import dataclasses
 
-    from voxwalk.planning.footsteps import STALL_MARK, place_steps
+    from voxwalk.planning.footsteps import PLACEMENT_ATTEMPTS, STALL_MARK, place_steps
     from voxwalk.planning.search import CHANGE_NOT_OCCUPIED
 
     body, env = nav.body, nav.env
@@ -632,11 +633,13 @@ def test_posture_change_arcs_go_through_unobserved_space_only_as_the_last_attemp
     feet = {"left": foot_at_(dense[0], "left", env), "right": foot_at_(dense[0], "right", env)}
     args = (dense, fk, fk.copy(), body, env, nav.limits)
     tail = (feet, "left", env.standard_waist_height_m, 0, 40)
-    on = place_steps(*args, nav.rules, *tail, Checker(), np.ones(201, int))
+    assert not nav.rules.changes_through_unobserved  # off by default (a contact on nav/l_corridor with stereo)
+    on = place_steps(*args, dataclasses.replace(nav.rules, changes_through_unobserved=True), *tail, Checker(),
+                     np.ones(201, int))
     assert on.steps and on.stop_kind is None and CHANGE_NOT_OCCUPIED in Checker.asked, (on.stop_kind, on.stop_reason)
+    assert PLACEMENT_ATTEMPTS[on.attempt][1] == CHANGE_NOT_OCCUPIED  # the plan says which attempt gave it
     assert all(s.u_level >= 1 for s in on.steps[1:])
-    off = place_steps(*args, dataclasses.replace(nav.rules, changes_through_unobserved=False), *tail, Checker(),
-                      np.ones(201, int))
+    off = place_steps(*args, nav.rules, *tail, Checker(), np.ones(201, int))
     assert off.stop_kind is not None and (off.stop_kind == StopKind.KINEMATICS or STALL_MARK in off.stop_reason)
 
 

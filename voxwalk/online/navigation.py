@@ -355,6 +355,7 @@ class NavigationRun:
                                     "neck_pitch_rad": round(pitch, 4), "steps_executed": len(take),
                                     "plan_s": round(tp, 3), "self_pixels": self.self_pixels,
                                     "search_expansions": (plan.extra.get("search") or {}).get("expansions"),
+                                    "placement_attempt": plan.extra.get("placement_attempt"),
                                     "steps_planned": len(plan.steps), "stereo_density_pct": round(density, 2),
                                     "stop_kind": plan.stop.kind.value if plan.stop else None,
                                     "plan_stop": plan.stop.reason if plan.stop else None})

@@ -56,7 +56,7 @@ class PostureRules:
     step_reach_fraction: float
     min_step_length_m: float
     width_lead: float = 2.0  # a width change starts when the steps left <= width_lead x the levels to go + 1
-    changes_through_unobserved: bool = True  # last attempt: a change's arc in space not observed occupied
+    changes_through_unobserved: bool = False  # last attempt: a change's arc in space not observed occupied
 
 
 STALL_MARK = "no step placed from"  # in a stop reason: the placement stalled on a posture change
@@ -84,6 +84,7 @@ class Placement:
     stop_reason: str
     stop_index: int                 # dense index where placement stopped
     final_feet: dict = field(default_factory=dict)
+    attempt: int = 0                # the index in PLACEMENT_ATTEMPTS of the attempt that gave it
 
 
 LANDING_STEP_M = 0.01  # spacing of the landing positions between the search's checked poses
@@ -368,12 +369,13 @@ def place_steps(dense: np.ndarray, fits_known: np.ndarray, fits_opt: np.ndarray,
     with the postures in between a change checked with the body's own margin only, and last (with
     ``rules.changes_through_unobserved``) in space not observed occupied: the classes themselves,
     at both ends of a change, keep their sway margins and observed free space."""
-    for lead, check in PLACEMENT_ATTEMPTS:
+    for k, (lead, check) in enumerate(PLACEMENT_ATTEMPTS):
         if (check != CHANGE_FULL and checker is None) or (check == CHANGE_NOT_OCCUPIED and not
                                                           rules.changes_through_unobserved):
             break  # nothing else to try
         pl = _place_once(dense, fits_known, fits_opt, body, env, lim, dataclasses.replace(rules, width_lead=lead),
                          dict(feet), swing, waist_m, u_level, max_steps, checker, target_cls, check)
+        pl.attempt = k
         if pl.stop_kind != StopKind.KINEMATICS and STALL_MARK not in pl.stop_reason:
             break
     return pl

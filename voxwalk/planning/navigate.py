@@ -80,10 +80,11 @@ class NavConfig:
     min_step_length_m: float = field(0.03, "shortest step [m]")
     max_waist_change_m: float = field(0.03, "largest waist-height change per step [m]")
     posture_changes_through_unobserved: bool = field(
-        True, "when no placement keeps the postures in between a change (the arms' and waist's arc between two "
-              "postures that each fit observed free space) in observed free space, place them in space not "
-              "observed occupied (with stereo the space beside the body, nearer than the matcher's range, often "
-              "stays unobserved); false: stop there instead")
+        False, "when no placement keeps the postures in between a change (the arms' and waist's arc between two "
+               "postures that each fit observed free space) in observed free space, place them in space not "
+               "observed occupied (with stereo the space beside the body, nearer than the matcher's range, often "
+               "stays unobserved). Off by default: on nav/l_corridor with stereo it let the left hand untwist "
+               "into the unobserved corner of the inner wall (a contact); false: the placement stops there")
     lookahead_m: float = field(3.0, "walking planning space: how far along the path the posture rules look [m]")
     max_side_step_m: float = field(0.10, "largest lateral step beyond the nominal feet spread [m]")
     max_backward_step_m: float = field(0.05, "largest step backwards [m]")
@@ -323,6 +324,7 @@ class Navigator:
                          cfg.max_steps, checker, target)
         steps = [self._step(k, ps, fs, checker) for k, ps in enumerate(pl.steps)]
         extra["u_levels"] = [int(ps.u_level) for ps in pl.steps]
+        extra["placement_attempt"] = pl.attempt
         last_h = pl.steps[-1].waist_height_m if pl.steps else h
         last_ul = pl.steps[-1].u_level if pl.steps else ul
         swing = ("right" if pl.steps[-1].swing == "left" else "left") if pl.steps else state.next_swing
