@@ -85,6 +85,7 @@ class Placement:
     stop_index: int                 # dense index where placement stopped
     final_feet: dict = field(default_factory=dict)
     attempt: int = 0                # the index in PLACEMENT_ATTEMPTS of the attempt that gave it
+    change: tuple[int, int] | None = None  # stalled on a posture change: (from class, to class)
 
 
 LANDING_STEP_M = 0.01  # spacing of the landing positions between the search's checked poses
@@ -334,6 +335,18 @@ class _Placer:
             return [(h + dh, ut), (h + dh, ul), (h, ut)]
         return []
 
+    def wanted_change(self, b: int, h: float, ul: int) -> tuple[int, int] | None:
+        """(current class, the search's class at the first pose ahead that the current posture does
+        not fit), or None: the change a stalled placement could not make."""
+        if self.target_cls is None:
+            return None
+        cur = int(self.lad.cls[self.lad.level_at_or_above(h), ul])
+        for i in range(b + 1, self.N):
+            if not self.fk[i, cur]:
+                t = int(self.target_cls[i])
+                return (cur, t) if t >= 0 and t != cur else None
+        return None
+
     def stop_at(self, b: int, h: float, ul: int) -> tuple[StopKind, str]:
         d = self.dense
         i_bad = min(b + 1, self.N - 1)
@@ -415,7 +428,10 @@ def _place_once(dense, fits_known, fits_opt, body: BodyModel, env, lim: StepLimi
             kind, reason = P.stop_at(b, h, ul)
             # posture changes in place that did not lead to progress are dropped (the feet did not move)
             del out[len(out) - in_place:]
-            return Placement(out, kind, reason, b, dict(feet))
+            if in_place:
+                h, ul = (out[-1].waist_height_m, out[-1].u_level) if out else (float(waist_m), int(u_level))
+            change = P.wanted_change(b, h, ul) if STALL_MARK in reason else None
+            return Placement(out, kind, reason, b, dict(feet), change=change)
         in_place = 0 if progress else in_place + 1
         j, land, bp, b_new, cls = placed
         h, ul = round(post[0], 6), post[1]

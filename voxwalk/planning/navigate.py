@@ -40,12 +40,8 @@ from .movable import MovableConfig
 from .reuse import reuse_path
 from .search import PoseChecker, SearchParams, search, wrap
 from .view import neck_pitch_rad
+from .view_targets import change_targets, merge_targets, path_targets
 
-
-VIEW_HORIZON_M = 1.5       # view targets come from this much path beyond where the steps stop
-VIEW_POSE_STEP_M = 0.05    # ... one body every this much path
-VIEW_HALF_WEIGHT_M = 0.5   # ... their weight halves every this much path
-VIEW_MAX_POINTS = 400
 
 
 @dataclass(frozen=True)
@@ -342,7 +338,10 @@ class Navigator:
                 else Stop(round(bx, 4), partial.reason, StopKind.MAX_STEPS, round(by, 4))
         else:
             i = min(pl.stop_index + 1, len(dense) - 1)
-            targets = self.view_targets(fs, checker, dense, pl.stop_index)
+            # the stalled posture change's arc first (needed here), then the path's bodies ahead
+            arc = [] if pl.change is None else change_targets(self.transitions, fs, dense[pl.stop_index], pl.change)
+            targets = merge_targets(arc + path_targets(self.core, fs, checker, dense, pl.stop_index))
+            extra["change_targets"] = int(sum(len(a) for a in arc))
             stop = Stop(round(float(dense[i, 0]), 4), pl.stop_reason, pl.stop_kind, round(float(dense[i, 1]), 4))
         return self._done(st, steps, stop, extra, targets)
 
@@ -376,44 +375,6 @@ class Navigator:
                     neck_pitch_rad=round(qn, 6), step_length_m=ps.step_length_m, free_height_m=fin(free_h), free_width_m=None,
                     robot_height_m=round(c.height_m, 4), robot_width_m=round(c.width_m, 4),
                     posture_class=int(ps.body_class), body_clearance_m=fin(clear))
-
-    def view_targets(self, fs: FreeSpace, checker: PoseChecker, dense: np.ndarray, i0: int) -> list[list[float]]:
-        """Points the cameras must observe for the body to go on from dense pose ``i0``, as
-        [x, y, z, weight]: the cells of the next poses' bodies (``VIEW_HORIZON_M`` of path, every
-        ``VIEW_POSE_STEP_M``) whose free height on the known map is below the body's top while it
-        fits the optimistic map, at the height where the unobserved part starts; the weight
-        halves every ``VIEW_HALF_WEIGHT_M`` of path (what is needed first counts most)."""
-        pts, s, last = [], 0.0, None
-        for i in range(i0, len(dense)):
-            x, y, yaw = dense[i]
-            if last is not None:
-                d = math.hypot(x - dense[last][0], y - dense[last][1])
-                if s + d > VIEW_HORIZON_M:
-                    break
-                if d < VIEW_POSE_STEP_M:
-                    continue
-                s += d
-            last = i
-            cls, unk = checker.best(x, y, yaw)
-            if cls < 0 or not unk:
-                continue
-            ii, jj = fs.index(x, y)
-            di, dj, hk, t, lev = self.core.cells(fs.known, cls, ii, jj, self.core.heading_bin(yaw))
-            bad = hk < t
-            if not bad.any():
-                continue
-            cx = fs.x0_m + (ii + di[bad] - fs.pad) * fs.res_m
-            cy = fs.y0_m + (jj + dj[bad] - fs.pad) * fs.res_m
-            base = np.asarray(fs.levels_m)[lev[bad]]
-            cz = np.clip(hk[bad], base, t[bad]) + 0.5 * fs.res_m
-            w = np.full(len(cx), 0.5 ** (s / VIEW_HALF_WEIGHT_M))
-            pts.append(np.stack([cx, cy, cz, w], 1))
-        if not pts:
-            return []
-        p = np.unique(np.round(np.concatenate(pts), 3), axis=0)
-        if len(p) > VIEW_MAX_POINTS:
-            p = p[np.argsort(-p[:, 3], kind="stable")[:VIEW_MAX_POINTS]]
-        return [[float(v) for v in q] for q in p]
 
     def closing_step(self, st: NavState, last: Step | None) -> tuple[Step | None, NavState]:
         """The step that brings the rear foot beside the front one, in the posture of ``last``
