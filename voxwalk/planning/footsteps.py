@@ -230,9 +230,11 @@ class _Placer:
                          for i in ahead], dtype=np.int64)
         ul_next = ul
         if len(need):
-            n = np.maximum(np.ceil((self.s[ahead] - self.s[b]) / max(L, r.min_step_length_m) - 1e-9), 1.0)
             # one width level per step, started when the steps left are no more than width_lead
-            # times the levels still to go (early, not at the last moment)
+            # times the levels still to go (early, not at the last moment), counted in standard
+            # strides: a ducked body's short steps would start the change nearer the narrow place,
+            # where the arms' arc in between has less room (nav/duck_twist_fold with stereo)
+            n = np.maximum(np.ceil((self.s[ahead] - self.s[b]) / max(L, r.nominal_step_length_m) - 1e-9), 1.0)
             late = (need > ul) & (n <= r.width_lead * (need - ul) + 1)
             if late.any():
                 ul_next = min(ul + 1, lad.nu - 1)
