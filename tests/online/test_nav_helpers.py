@@ -7,7 +7,7 @@ import pytest
 
 from voxwalk.config import FieldError
 from voxwalk.formats.plan import Plan, Pose2D, Stop, StopKind
-from voxwalk.online.nav_config import NavRunConfig, no_progress_stop, stalled
+from voxwalk.online.nav_config import NavRunConfig, idle_views, no_progress_stop, stalled
 
 
 def test_steps_back_and_forth_are_a_stall_walking_on_is_not():
@@ -39,3 +39,12 @@ def test_stall_fields_are_checked():
         NavRunConfig(stall_views=1)
     with pytest.raises(FieldError, match="stall_radius_m"):
         NavRunConfig(stall_radius_m=float("nan"))
+
+
+def test_views_walking_to_a_viewpoint_are_not_idle():
+    """A view with no progress counts one more idle view, except while walking to a viewpoint (its
+    first steps may only turn the robot round) or scanning; progress resets the count."""
+    assert idle_views(3, False, False, False) == 4
+    assert idle_views(3, False, True, False) == 0
+    assert idle_views(3, False, False, True) == 0
+    assert idle_views(3, True, False, False) == 0

@@ -187,6 +187,14 @@ def traversed_mask(spec, poses: list[tuple[float, float, float]], r: float, body
     return m
 
 
+def idle_views(idle: int, moved_now: bool, walking_to_look: bool, scanning: bool) -> int:
+    """The count of views in a row without progress after one more view: reset when the body or
+    the posture changed, while the robot walks to a viewpoint (its first steps often only turn it
+    round, and ending the run then cut the walk off: nav/offset_opening with stereo), and during the
+    initial scan."""
+    return 0 if moved_now or walking_to_look or scanning else idle + 1
+
+
 def stalled(recent_xy_m, views: int, radius_m: float) -> bool:
     """Whether the last ``views`` body positions of ``recent_xy_m`` ((x, y) per view, oldest first)
     all lie within ``radius_m`` of their mean (False while fewer views were made)."""

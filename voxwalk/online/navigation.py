@@ -39,6 +39,7 @@ from .gaze import Gaze
 from .look import step_back_to_look, turn_to_look
 from .nav_config import (NavRunConfig, mean_target, nav_map_config, nav_state_after,  # noqa: F401 (re-exported)
                          planner_config, start_sector, traversed_mask, no_progress_stop, stalled)
+from .nav_config import idle_views
 from .nav_config import moved as moved_since
 from .recording import view_time_s
 
@@ -368,7 +369,7 @@ class NavigationRun:
                     return plan.stop if plan.stop is not None else Stop(round(x, 4), "goal reached",
                                                                         StopKind.GOAL_REACHED, round(y, 4))
                 moved = moved_since(before, (self.state.body_pose, self.state.waist_height_m, self.state.u_level))
-                idle = 0 if moved or view < len(self.cfg.nav.initial_gaze_deg) else idle + 1
+                idle = idle_views(idle, moved, walk_to is not None, view < len(self.cfg.nav.initial_gaze_deg))
                 self.idle = idle
                 recent.append((x, y))
                 if idle >= self.cfg.max_idle_views:
