@@ -318,36 +318,33 @@ class _Placer:
                 return j, land, bp, b_new, c1
         return None
 
-    def towards_target(self, b: int, h: float, ul: int) -> list[tuple[float, int]]:
-        """In-place candidates: towards the search's class at the first pose ahead that the
-        current posture does not fit (waist by at most the rate cap, width level directly)."""
-        if self.target_cls is None:
-            return []
-        wl = self.lad.level_at_or_above(h)
-        cur = self.lad.cls[wl, ul]
-        for i in range(b + 1, self.N):
-            if self.fk[i, cur]:
-                continue
-            t = int(self.target_cls[i])
-            if t < 0:
-                return []
-            c = self.body.classes[t]
-            dh = float(np.clip(c.waist_height_m - h, -self.rules.max_waist_change_m, self.rules.max_waist_change_m))
-            ut = int(np.searchsorted(self.body.u_levels, c.u - 1e-9))
-            return [(h + dh, ut), (h + dh, ul), (h, ut)]
-        return []
-
-    def wanted_change(self, b: int, h: float, ul: int) -> tuple[int, int] | None:
+    def target_ahead(self, b: int, h: float, ul: int) -> tuple[int, int] | None:
         """(current class, the search's class at the first pose ahead that the current posture does
-        not fit), or None: the change a stalled placement could not make."""
+        not fit, -1 where none fits), or None (no search classes, or the posture fits all the way)."""
         if self.target_cls is None:
             return None
         cur = int(self.lad.cls[self.lad.level_at_or_above(h), ul])
         for i in range(b + 1, self.N):
             if not self.fk[i, cur]:
-                t = int(self.target_cls[i])
-                return (cur, t) if t >= 0 and t != cur else None
+                return cur, int(self.target_cls[i])
         return None
+
+    def towards_target(self, b: int, h: float, ul: int) -> list[tuple[float, int]]:
+        """In-place candidates: towards the search's class at the first pose ahead that the
+        current posture does not fit (waist by at most the rate cap, width level directly)."""
+        ahead = self.target_ahead(b, h, ul)
+        if ahead is None or ahead[1] < 0:
+            return []
+        c = self.body.classes[ahead[1]]
+        dh = float(np.clip(c.waist_height_m - h, -self.rules.max_waist_change_m, self.rules.max_waist_change_m))
+        ut = int(np.searchsorted(self.body.u_levels, c.u - 1e-9))
+        return [(h + dh, ut), (h + dh, ul), (h, ut)]
+
+    def wanted_change(self, b: int, h: float, ul: int) -> tuple[int, int] | None:
+        """(current class, the class it must change to), or None: the change a stalled placement
+        could not make (:meth:`target_ahead`)."""
+        ahead = self.target_ahead(b, h, ul)
+        return ahead if ahead is not None and ahead[1] >= 0 and ahead[1] != ahead[0] else None
 
     def stop_at(self, b: int, h: float, ul: int) -> tuple[StopKind, str]:
         d = self.dense

@@ -63,14 +63,14 @@ def path_targets(core, fs: FreeSpace, checker: PoseChecker, dense: np.ndarray, i
 
 def change_targets(transitions, fs: FreeSpace, pose, change: tuple[int, int]) -> list[np.ndarray]:
     """The cells of the postures in between the posture change ``change`` = (from class, to class)
-    at ``pose`` (the ``transitions`` core images, every share) that are not observed free and not
-    observed occupied, at full weight: the placement stalled for want of them."""
+    at ``pose`` (the ``transitions`` core images, every share; each cell once) that are not observed
+    free and not observed occupied, at full weight: the placement stalled for want of them."""
     if transitions is None:
         return []
     model = transitions[0].model(*change)
-    pts = [_cells(fs, model, k, pose, fs.not_occupied) for k in range(len(model.classes))]
-    pts = [p for p in pts if len(p)]
-    return [np.column_stack([p, np.ones(len(p))]) for p in pts]
+    p = np.unique(np.concatenate([_cells(fs, model, k, pose, fs.not_occupied) for k in range(len(model.classes))]),
+                  axis=0)
+    return [np.column_stack([p, np.ones(len(p))])] if len(p) else []
 
 
 def merge_targets(pts: list[np.ndarray]) -> list[list[float]]:
