@@ -71,6 +71,9 @@ class StopKind(str, enum.Enum):
     MAX_STEPS = "max_steps"                # a step or view budget ran out
 
 
+FINAL_STOP_KINDS = frozenset({StopKind.NO_PATH, StopKind.UNREACHABLE_GOAL})  # looking again cannot change them
+
+
 @dataclass(frozen=True)
 class Pose2D:
     x_m: float

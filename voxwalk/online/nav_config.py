@@ -33,6 +33,10 @@ class NavRunConfig:
                                                        "outlier seen once far away does not end the run; measured, "
                                                        "3 turned nav/clutter, dead_end and goal_in_obstacle into "
                                                        "'unobservable' stops; exact depth keeps the planner's own)")
+    stereo_final_min_observations: int = field(2, "with stereo depth, a final stop (no path, goal in an obstacle) "
+                                                  "must also hold with a voxel counted as occupied after this many "
+                                                  "observations (on nav/gates_walled a mismatch seen once from 5 m "
+                                                  "put 202 voxels at the goal); exact depth keeps the planner's own")
     initial_gaze_deg: tuple[tuple[float, float], ...] = field(
         ((20.0, 0.0), (20.0, 35.0), (20.0, -35.0), (20.0, 90.0), (20.0, -90.0), (40.0, 0.0), (40.0, 50.0),
          (40.0, -50.0)),
@@ -76,6 +80,8 @@ class NavRunConfig:
             check(math.isfinite(v) and v > 0, k, "a positive finite length in metres", v)
         check(isinstance(self.stereo_optimistic_min_observations, int) and self.stereo_optimistic_min_observations >= 1,
               "stereo_optimistic_min_observations", "an integer >= 1", self.stereo_optimistic_min_observations)
+        check(isinstance(self.stereo_final_min_observations, int) and self.stereo_final_min_observations >= 1,
+              "stereo_final_min_observations", "an integer >= 1", self.stereo_final_min_observations)
         check(math.isfinite(self.band_min_m) and 0 <= self.band_min_m < self.band_max_m, "band_min_m",
               "0 <= band_min_m < band_max_m", self.band_min_m)
         check(self.gaze_distance_m is None or (math.isfinite(self.gaze_distance_m) and self.gaze_distance_m > 0),
@@ -104,10 +110,12 @@ def nav_map_config(base: MapConfig, nav: NavRunConfig, start_xy, goal_xy) -> Map
 
 def planner_config(nav: NavRunConfig, stereo: bool) -> NavConfig:
     """The run's planner config: ``nav.planner``, with stereo depth its optimistic reading counting a
-    voxel occupied after ``nav.stereo_optimistic_min_observations`` observations."""
+    voxel occupied after ``nav.stereo_optimistic_min_observations`` observations and its final stops
+    confirmed with ``nav.stereo_final_min_observations`` observations."""
     if not stereo:
         return nav.planner
-    mv = dataclasses.replace(nav.planner.movable, optimistic_min_observations=nav.stereo_optimistic_min_observations)
+    mv = dataclasses.replace(nav.planner.movable, optimistic_min_observations=nav.stereo_optimistic_min_observations,
+                             final_min_observations=nav.stereo_final_min_observations)
     return dataclasses.replace(nav.planner, movable=mv)
 
 

@@ -31,7 +31,7 @@ import numpy as np
 
 from ..errors import VoxwalkError
 from ..formats.dataset import CAMERAS, DatasetWriter
-from ..formats.plan import Plan, Pose2D, Step, Stop, StopKind
+from ..formats.plan import FINAL_STOP_KINDS, Plan, Pose2D, Step, Stop, StopKind
 from ..geometry import make_transform, rot_z
 from ..planning.navigate import Goal, NavState, navigator
 from .frames import apply2d, compose2d, inverse2d, lift2d, step_in
@@ -42,7 +42,6 @@ from .nav_config import (NavRunConfig, mean_target, nav_map_config, nav_state_af
 from .nav_config import moved as moved_since
 from .recording import view_time_s
 
-FINAL_KINDS = (StopKind.NO_PATH, StopKind.UNREACHABLE_GOAL)   # no point in looking again
 SELF_DEPTH_M = 1e-3  # depth given to pixels that see the robot itself: in front of every voxel
 MAX_TURNS_TO_LOOK = 12     # turns in place in a row to look (a full turn at 0.3 rad... twice over)
 OBSERVE_TRIES = 2         # views from the same place before walking closer to space that stays unobserved
@@ -251,7 +250,7 @@ class NavigationRun:
         n = self.cfg.steps_per_cycle
         if kind == StopKind.GOAL_REACHED:
             return (steps, True) if len(steps) <= n + 1 else (steps[:n], False)
-        if kind in FINAL_KINDS:
+        if kind in FINAL_STOP_KINDS:
             return [], True
         real = steps[:-1] if steps and plan.extra.get("closing_step") else steps  # the closing step waits
         take = real[:n]
@@ -356,6 +355,7 @@ class NavigationRun:
                                     "plan_s": round(tp, 3), "self_pixels": self.self_pixels,
                                     "search_expansions": (plan.extra.get("search") or {}).get("expansions"),
                                     "placement_attempt": plan.extra.get("placement_attempt"),
+                                    "unconfirmed_stop": (plan.extra.get("unconfirmed_stop") or {}).get("kind"),
                                     "steps_planned": len(plan.steps), "stereo_density_pct": round(density, 2),
                                     "stop_kind": plan.stop.kind.value if plan.stop else None,
                                     "plan_stop": plan.stop.reason if plan.stop else None})

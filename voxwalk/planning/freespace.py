@@ -292,3 +292,22 @@ def free_space(gm: GridMap, cfg: MovableConfig, pad: int, levels_m: tuple[float,
     padf = lambda a: np.pad(a, ((0, 0), (pad, pad), (pad, pad)), constant_values=0.0)  # noqa: E731
     return FreeSpace(padf(known), padf(search), float(xs[0]), float(ys[0]), spec.resolution_m, pad, tuple(levels_m),
                      None if search is opt else padf(opt))
+
+
+
+def confirmed_space(gm: GridMap, fs: FreeSpace, cfg: MovableConfig) -> FreeSpace | None:
+    """``fs`` with the search's reading recomputed counting a voxel as occupied only once it was
+    observed ``cfg.final_min_observations`` times (CNT_o + CNT_v): the reading a final stop (no
+    path, goal in an obstacle) must also hold on. ``known`` and the margins' reading
+    (``not_occupied``) stay ``fs``'s own, so steps still need observed free space and stay clear of
+    every voxel observed occupied. None when that is the search's own reading."""
+    k_opt = max(cfg.min_observations, cfg.optimistic_min_observations)
+    if cfg.final_min_observations <= k_opt:
+        return None
+    if gm.spec.shape[:2] != fs.shape:
+        raise VoxwalkError(f"confirmed_space: map columns {gm.spec.shape[:2]}: expected the free space's {fs.shape}")
+    opt = _heights(gm, dataclasses.replace(cfg, unobserved_is_free=True, hidden_blocks=False,
+                                           min_observations=cfg.final_min_observations), fs.levels_m)
+    p = fs.pad
+    return dataclasses.replace(fs, optimistic=np.pad(opt, ((0, 0), (p, p), (p, p)), constant_values=0.0),
+                               margins=fs.not_occupied)

@@ -59,6 +59,11 @@ class MovableConfig:
                                                 "occupied after this many observations (CNT_o + CNT_v; one stereo "
                                                 "outlier far away does not end a run); where the robot steps, its "
                                                 "margins and sway stay clear of voxels observed occupied once")
+    final_min_observations: int = field(1, "navigation's final stops (no path, goal in an obstacle) must also hold "
+                                           "with a voxel counted as occupied only after this many observations "
+                                           "(CNT_o + CNT_v): else the search runs on that reading and the robot "
+                                           "looks again (one stereo mismatch far away does not end a run); at most "
+                                           "optimistic_min_observations = the search's own reading")
     looked_over_gap_m: float = field(0.05, "navigation's blind disk: a hole up to this wide in the columns the "
                                            "cameras have looked over (a column no ray happened to cross, between "
                                            "columns rays did cross) counts as looked over [m]; 0 = none")
@@ -72,6 +77,8 @@ class MovableConfig:
         check(self.min_observations >= 1, "min_observations", "an integer >= 1", self.min_observations)
         check(isinstance(self.optimistic_min_observations, int) and self.optimistic_min_observations >= 1,
               "optimistic_min_observations", "an integer >= 1", self.optimistic_min_observations)
+        check(isinstance(self.final_min_observations, int) and self.final_min_observations >= 1,
+              "final_min_observations", "an integer >= 1", self.final_min_observations)
         check(math.isfinite(self.looked_over_gap_m) and self.looked_over_gap_m >= 0, "looked_over_gap_m",
               "a non-negative length in metres", self.looked_over_gap_m)
         check(self.p_thd is None or 0.0 <= self.p_thd <= 1.0, "p_thd", "null or a probability in [0, 1]", self.p_thd)

@@ -29,13 +29,13 @@ import numpy as np
 
 from ..config import check, field
 from ..errors import VoxwalkError
-from ..formats.plan import Plan, Pose2D, Step, Stop, StopKind
+from ..formats.plan import FINAL_STOP_KINDS, Plan, Pose2D, Step, Stop, StopKind
 from ..mapping.grid import GridMap
 from ..robot.envelope import Envelope
 from .body import CORE_BODY, BodyConfig, BodyModel, body_model
 from .footsteps import (PostureRules, StepLimits, densify, foot_at, mid_pose, place_steps,
                         spread_fits)
-from .freespace import FreeSpace, free_space
+from .freespace import FreeSpace, confirmed_space, free_space
 from .movable import MovableConfig
 from .reuse import reuse_path
 from .search import PoseChecker, SearchParams, search, wrap
@@ -273,32 +273,23 @@ class Navigator:
         checker = PoseChecker(fs, self.body, self.class_cost, self.time_per_m, cfg.unknown_penalty, self.core, self.transitions)
         extra = {"goal": {"x_m": goal.x_m, "y_m": goal.y_m, "yaw_rad": goal.yaw_rad},
                  "start_state": state.to_json(), "planner": "navigate"}
-        if not fs.inside(goal.x_m, goal.y_m):
-            x0, x1, y0, y1 = fs.extent_m()
-            return self._done(state, [], Stop(goal.x_m, f"goal ({goal.x_m:.2f}, {goal.y_m:.2f}) m is outside the map "
-                                              f"(x {x0:.2f}..{x1:.2f}, y {y0:.2f}..{y1:.2f} m)",
-                                              StopKind.UNREACHABLE_GOAL, goal.y_m), extra, [])
-        if not self._goal_possible(checker, goal):
-            return self._done(state, [], Stop(goal.x_m, f"goal ({goal.x_m:.2f}, {goal.y_m:.2f}) m: no posture of the "
-                                              f"robot fits there (inside or against an obstacle)",
-                                              StopKind.UNREACHABLE_GOAL, goal.y_m), extra, [])
-        gdist = math.hypot(goal.x_m - start[0], goal.y_m - start[1])
-        if gdist <= cfg.goal_tol_m and (goal.yaw_rad is None or abs(wrap(goal.yaw_rad - start[2])) <= cfg.goal_yaw_tol_rad):
-            return self._done(state, [], Stop(start[0], "goal reached", StopKind.GOAL_REACHED, start[1]), extra, [])
-        poses = reuse_path(checker, start, previous_path, (goal.x_m, goal.y_m), cfg.goal_tol_m)
-        partial = None  # a spent search's SearchResult whose path ends short of the goal
-        if poses is not None:
-            extra["search"] = {"expansions": 0, "reused": True}
-        else:
-            res = search(fs, checker, start, (goal.x_m, goal.y_m, goal.yaw_rad), self.params)
-            extra["search"] = {"expansions": res.expansions, "reused": False,
-                               "cost_s": None if not res.found else round(res.cost_s, 3)}
-            if not res.found:  # a spent budget proves nothing: a budget stop, not a final one
-                return self._done(state, [], Stop(start[0], res.reason, StopKind.MAX_STEPS if res.budget_spent
-                                                  else StopKind.NO_PATH, start[1]), extra, [])
-            extra["search"]["partial"] = res.partial
-            partial = res if res.partial else None
-            poses = res.poses.copy()
+        stop, poses, partial, info = self._route(fs, checker, state, goal, previous_path)
+        if stop is not None and stop.kind in FINAL_STOP_KINDS:
+            # a final stop must hold with each occupied voxel observed final_min_observations times
+            # (a stereo mismatch seen once far away does not end the run): else plan on that
+            # reading, the steps still only where the body fits what was observed, and look
+            fs2 = confirmed_space(gm, fs, cfg.movable)
+            if fs2 is not None:
+                ck2 = PoseChecker(fs2, self.body, self.class_cost, self.time_per_m, cfg.unknown_penalty, self.core,
+                                  self.transitions)
+                stop2, poses2, partial2, info2 = self._route(fs2, ck2, state, goal, None)
+                if stop2 is None or stop2.kind is StopKind.GOAL_REACHED:
+                    extra["unconfirmed_stop"] = {"kind": stop.kind.value, "reason": stop.reason}
+                    fs, checker, stop, poses, partial, info = fs2, ck2, stop2, poses2, partial2, info2
+        if info is not None:
+            extra["search"] = info
+        if stop is not None:
+            return self._done(state, [], stop, extra, [])
         if goal.yaw_rad is not None and partial is None:
             poses[-1, 2] = goal.yaw_rad
         extra["path"] = [[round(float(v), 4) for v in p] for p in poses]
@@ -346,6 +337,32 @@ class Navigator:
         return self._done(st, steps, stop, extra, targets)
 
     # ------------------------------------------------------------------------------------
+    def _route(self, fs: FreeSpace, checker: PoseChecker, state: NavState, goal: Goal,
+               previous_path) -> tuple[Stop | None, np.ndarray | None, object, dict | None]:
+        """(stop or None, path poses, the spent search's result if its path ends short of the goal,
+        the search's figures for ``extra["search"]``) on one reading of the map."""
+        cfg, start = self.cfg, state.body_pose
+        if not fs.inside(goal.x_m, goal.y_m):
+            x0, x1, y0, y1 = fs.extent_m()
+            return Stop(goal.x_m, f"goal ({goal.x_m:.2f}, {goal.y_m:.2f}) m is outside the map (x {x0:.2f}..{x1:.2f}, "
+                        f"y {y0:.2f}..{y1:.2f} m)", StopKind.UNREACHABLE_GOAL, goal.y_m), None, None, None
+        if not self._goal_possible(checker, goal):
+            return Stop(goal.x_m, f"goal ({goal.x_m:.2f}, {goal.y_m:.2f}) m: no posture of the robot fits there "
+                        f"(inside or against an obstacle)", StopKind.UNREACHABLE_GOAL, goal.y_m), None, None, None
+        gdist = math.hypot(goal.x_m - start[0], goal.y_m - start[1])
+        if gdist <= cfg.goal_tol_m and (goal.yaw_rad is None or abs(wrap(goal.yaw_rad - start[2])) <= cfg.goal_yaw_tol_rad):
+            return Stop(start[0], "goal reached", StopKind.GOAL_REACHED, start[1]), None, None, None
+        poses = reuse_path(checker, start, previous_path, (goal.x_m, goal.y_m), cfg.goal_tol_m)
+        if poses is not None:
+            return None, poses, None, {"expansions": 0, "reused": True}
+        res = search(fs, checker, start, (goal.x_m, goal.y_m, goal.yaw_rad), self.params)
+        info = {"expansions": res.expansions, "reused": False, "cost_s": None if not res.found else round(res.cost_s, 3)}
+        if not res.found:  # a spent budget proves nothing: a budget stop, not a final one
+            return Stop(start[0], res.reason, StopKind.MAX_STEPS if res.budget_spent else StopKind.NO_PATH,
+                        start[1]), None, None, info
+        info["partial"] = res.partial
+        return None, res.poses.copy(), res if res.partial else None, info
+
     def _goal_possible(self, checker: PoseChecker, goal: Goal) -> bool:
         yaws = [goal.yaw_rad] if goal.yaw_rad is not None else \
             [k * 2 * math.pi / self.cfg.heading_bins for k in range(self.cfg.heading_bins)]
