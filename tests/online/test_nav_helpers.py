@@ -32,6 +32,11 @@ def test_no_progress_stop_keeps_the_plans_kind():
     assert s.kind == StopKind.UNOBSERVABLE and s.reason == "stuck: why" and s.x_m == 1.2346 and s.y_m == -0.5
     assert no_progress_stop(plan(StopKind.KINEMATICS), 0, 0, "x").kind == StopKind.KINEMATICS
     assert no_progress_stop(plan(None), 0, 0, "x").kind == StopKind.BLOCKED
+    # a final stop the planner held back (voxels observed too few times) stands once looking again
+    # made no progress
+    u = {"kind": "no_path", "reason": "no path: every way to the goal is blocked"}
+    s = no_progress_stop(plan(StopKind.UNOBSERVED), 2.0, 0.1, "stuck", u)
+    assert s.kind == StopKind.NO_PATH and s.reason.startswith("stuck: no path: every way") and "observed fewer" in s.reason
 
 
 def test_stall_fields_are_checked():

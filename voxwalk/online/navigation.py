@@ -318,7 +318,7 @@ class NavigationRun:
 
         d0 = math.hypot(self.goal.x_m - self.start[0], self.goal.y_m - self.start[1])
         bar = progress_bar_m("to goal", d0, self.progress)
-        idle, recent = 0, []
+        idle, recent, unconfirmed = 0, [], []  # per view: body (x, y), the plan's unconfirmed final stop
         try:
             for view in range(self.cfg.nav.max_views):
                 before = (self.state.body_pose, self.state.waist_height_m, self.state.u_level)
@@ -371,11 +371,15 @@ class NavigationRun:
                 idle = idle_views(idle, moved, walk_to is not None, view < len(self.cfg.nav.initial_gaze_deg))
                 self.idle = idle
                 recent.append((x, y))
+                unconfirmed.append(plan.extra.get("unconfirmed_stop"))
+                last_unconfirmed = lambda n: next((u for u in reversed(unconfirmed[-max(n, 1):]) if u), None)  # noqa: E731
                 if idle >= self.cfg.max_idle_views:
-                    return no_progress_stop(plan, x, y, f"no progress after {idle} views from the same place")
+                    return no_progress_stop(plan, x, y, f"no progress after {idle} views from the same place",
+                                            last_unconfirmed(idle))
                 if stalled(recent, self.cfg.nav.stall_views, self.cfg.nav.stall_radius_m):
                     return no_progress_stop(plan, x, y, f"no progress: the body stayed within "
-                                            f"{self.cfg.nav.stall_radius_m:.2f} m over {self.cfg.nav.stall_views} views")
+                                            f"{self.cfg.nav.stall_radius_m:.2f} m over {self.cfg.nav.stall_views} views",
+                                            last_unconfirmed(self.cfg.nav.stall_views))
             x, y, _ = self.state.body_pose
             return Stop(round(x, 4), f"max_views = {self.cfg.nav.max_views} reached", StopKind.MAX_STEPS, round(y, 4))
         finally:
