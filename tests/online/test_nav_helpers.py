@@ -35,8 +35,9 @@ def test_no_progress_stop_keeps_the_plans_kind():
     # a final stop the planner held back (voxels observed too few times) stands once looking again
     # made no progress
     u = {"kind": "no_path", "reason": "no path: every way to the goal is blocked"}
-    s = no_progress_stop(plan(StopKind.UNOBSERVED), 2.0, 0.1, "stuck", u)
+    s = no_progress_stop(plan(StopKind.UNOBSERVED), 2.0, 0.1, "stuck", [None, u, None])
     assert s.kind == StopKind.NO_PATH and s.reason.startswith("stuck: no path: every way") and "observed fewer" in s.reason
+    assert no_progress_stop(plan(StopKind.UNOBSERVED), 0, 0, "x", [None, None]).kind == StopKind.UNOBSERVABLE
 
 
 def test_stall_fields_are_checked():

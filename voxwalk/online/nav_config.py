@@ -212,11 +212,12 @@ def stalled(recent_xy_m, views: int, radius_m: float) -> bool:
     return bool(np.max(np.hypot(*(P - P.mean(axis=0)).T)) <= radius_m)
 
 
-def no_progress_stop(plan: Plan, x: float, y: float, what: str, unconfirmed: dict | None = None) -> Stop:
+def no_progress_stop(plan: Plan, x: float, y: float, what: str, unconfirmed=()) -> Stop:
     """The run's stop when it makes no progress (``what`` says how): the last plan's kind and
-    reason (``unobservable`` when it was waiting for space not observed enough), or, with
-    ``unconfirmed`` (a plan's ``extra["unconfirmed_stop"]`` while it made no progress), that final
-    stop: looking again did not settle the voxels it rests on."""
+    reason (``unobservable`` when it was waiting for space not observed enough), or the last final
+    stop of ``unconfirmed`` (the plans' ``extra["unconfirmed_stop"]`` over the views without
+    progress, None where there was none): looking again did not settle the voxels it rests on."""
+    unconfirmed = next((u for u in reversed(list(unconfirmed)) if u), None)
     if unconfirmed is not None:
         return Stop(round(x, 4), f"{what}: {unconfirmed['reason']} (on voxels observed fewer times than a final stop "
                     f"asks; looking again did not settle them)", StopKind(unconfirmed["kind"]), round(y, 4))

@@ -372,14 +372,13 @@ class NavigationRun:
                 self.idle = idle
                 recent.append((x, y))
                 unconfirmed.append(plan.extra.get("unconfirmed_stop"))
-                last_unconfirmed = lambda n: next((u for u in reversed(unconfirmed[-max(n, 1):]) if u), None)  # noqa: E731
                 if idle >= self.cfg.max_idle_views:
                     return no_progress_stop(plan, x, y, f"no progress after {idle} views from the same place",
-                                            last_unconfirmed(idle))
+                                            unconfirmed[len(unconfirmed) - idle:])
                 if stalled(recent, self.cfg.nav.stall_views, self.cfg.nav.stall_radius_m):
                     return no_progress_stop(plan, x, y, f"no progress: the body stayed within "
                                             f"{self.cfg.nav.stall_radius_m:.2f} m over {self.cfg.nav.stall_views} views",
-                                            last_unconfirmed(self.cfg.nav.stall_views))
+                                            unconfirmed[len(unconfirmed) - self.cfg.nav.stall_views:])
             x, y, _ = self.state.body_pose
             return Stop(round(x, 4), f"max_views = {self.cfg.nav.max_views} reached", StopKind.MAX_STEPS, round(y, 4))
         finally:

@@ -100,6 +100,19 @@ def _heights(gm: GridMap, cfg: MovableConfig, levels_m) -> np.ndarray:
     return out
 
 
+def _optimistic_heights(gm: GridMap, cfg: MovableConfig, levels_m, min_observations: int | None = None) -> np.ndarray:
+    """:func:`_heights` with all space not observed enough free (HIDDEN too), an observed voxel
+    counting after ``min_observations`` observations (None: ``cfg``'s own)."""
+    k = cfg.min_observations if min_observations is None else min_observations
+    return _heights(gm, dataclasses.replace(cfg, unobserved_is_free=True, hidden_blocks=False, min_observations=k),
+                    levels_m)
+
+
+def _pad(a: np.ndarray, pad: int) -> np.ndarray:
+    """(layers, nx, ny) heights padded by ``pad`` cells of 0 (blocked) on both map axes."""
+    return np.pad(a, ((0, 0), (pad, pad), (pad, pad)), constant_values=0.0)
+
+
 def seen_columns(gm: GridMap, cfg: MovableConfig, mask: np.ndarray) -> np.ndarray:
     """(nx, ny) bool: the columns of ``mask`` in which some voxel above the ground clearance was
     observed vacant at least once (a ray passed through it: the cameras have looked over it), or
@@ -246,13 +259,11 @@ def free_space(gm: GridMap, cfg: MovableConfig, pad: int, levels_m: tuple[float,
         raise VoxwalkError(f"free_space: pad: expected >= 0, got {pad}")
     known_cfg = dataclasses.replace(cfg, unobserved_is_free=False, hidden_blocks=False)
     known = _heights(gm, known_cfg, levels_m)
-    opt = _heights(gm, dataclasses.replace(cfg, unobserved_is_free=True, hidden_blocks=False), levels_m)
+    opt = _optimistic_heights(gm, cfg, levels_m)
     # the search and the final decisions (no path, goal in an obstacle): an occupied voxel counts
     # after optimistic_min_observations measurements (one stereo outlier does not end a run)
     k_opt = max(cfg.min_observations, cfg.optimistic_min_observations)
-    search = opt if k_opt == cfg.min_observations else \
-        _heights(gm, dataclasses.replace(cfg, unobserved_is_free=True, hidden_blocks=False, min_observations=k_opt),
-                 levels_m)
+    search = opt if k_opt == cfg.min_observations else _optimistic_heights(gm, cfg, levels_m, k_opt)
     spec = gm.spec
     xs, ys = spec.axis_centers(0), spec.axis_centers(1)
     shape = known.shape[1:]
@@ -289,10 +300,8 @@ def free_space(gm: GridMap, cfg: MovableConfig, pad: int, levels_m: tuple[float,
         cont = known_run_from(gm, known_cfg, prior_heights_m, prior_heights_m > base[0, 0, 0])
         ph = np.maximum(prior_heights_m, cont)[None]
         known = np.where(prior_heights_m[None] > base, np.maximum(known, np.minimum(opt, ph)), known)
-    padf = lambda a: np.pad(a, ((0, 0), (pad, pad), (pad, pad)), constant_values=0.0)  # noqa: E731
-    return FreeSpace(padf(known), padf(search), float(xs[0]), float(ys[0]), spec.resolution_m, pad, tuple(levels_m),
-                     None if search is opt else padf(opt))
-
+    return FreeSpace(_pad(known, pad), _pad(search, pad), float(xs[0]), float(ys[0]), spec.resolution_m, pad,
+                     tuple(levels_m), None if search is opt else _pad(opt, pad))
 
 
 def confirmed_space(gm: GridMap, fs: FreeSpace, cfg: MovableConfig) -> FreeSpace | None:
@@ -306,8 +315,5 @@ def confirmed_space(gm: GridMap, fs: FreeSpace, cfg: MovableConfig) -> FreeSpace
         return None
     if gm.spec.shape[:2] != fs.shape:
         raise VoxwalkError(f"confirmed_space: map columns {gm.spec.shape[:2]}: expected the free space's {fs.shape}")
-    opt = _heights(gm, dataclasses.replace(cfg, unobserved_is_free=True, hidden_blocks=False,
-                                           min_observations=cfg.final_min_observations), fs.levels_m)
-    p = fs.pad
-    return dataclasses.replace(fs, optimistic=np.pad(opt, ((0, 0), (p, p), (p, p)), constant_values=0.0),
-                               margins=fs.not_occupied)
+    opt = _optimistic_heights(gm, cfg, fs.levels_m, cfg.final_min_observations)
+    return dataclasses.replace(fs, optimistic=_pad(opt, fs.pad), margins=fs.not_occupied)

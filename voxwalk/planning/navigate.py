@@ -274,10 +274,11 @@ class Navigator:
         extra = {"goal": {"x_m": goal.x_m, "y_m": goal.y_m, "yaw_rad": goal.yaw_rad},
                  "start_state": state.to_json(), "planner": "navigate"}
         stop, poses, partial, info = self._route(fs, checker, state, goal, previous_path)
-        if stop is not None and stop.kind in FINAL_STOP_KINDS:
+        if stop is not None and stop.kind in FINAL_STOP_KINDS and fs.inside(goal.x_m, goal.y_m):
             # a final stop must hold with each occupied voxel observed final_min_observations times
             # (a stereo mismatch seen once far away does not end the run): else plan on that
-            # reading, the steps still only where the body fits what was observed, and look
+            # reading, the steps still only where the body fits what was observed, and look (a goal
+            # outside the map stays outside on every reading)
             fs2 = confirmed_space(gm, fs, cfg.movable)
             if fs2 is not None:
                 ck2 = PoseChecker(fs2, self.body, self.class_cost, self.time_per_m, cfg.unknown_penalty, self.core,
