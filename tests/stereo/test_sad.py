@@ -24,6 +24,19 @@ def test_sad_matches_reference(H, W, w, dmin, nd, bands):
         np.testing.assert_array_equal(got[key], want[key], err_msg=key)
 
 
+@pytest.mark.parametrize("lanes", [8, 32])
+def test_sad_lane_widths_match_reference(lanes):
+    """The vector width is a layout choice (16 by default): other widths give the same costs,
+    with the disparities spanning several vectors and a last one partly padded."""
+    H, W, w, dmin, nd = 21, 70, 2, 3, 37
+    rng = np.random.default_rng(lanes)
+    left, right = _pair(rng, H, W, 9)
+    got = SadMatcher(H, W, w, dmin, nd, bands=2, lanes=lanes).compute(left, right)
+    want = ref.match_costs(left, right, w, dmin, nd)
+    for key in ("k", "s0", "s_m1", "s_p1", "kmax"):
+        np.testing.assert_array_equal(got[key], want[key], err_msg=key)
+
+
 def test_sad_volume_window_sum_is_exact():
     rng = np.random.default_rng(1)
     left, right = _pair(rng, 9, 14, 2)

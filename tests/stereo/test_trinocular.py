@@ -34,6 +34,10 @@ def test_taichi_kernel_equals_numpy_costs(H, W, w, dmin, nd, ratio, bands):
     want = trinocular_costs(left, right, top, w, dmin, nd, ratio)
     for key in ("k", "s0", "s_m1", "s_p1", "kmax"):
         np.testing.assert_array_equal(got[key], want[key], err_msg=key)
+    if bands == 3:  # another vector width (16 lanes by default) gives the same costs
+        narrow = TrinocularSad(H, W, w, dmin, nd, ratio, bands=bands, lanes=8).compute(left, right, top)
+        for key in ("k", "s0", "s_m1", "s_p1"):
+            np.testing.assert_array_equal(narrow[key], got[key], err_msg=key)
     plain = trinocular_reference(left, right, top, w, dmin, nd, ratio)
     np.testing.assert_array_equal(got["k"], plain["k"])
     assert (got["k"] >= 0).mean() > 0.5 and np.unique(got["k"]).size > 2

@@ -3,7 +3,7 @@
 :class:`SadMatcher` holds the fields of one image size and disparity range: the inputs of the
 SAD kernel (the padded left image, the column-reversed right image; optionally pre-filtered,
 :meth:`SadMatcher.build_prep`), its running sums and its outputs. The kernels are the cached ones
-of :mod:`voxwalk.stereo.sad_kernel` (row bands, running column and row sums, 8-lane packed
+of :mod:`voxwalk.stereo.sad_kernel` (row bands, running column and row sums, 16-lane packed
 winner-take-all). Fields are allocated once per (image size, w, disparity range) and reused
 across frames.
 """
@@ -24,7 +24,7 @@ class SadMatcher:
     """SAD + WTA for one image size and disparity range; call :meth:`compute` per frame."""
 
     def __init__(self, height_px: int, width_px: int, window_half_px: int, min_disparity_px: int,
-                 num_disparities: int, bands: int | None = None):
+                 num_disparities: int, bands: int | None = None, lanes: int = LANES):
         import os
 
         ti = ensure_taichi()
@@ -37,8 +37,8 @@ class SadMatcher:
             raise VoxwalkError(f"disparity range: the smallest disparity {dmin} px does not fit a {W} px wide image")
         NB = int(bands or os.cpu_count() or 1)
         NB = max(1, min(NB, H))
-        layout = SadLayout(H, W, w, dmin, nd, NB)
-        V, KB, bits = LANES, layout.blocks, layout.bits
+        layout = SadLayout(H, W, w, dmin, nd, NB, lanes=int(lanes))
+        V, KB, bits = layout.lanes, layout.blocks, layout.bits
         if (2 * w + 1) ** 2 * 255 * (1 << bits) >= BIG:
             raise VoxwalkError(f"window_half_px {w} with {nd} disparities: the packed SAD would overflow 32 bits")
         self.shape = (H, W)

@@ -14,9 +14,11 @@ paper's recursive correlation (Kagami et al.) and StereoBM do:
 * winner-take-all as a vector ``min`` over ``(S << bits) | k`` (one packed integer gives both
   the minimum and its index, smallest k on ties), so the inner loops are plain vector ops.
 
-Disparities are the lanes of 8-wide int32 vectors. The right image ``Rs`` is stored
-column-reversed (uint8, edge-clamped) so that the 8 lanes ``R(x - d .. x - d - 7)`` of any pixel are
-8 consecutive bytes. With the vertical pair, a second set of column and running sums holds the
+Disparities are the lanes of 16-wide int32 vectors (:data:`LANES`; two AVX2 registers: 8 lanes ran
+8-20 % slower, 32 no faster, measured in one process on the 616x472 frame; a 16-bit variant, StereoBM's
+choice, was slower still: Taichi's scalarised vectors leave its per-pixel argmin to scalar code).
+The right image ``Rs`` is stored column-reversed (uint8, edge-clamped) so that the lanes
+``R(x - d .. x - d - V + 1)`` of any pixel are consecutive bytes. With the vertical pair, a second set of column and running sums holds the
 SAD against 16 x the top image interpolated at rows ``y + d_v(k)`` (``Tt``, stored transposed),
 and the cost is ``16 S_h + S_v16`` (``32 S_h`` where the top pixel is outside the top image).
 
@@ -31,7 +33,7 @@ import numpy as np
 
 from ..backend import ensure_taichi
 
-LANES = 8
+LANES = 16  # hypotheses per int32 vector (SadLayout.lanes)
 GRAIN = 512  # iterations per band in the parallel loop (Taichi's CPU range-for is serial below ~1024)
 BIG = 1 << 30       # binocular: masked lanes / hypotheses beyond the range
 IMAX = 2147483647   # trinocular: masked lanes
@@ -49,16 +51,17 @@ class SadLayout:
     num_disparities: int
     bands: int
     vertical: bool = False   # add the vertical (left-top) pair: trinocular
+    lanes: int = LANES       # hypotheses per int32 vector
 
     @property
     def blocks(self) -> int:
-        """KB: 8-lane vectors of hypotheses."""
-        return (self.num_disparities + LANES - 1) // LANES
+        """KB: vectors of ``lanes`` hypotheses."""
+        return (self.num_disparities + self.lanes - 1) // self.lanes
 
     @property
     def bits(self) -> int:
         """Bits of the hypothesis index in the packed ``(S << bits) | k``."""
-        return max(1, int(np.ceil(np.log2(self.blocks * LANES))))
+        return max(1, int(np.ceil(np.log2(self.blocks * self.lanes))))
 
     @property
     def pad_rows(self) -> int:
@@ -78,14 +81,15 @@ class SadLayout:
     @property
     def right_columns(self) -> int:
         """Width of the reversed right image ``Rs`` (padded by whole vectors)."""
-        ub = (self.u0 + self.window_half_px + 1 + self.blocks * LANES) // LANES + 2
-        return ub * LANES + 2 * LANES
+        V = self.lanes
+        ub = (self.u0 + self.window_half_px + 1 + self.blocks * V) // V + 2
+        return ub * V + 2 * V
 
 
 def _pair_funcs(layout: SadLayout):
-    """(adh, adv): the absolute differences of the horizontal and the vertical pair, 8 lanes."""
+    """(adh, adv): the absolute differences of the horizontal and the vertical pair, one vector of lanes."""
     ti = ensure_taichi()
-    V, w, U0, S16 = LANES, layout.window_half_px, layout.u0, SCALE
+    V, w, U0, S16 = layout.lanes, layout.window_half_px, layout.u0, SCALE
 
     @ti.func
     def rvec(Rs: ti.template(), yp, u):
@@ -111,7 +115,7 @@ def _wta_funcs(layout: SadLayout, adh, adv):
     """(wta1, wta2): one pixel's running sums updated and its packed minimum, for the horizontal
     pair alone and for both pairs."""
     ti = ensure_taichi()
-    V, KB, bits, S16 = LANES, layout.blocks, layout.bits, SCALE
+    V, KB, bits, S16 = layout.lanes, layout.blocks, layout.bits, SCALE
 
     @ti.func
     def _step1(Rs: ti.template(), cs: ti.template(), S: ti.template(), kidx: ti.template(),
@@ -181,7 +185,7 @@ def _row_func(layout: SadLayout, adh, adv, wta1, wta2):
     ti = ensure_taichi()
     L = layout
     H, W, w, dmin, nd = L.height_px, L.width_px, L.window_half_px, L.min_disparity_px, L.num_disparities
-    V, KB, bits, P = LANES, L.blocks, L.bits, L.pad_rows
+    V, KB, bits, P = L.lanes, L.blocks, L.bits, L.pad_rows
     mask = (1 << bits) - 1
     TRI = bool(L.vertical)
     S16 = SCALE
@@ -267,7 +271,7 @@ def sad_kernel(layout: SadLayout):
     otherwise)."""
     ti = ensure_taichi()
     L = layout
-    H, w, NB, V, KB, P, XS = L.height_px, L.window_half_px, L.bands, LANES, L.blocks, L.pad_rows, L.sum_columns
+    H, w, NB, V, KB, P, XS = L.height_px, L.window_half_px, L.bands, L.lanes, L.blocks, L.pad_rows, L.sum_columns
     TRI = bool(L.vertical)
     adh, adv = _pair_funcs(layout)
     _row = _row_func(layout, adh, adv, *_wta_funcs(layout, adh, adv))

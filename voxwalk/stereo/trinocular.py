@@ -134,9 +134,9 @@ class TrinocularSad:
 
     The SAD kernel of :mod:`voxwalk.stereo.sad_kernel` with the vertical pair: row bands matched
     in parallel, column sums updated per row by the entering and leaving rows, a horizontal
-    running sum per pixel, 8 hypotheses per int32 vector, winner-take-all as a vector ``min`` over
+    running sum per pixel, 16 hypotheses per int32 vector, winner-take-all as a vector ``min`` over
     ``(S << bits) | k``. Two column sums per hypothesis (horizontal pair ``S_h``, vertical pair
-    ``S_v16``); the top image is stored transposed so that the 8 lanes' rows ``y + d_v(k)`` of one
+    ``S_v16``); the top image is stored transposed so that the lanes' rows ``y + d_v(k)`` of one
     column are close together. Results stay in the fields (:attr:`costs`, for
     :class:`~voxwalk.stereo.filters.PostFilter`); :meth:`compute` returns them as arrays.
     ``max_value`` bounds the image values (255, or 2 x the pre-filter cap): the kernel refuses
@@ -144,7 +144,8 @@ class TrinocularSad:
     """
 
     def __init__(self, height_px: int, width_px: int, window_half_px: int, min_disparity_px: int,
-                 num_disparities: int, ratio: float, bands: int | None = None, max_value: int = 255):
+                 num_disparities: int, ratio: float, bands: int | None = None, max_value: int = 255,
+                 lanes: int = LANES):
         import os
 
         ti = ensure_taichi()
@@ -154,8 +155,8 @@ class TrinocularSad:
         if dmin >= W or nd < 2:
             raise VoxwalkError(f"disparity range: min {dmin} px, {nd} disparities does not fit a {W} px wide image")
         NB = max(1, min(int(bands or os.cpu_count() or 1), H))
-        layout = SadLayout(H, W, w, dmin, nd, NB, vertical=True)
-        V, KB = LANES, layout.blocks
+        layout = SadLayout(H, W, w, dmin, nd, NB, vertical=True, lanes=int(lanes))
+        V, KB = layout.lanes, layout.blocks
         rows, frac = vertical_shift(dmin, nd, ratio)
         dv16 = rows * SCALE + frac
         dvmax = int(rows.max(initial=0))
