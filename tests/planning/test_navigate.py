@@ -618,7 +618,8 @@ def test_posture_change_arcs_go_through_unobserved_space_only_as_the_last_attemp
     K = len(body.classes)
     dense = np.column_stack([np.linspace(0.0, 2.0, 201), np.zeros(201), np.zeros(201)])
     fk = np.ones((201, K), bool)
-    fk[6:, 0] = False  # the standard posture does not fit from 5 cm on: the width must change
+    # no posture with the arms standard and untwisted fits from 5 cm on, at any waist: the width must change
+    fk[6:, [c.index for c in body.classes if c.u == 0]] = False
 
     class Checker:
         asked = []
@@ -641,6 +642,51 @@ def test_posture_change_arcs_go_through_unobserved_space_only_as_the_last_attemp
     assert all(s.u_level >= 1 for s in on.steps[1:])
     off = place_steps(*args, nav.rules, *tail, Checker(), np.ones(201, int))
     assert off.stop_kind is not None and (off.stop_kind == StopKind.KINEMATICS or STALL_MARK in off.stop_reason)
+
+
+def test_placement_ducks_in_place_when_the_searched_width_is_out_of_reach(nav):
+    """Beside an obstacle the search's class ahead (arms folded) can be out of reach: the arms'
+    arc from the twisted posture meets the obstacle at every pose. Where the current width fits
+    at a lower waist, the steps in place lower the waist at the rate cap and the walk goes on
+    (before, the in-place steps rose towards the folded class's waist and back, and the
+    placement stopped ``kinematics``)."""
+    from voxwalk.planning.footsteps import place_steps
+
+    body, env = nav.body, nav.env
+    K = len(body.classes)
+    twisted = [c for c in body.classes if c.arms == "standard" and c.u == max(
+        d.u for d in body.classes if d.arms == "standard")]
+    folded = [c.index for c in body.classes if c.arms == "folded"]
+    ul = int(np.searchsorted(body.u_levels, twisted[0].u - 1e-9))
+    low = env.standard_waist_height_m - 0.09  # the twisted body fits only this low from 5 cm on
+    dense = np.column_stack([np.linspace(0.0, 1.5, 151), np.zeros(151), np.zeros(151)])
+    fk = np.zeros((151, K), bool)
+    fk[:, folded] = True
+    for c in twisted:
+        fk[:, c.index] = c.waist_height_m <= low + 1e-9
+        fk[:6, c.index] = True
+
+    class Checker:  # every change of width meets the obstacle; the bodies themselves fit
+        def fits(self, *pose):
+            return np.ones(K, bool), np.ones(K, bool)
+
+        def transition_fits(self, x, y, yaw, a, b, s_lo=0.0, s_hi=1.0, check=0):
+            return False
+
+    # mid-stride: the right foot 0.2 m ahead (a landing there moves no foot; it must not undo a change in place)
+    feet = {"left": foot_at_(dense[0], "left", env), "right": foot_at_(dense[20], "right", env)}
+    target = np.full(151, folded[0], int)  # the search's cheapest class: folded, at the standard waist
+    pl = place_steps(dense, fk, fk.copy(), body, env, nav.limits, nav.rules, feet, "left",
+                     env.standard_waist_height_m, ul, 60, Checker(), target)
+    assert pl.stop_kind is None, (pl.stop_kind, pl.stop_reason)
+    assert all(s.u_level == ul for s in pl.steps)  # the width never changed
+    moved = [s for s in pl.steps if s.body_pose[0] > 0.16]
+    assert moved and all(s.waist_height_m <= low + 1e-6 for s in moved)
+    waists = [env.standard_waist_height_m] + [s.waist_height_m for s in pl.steps]
+    assert max(abs(a - b) for a, b in zip(waists, waists[1:])) <= nav.rules.max_waist_change_m + 1e-6
+    first = next(k for k, st in enumerate(pl.steps) if st.body_pose[0] > 0.16)
+    phase = waists[:first + 1]  # the changes in place before the first step on: never backing up in between
+    assert all(b <= a + 1e-9 for a, b in zip(phase, phase[1:])), phase
 
 
 def foot_at_(pose, side, env):

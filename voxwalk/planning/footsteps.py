@@ -33,6 +33,7 @@ import numpy as np
 
 from ..formats.plan import Pose2D, StopKind
 from .body import BodyModel
+from .ladder import PostureLadder
 from .search import CHANGE_CORE, CHANGE_FULL, CHANGE_NOT_OCCUPIED, PoseChecker, sweep_samples, wrap
 
 
@@ -148,34 +149,6 @@ def reachable(stance: Pose2D, land: Pose2D, swing: str, lim: StepLimits, fwd_max
     return abs(wrap(land.yaw_rad - stance.yaw_rad)) <= lim.max_turn_rad + 1e-9
 
 
-class _Ladder:
-    """Waist levels (0 = standard, increasing = lower) and width levels of a body model."""
-
-    def __init__(self, body: BodyModel):
-        self.body = body
-        self.waist_desc = body.waist_levels_m[::-1].copy()   # level -> waist height
-        self.nw, self.nu = len(self.waist_desc), len(body.u_levels)
-        self.cls = np.full((self.nw, self.nu), -1, int)
-        for c in body.classes:
-            wl = self.nw - 1 - int(np.searchsorted(body.waist_levels_m, c.waist_height_m - 1e-9))
-            ul = int(np.searchsorted(body.u_levels, c.u - 1e-9))
-            self.cls[wl, ul] = c.index
-
-    def allow_tables(self, fits: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Per dense pose of ``fits`` (N, K): the highest fitting waist level (-1 none; 0 =
-        standard) and, per waist level, the widest fitting width level (large = none)."""
-        grid = np.where(self.cls >= 0, fits[:, self.cls], False)  # (N, waist levels, width levels)
-        any_u = grid.any(axis=2)
-        hl = np.where(any_u.any(axis=1), np.argmax(any_u, axis=1), -1)
-        ul = np.where(any_u, np.argmax(grid, axis=2), 10 ** 6)
-        return hl, ul
-
-    def level_at_or_above(self, h: float) -> int:
-        """The waist level whose height is the lowest one >= h (its body is at least as tall)."""
-        ok = np.nonzero(self.waist_desc >= h - 1e-6)[0]
-        return int(ok[-1]) if len(ok) else 0
-
-
 def _progress(dense: np.ndarray, turn_equiv_m: float) -> np.ndarray:
     d = np.hypot(np.diff(dense[:, 0]), np.diff(dense[:, 1]))
     t = np.abs([wrap(a) for a in np.diff(dense[:, 2])]) * turn_equiv_m
@@ -191,7 +164,7 @@ class _Placer:
         self.target_cls = target_cls
         self.change_check = change_check  # how the postures in between a change are checked (CHANGE_*)
         self.lim, self.rules, self.checker = lim, rules, checker
-        self.lad = _Ladder(body)
+        self.lad = PostureLadder(body)
         self.hl_tab, self.ul_tab = self.lad.allow_tables(fits_known)
         self.hl_opt, _ = self.lad.allow_tables(fits_opt)
         self.spread = env.feet_spread_m
@@ -310,8 +283,13 @@ class _Placer:
                 cands.append(j)
             elif self.s[j] - self.s[idx[stance]] > L + self.lim.max_side_m + 0.5:
                 break
+        change = abs(hc - h) > 1e-6 or uc != ul
         for j in reversed(cands):
             land = foot_at(self.dense[j], swing, self.spread)
+            yaw = self.dense[j, 2]
+            if change and math.cos(yaw) * (land.x_m - feet[swing].x_m) + math.sin(yaw) * (
+                    land.y_m - feet[swing].y_m) < LANDING_STEP_M:
+                continue  # the foot would not move on: a change in place (in_place), not a landing
             bp = mid_pose(feet[stance], land)
             b_new = max(b, (idx[stance] + j) // 2)
             if self.fits_sweep(range(b, b_new + 1), c0, c1, bp):
@@ -339,6 +317,20 @@ class _Placer:
         dh = float(np.clip(c.waist_height_m - h, -self.rules.max_waist_change_m, self.rules.max_waist_change_m))
         ut = int(np.searchsorted(self.body.u_levels, c.u - 1e-9))
         return [(h + dh, ut), (h + dh, ul), (h, ut)]
+
+    def in_place_order(self, b: int, h: float, ul: int, cands: list) -> list:
+        """In-place candidates reordered for the first pose ahead that the current posture does not
+        fit: those that fit there, then waist changes towards the highest waist at which the current
+        width fits there (the search's class may be out of reach: arms that cannot fold in the room
+        left), then the rest in their order."""
+        cls = lambda hc, uc: int(self.lad.cls[self.lad.level_at_or_above(hc), uc])  # noqa: E731
+        i = next((i for i in range(b + 1, self.N) if not self.fk[i, cls(h, ul)]), None)
+        if i is None:
+            return cands
+        same = [self.lad.waist_desc[wl] for wl in range(self.lad.nw) if 0 <= self.lad.cls[wl, ul] and
+                self.fk[i, self.lad.cls[wl, ul]]]
+        toward = lambda hc, uc: same and uc == ul and abs(hc - same[0]) < abs(h - same[0]) - 1e-6  # noqa: E731
+        return sorted(cands, key=lambda c: 0 if cls(*c) >= 0 and self.fk[i, cls(*c)] else 1 if toward(*c) else 2)
 
     def wanted_change(self, b: int, h: float, ul: int) -> tuple[int, int] | None:
         """(current class, the class it must change to), or None: the change a stalled placement
@@ -416,7 +408,8 @@ def _place_once(dense, fits_known, fits_opt, body: BodyModel, env, lim: StepLimi
         if placed is None and in_place < MAX_IN_PLACE_STEPS:
             # a step in place towards the posture the search found for the next pose that the
             # current posture does not fit
-            for hc, uc in P.towards_target(b, h, ul) + P.candidates(h, ul, h_pref, ul_pref):
+            for hc, uc in P.in_place_order(b, h, ul, P.towards_target(b, h, ul) +
+                                           P.candidates(h, ul, h_pref, ul_pref)):
                 if abs(hc - h) < 1e-6 and uc == ul:
                     continue
                 placed = P.in_place(feet, idx, swing, b, h, ul, hc, uc)
