@@ -32,6 +32,9 @@ def test_no_progress_stop_keeps_the_plans_kind():
     assert s.kind == StopKind.UNOBSERVABLE and s.reason == "stuck: why" and s.x_m == 1.2346 and s.y_m == -0.5
     assert no_progress_stop(plan(StopKind.KINEMATICS), 0, 0, "x").kind == StopKind.KINEMATICS
     assert no_progress_stop(plan(None), 0, 0, "x").kind == StopKind.BLOCKED
+    # plans that reach the goal on paper while the robot stays put: never a goal_reached stop
+    g = no_progress_stop(plan(StopKind.GOAL_REACHED), 2.1, -0.6, "no progress")
+    assert g.kind == StopKind.KINEMATICS and "did not move the robot" in g.reason
     # a final stop the planner held back (voxels observed too few times) stands once looking again
     # made no progress
     u = {"kind": "no_path", "reason": "no path: every way to the goal is blocked"}

@@ -222,7 +222,10 @@ def no_progress_stop(plan: Plan, x: float, y: float, what: str, unconfirmed=()) 
         return Stop(round(x, 4), f"{what}: {unconfirmed['reason']} (on voxels observed fewer times than a final stop "
                     f"asks; looking again did not settle them)", StopKind(unconfirmed["kind"]), round(y, 4))
     kind = plan.stop.kind if plan.stop else StopKind.BLOCKED
+    reason = plan.stop.reason if plan.stop else "no step planned"
     if kind == StopKind.UNOBSERVED:
         kind = StopKind.UNOBSERVABLE
-    reason = plan.stop.reason if plan.stop else "no step planned"
+    elif kind == StopKind.GOAL_REACHED:  # a plan to the goal whose steps did not move the robot
+        kind, reason = StopKind.KINEMATICS, "the plans reach the goal but their first steps (posture changes in " \
+                                            "place) did not move the robot"
     return Stop(round(x, 4), f"{what}: {reason}", kind, round(y, 4))
