@@ -157,8 +157,20 @@ def speed(repeats: int) -> dict:
         t = time.perf_counter()
         trinocular_costs(l, r, top, cfg.window_half_px, dmin, nd, 0.07 / b_m)
         t_tri_np.append(time.perf_counter() - t)
+    # the SAD kernel's vector width: the default (16 int32 lanes) against 8 lanes, timed in turn
+    wide = SadMatcher(H, W, cfg.window_half_px, dmin, nd, lanes=8)
+    wide.run(l, r)
+    t_l16, t_l8 = [], []
+    for _ in range(repeats):
+        for m, acc in ((sad, t_l16), (wide, t_l8)):
+            t = time.perf_counter()
+            m.run(l, r)
+            ti.sync()
+            acc.append(time.perf_counter() - t)
     med = lambda v: float(np.median(v))  # noqa: E731
-    return {"size": f"{W}x{H}", "window": 31, "min_disparity_px": dmin, "num_disparities": nd,
+    return {"size": f"{W}x{H}", "window": 31, "lanes": sad.layout.lanes,
+            "wall_sad_lanes_ms": 1e3 * med(t_l16), "wall_sad_8_lanes_ms": 1e3 * med(t_l8),
+            "ratio_sad_lanes_vs_8": med(t_l16) / med(t_l8), "min_disparity_px": dmin, "num_disparities": nd,
             "compile_and_first_s": compile_s,
             "wall_paper_full_ms": 1e3 * med(t_full), "wall_paper_sad_ms": 1e3 * med(t_sad), "wall_bm_ms": 1e3 * med(t_bm),
             "cpu1_paper_full_ms": 1e3 * med(c_full), "cpu1_paper_sad_ms": 1e3 * med(c_sad), "cpu1_bm_ms": 1e3 * med(c_bm),
@@ -247,6 +259,8 @@ def main() -> None:
           f"{sp['cpu1_trinocular_full_ms']:.1f} CPU one thread; NumPy trinocular costs alone "
           f"{sp['wall_trinocular_numpy_costs_ms']:.0f} ms wall (Taichi compile + first frame "
           f"{sp['trinocular_compile_and_first_s']:.2f} s)")
+    print(f"{'SAD+WTA vector width':28s}{sp['lanes']} lanes {sp['wall_sad_lanes_ms']:.1f} ms against 8 lanes "
+          f"{sp['wall_sad_8_lanes_ms']:.1f} ms (ratio {sp['ratio_sad_lanes_vs_8']:.2f}, timed in turn)")
     print(f"Taichi compile + first frame: {sp['compile_and_first_s']:.2f} s; peak RSS {sp['peak_rss_mib']:.0f} MiB; "
           f"load average {sp['load_average_1min']}")
     paper = {(r_["data"], r_["w"]): r_ for r_ in rows if r_["matcher"] == "paper"}
