@@ -290,7 +290,10 @@ def test_blind_radius_is_where_the_lowest_image_row_meets_the_floor():
 
 def test_nudged_strides_pass_a_gap_off_the_side_step_lattice(nav):
     """A wall with an opening that the folded body fits only a few centimetres off the start's
-    lateral lattice (side steps of 0.1 m): the search shifts a stride sideways and passes."""
+    lateral lattice (side steps of 0.1 m): the search shifts a stride sideways and passes. (With
+    posture changes costed, the default, it turns sideways through the gap in the standard posture
+    instead: the nudges are tested with changes free.)"""
+    nav = navigator(load_robot("talos"), nav.env, RES, NavConfig(change_cost_s=0.0))
     body = nav.body
     folded = [c for c in body.classes if c.arms == "folded" and c.waist_height_m == max(body.waist_levels_m)][0]
     img = body.images[folded.index]
@@ -306,6 +309,25 @@ def test_nudged_strides_pass_a_gap_off_the_side_step_lattice(nav):
     at_wall = path[np.argmin(np.abs(path[:, 0] - 2.0))]
     assert 0.045 < at_wall[1] < 0.085, at_wall
     check_steps(nav, plan)
+
+
+def test_posture_changes_cost_so_a_box_is_passed_wide_in_the_standard_posture(nav):
+    """A box on the line with room beside it: with posture changes free the path passes close,
+    twisted (1.26 rad), which the placement can then fail to follow (the box-on-the-line world with
+    stereo); costed per ladder level (``change_cost_s``, default 0.5 s) it goes round wider,
+    untwisted, for a little more path."""
+    boxes = [Box("box", (1.9, 0.1, 0.4), (0.5, 0.6, 0.8))]
+    gm = gt_map(boxes)
+    free = navigator(load_robot("talos"), nav.env, RES, NavConfig(change_cost_s=0.0))
+    plans = {"free": free.plan(gm, start_state(free), Goal(3.6, 0.0)),
+             "costed": nav.plan(gm, start_state(nav), Goal(3.6, 0.0))}
+    assert nav.cfg.change_cost_s == 0.5
+    twist = {k: max(abs(s.torso_yaw_rad or 0.0) for s in p.steps) for k, p in plans.items()}
+    wide = {k: float(np.abs(np.asarray(p.extra["path"])[:, 1]).max()) for k, p in plans.items()}
+    assert all(p.stop.kind == StopKind.GOAL_REACHED for p in plans.values())
+    assert twist["free"] > 1.0 and twist["costed"] < 0.1, twist
+    assert wide["costed"] > wide["free"] + 0.15, wide
+    check_steps(nav, plans["costed"])
 
 
 def test_pose_between_heading_bins_is_checked_with_both(nav):
@@ -363,6 +385,33 @@ def test_blind_disk_around_the_robot_stops_at_an_overhangs_underside(nav):
     assert np.allclose(known[near], 1.19, atol=0.03), "up to the underside near it"
     assert np.all(known[far] > 1.9)
     assert np.all(nav.free_space(gm, None).unpadded("known")[near] < 0.1), "without the disk nothing is free"
+
+
+def test_blind_disk_assumes_nothing_under_an_observed_surface(nav):
+    """A box's top observed occupied (0.8 m), its inside hidden, rays passing above it: the blind
+    disk around the robot does not free the box's columns below the top (the hand of a ducked,
+    twisted Talos grazed such a box with stereo, the map's side face unmeasured); columns beside it
+    and an overhang's columns (observed free space under it) keep their assumption."""
+    gm = gt_map([], lo=(1.0, -1.0), hi=(3.0, 1.0))
+    zs, xs, ys = gm.spec.axis_centers(2), gm.spec.axis_centers(0), gm.spec.axis_centers(1)
+    box = ((xs > 1.65) & (xs < 2.15))[:, None] & ((ys > -0.2) & (ys < 0.4))[None, :]
+    inside, topk = zs < 0.79, np.argmax(zs > 0.79)
+    gm.labels[box[:, :, None] & inside[None, None, :]] = Label.HIDDEN
+    gm.cnt_vacant[box[:, :, None] & inside[None, None, :]] = 0
+    top = np.zeros(gm.spec.shape, bool)
+    top[box, topk] = True
+    gm.labels[top], gm.cnt_occupied[top], gm.cnt_vacant[top] = Label.OBSERVED, 3, 0
+    # an overhang: a slab at 1.2 m over observed free space (x 2.5..2.7)
+    slab = ((xs > 2.5) & (xs < 2.7))[:, None, None] & np.ones(gm.spec.shape[1], bool)[None, :, None] & \
+        ((zs > 1.2) & (zs < 1.3))[None, None, :]
+    gm.labels[slab], gm.cnt_occupied[slab], gm.cnt_vacant[slab] = Label.OBSERVED, 3, 0
+    around = np.ones(gm.spec.shape[:2], bool)
+    known = nav.free_space(gm, None, None, around).unpadded("known")
+    assert np.all(known[box] < 0.1), "nothing assumed inside the box"
+    beside = ((xs > 1.7) & (xs < 2.1))[:, None] & ((ys < -0.3) | (ys > 0.5))[None, :]
+    assert np.all(known[beside] > 1.1), "beside it the columns looked over stay free"
+    under = ((xs > 2.52) & (xs < 2.68))[:, None] & np.ones(len(ys), bool)[None, :]
+    assert np.allclose(known[under], 1.2, atol=0.03), "under the slab: up to its underside"
 
 
 def test_swept_column_is_free_on_above_the_body_where_observed_free(nav):

@@ -210,6 +210,27 @@ def overhang_cap(gm: GridMap, cfg: MovableConfig, window: tuple[int, int, int, i
     return bottom[i0 - a0:i1 - a0, j0 - b0:j1 - b0]
 
 
+def surface_columns(gm: GridMap, cfg: MovableConfig, window: tuple[int, int, int, int]) -> np.ndarray:
+    """(bi, bj) bool over ``window`` (i0, i1, j0, j1): the columns with a voxel above the ground
+    clearance observed occupied and no overhang (:func:`overhang_bottoms`: no run of observed free
+    space under it). What is under such a surface is hidden by it (the inside of a box seen from
+    above), not looked over: the blind disk assumes nothing there."""
+    i0, i1, j0, j1 = window
+    s = gm.spec
+    k_floor = int(np.searchsorted(s.axis_centers(2), cfg.ground_clearance_m - 1e-9))
+    k_lo = int(np.searchsorted(s.axis_centers(2), OVERHANG_MIN_M))
+    thd = np.float32(gm.p_thd if cfg.p_thd is None else cfg.p_thd)
+    lab = gm.labels[i0:i1, j0:j1, k_floor:] == int(Label.OBSERVED)
+    o = gm.cnt_occupied[i0:i1, j0:j1, k_floor:].astype(np.float32)
+    n = o + gm.cnt_vacant[i0:i1, j0:j1, k_floor:].astype(np.float32)
+    occupied = (lab & (o > 0) & (o >= thd * n)).any(axis=2)
+    if not occupied.any():
+        return occupied
+    over = overhang_bottoms(gm.labels[i0:i1, j0:j1], gm.cnt_occupied[i0:i1, j0:j1], gm.cnt_vacant[i0:i1, j0:j1],
+                            float(thd), k_lo, int(Label.OBSERVED)) >= 0
+    return occupied & ~over
+
+
 def known_run_from(gm: GridMap, cfg: MovableConfig, start_m: np.ndarray, mask: np.ndarray) -> np.ndarray:
     """(nx, ny) float32: in the columns of ``mask``, the height [m] where the free run of the
     reading ``cfg`` that starts at ``start_m`` (nx, ny) ends (the bottom face of its first voxel
@@ -289,7 +310,9 @@ def free_space(gm: GridMap, cfg: MovableConfig, pad: int, levels_m: tuple[float,
         ii, jj = np.nonzero(looked)
         i0, i1, j0, j1 = int(ii.min()), int(ii.max()) + 1, int(jj.min()), int(jj.max()) + 1
         cap = np.zeros(shape, np.float32)
-        cap[i0:i1, j0:j1] = np.where(looked[i0:i1, j0:j1], overhang_cap(gm, cfg, (i0, i1, j0, j1)), 0.0)
+        window = (i0, i1, j0, j1)
+        assume = looked[i0:i1, j0:j1] & ~surface_columns(gm, cfg, window)
+        cap[i0:i1, j0:j1] = np.where(assume, overhang_cap(gm, cfg, window), 0.0)
         prior_heights_m = cap if prior_heights_m is None else np.maximum(prior_heights_m, cap)
     if prior.any():
         known = np.where(prior[None], np.maximum(known, opt), known)

@@ -36,6 +36,7 @@ from .body import CORE_BODY, BodyConfig, BodyModel, body_model
 from .footsteps import (PostureRules, StepLimits, densify, foot_at, mid_pose, place_steps,
                         spread_fits)
 from .freespace import FreeSpace, confirmed_space, free_space
+from .ladder import PostureLadder
 from .movable import MovableConfig
 from .reuse import reuse_path
 from .search import PoseChecker, SearchParams, search, wrap
@@ -69,6 +70,8 @@ class NavConfig:
     duck_cost: float = field(2.0, "extra cost factor at the lowest safe waist height (linear in between)")
     twist_cost: float = field(0.5, "extra cost factor at the largest waist twist (linear in between)")
     fold_cost: float = field(1.0, "extra cost factor with the arms folded")
+    change_cost_s: float = field(0.5, "search: cost of a posture change per ladder level (waist or width) "
+                                      "between consecutive poses [s]; 0 = changes are free")
     check_transitions: bool = field(True, "a step that moves the arms or twists the waist must fit every posture in "
                                           "between (the hand swings out while the arms fold), not just both ends")
     nominal_step_length_m: float = field(0.20, "step length at the standard waist height [m]")
@@ -114,7 +117,8 @@ class NavConfig:
                   "min_feet_spread_m", "max_turn_step_rad", "single_support_s", "max_step_distance_m"):
             v = getattr(self, k)
             check(isinstance(v, (int, float)) and math.isfinite(v) and v > 0, k, "a positive finite number", v)
-        for k in ("unknown_penalty", "side_cost_factor", "duck_cost", "twist_cost", "fold_cost", "max_side_step_m",
+        for k in ("unknown_penalty", "side_cost_factor", "duck_cost", "twist_cost", "fold_cost", "change_cost_s",
+                  "max_side_step_m",
                   "max_backward_step_m", "double_support_s"):
             v = getattr(self, k)
             check(isinstance(v, (int, float)) and math.isfinite(v) and v >= 0, k, "a non-negative finite number", v)
@@ -235,7 +239,7 @@ class Navigator:
                                   changes_through_unobserved=cfg.posture_changes_through_unobserved)
         self.params = SearchParams(cfg.stride_m, cfg.short_stride_m, cfg.side_step_m, cfg.key_res_m, cfg.goal_tol_m,
                                    cfg.goal_yaw_tol_rad, cfg.unknown_penalty, cfg.side_cost_factor, cfg.turn_cost_s,
-                                   cfg.max_expansions, cfg.heuristic_weight, cfg.heading_bins)
+                                   cfg.max_expansions, cfg.heuristic_weight, cfg.heading_bins, cfg.change_cost_s)
 
     def step_length_m(self, waist_m: float) -> float:
         c = self.cfg
@@ -356,13 +360,21 @@ class Navigator:
         poses = reuse_path(checker, start, previous_path, (goal.x_m, goal.y_m), cfg.goal_tol_m)
         if poses is not None:
             return None, poses, None, {"expansions": 0, "reused": True}
-        res = search(fs, checker, start, (goal.x_m, goal.y_m, goal.yaw_rad), self.params)
+        res = search(fs, checker, start, (goal.x_m, goal.y_m, goal.yaw_rad), self.params, self.state_class(state))
         info = {"expansions": res.expansions, "reused": False, "cost_s": None if not res.found else round(res.cost_s, 3)}
         if not res.found:  # a spent budget proves nothing: a budget stop, not a final one
             return Stop(start[0], res.reason, StopKind.MAX_STEPS if res.budget_spent else StopKind.NO_PATH,
                         start[1]), None, None, info
         info["partial"] = res.partial
         return None, res.poses.copy(), res if res.partial else None, info
+
+    def state_class(self, state: NavState) -> int:
+        """The body class of the state's posture (its waist rounded up to a ladder level), -1 when
+        the state gives no waist height."""
+        if state.waist_height_m is None:
+            return -1
+        lad = PostureLadder(self.body)
+        return int(lad.cls[lad.level_at_or_above(state.waist_height_m), min(max(state.u_level, 0), lad.nu - 1)])
 
     def _goal_possible(self, checker: PoseChecker, goal: Goal) -> bool:
         yaws = [goal.yaw_rad] if goal.yaw_rad is not None else \

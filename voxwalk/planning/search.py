@@ -44,6 +44,7 @@ class SearchParams:
     max_expansions: int
     heuristic_weight: float
     heading_bins: int
+    change_cost_s: float = 0.0  # per ladder level (waist or width) changed between consecutive poses
 
 
 @dataclass
@@ -280,10 +281,19 @@ def move_fits(checker: PoseChecker, a, b, fw: float, lf: float, turn: float) -> 
     return cls, unk
 
 
+def class_levels(body) -> np.ndarray:
+    """(K, 2) int: each class's waist level and width level in the body's ladders."""
+    return np.array([[int(np.searchsorted(body.waist_levels_m, c.waist_height_m - 1e-9)),
+                      int(np.searchsorted(body.u_levels, c.u - 1e-9))] for c in body.classes], np.int64)
+
+
 def search(fs: FreeSpace, checker: PoseChecker, start: tuple[float, float, float],
-           goal: tuple[float, float, float | None], p: SearchParams) -> SearchResult:
-    """A* from ``start`` to within ``goal_tol_m`` (and ``goal_yaw_tol_rad`` when the goal has a yaw)."""
+           goal: tuple[float, float, float | None], p: SearchParams, start_class: int = -1) -> SearchResult:
+    """A* from ``start`` to within ``goal_tol_m`` (and ``goal_yaw_tol_rad`` when the goal has a yaw).
+    A move whose class differs from the pose it leaves (``start_class`` at the start, -1: none)
+    costs ``change_cost_s`` per ladder level more (a detour can be cheaper than ducking in and out)."""
     dth = 2 * math.pi / p.heading_bins
+    levels = class_levels(checker.body)
     hfield = heuristic_field(fs, checker, goal[:2])
 
     def h_of(x, y):
@@ -313,7 +323,8 @@ def search(fs: FreeSpace, checker: PoseChecker, start: tuple[float, float, float
         if k in closed:
             continue
         closed.add(k)
-        x, y, yaw, _, _ = nodes[k]
+        x, y, yaw, pcls, _ = nodes[k]
+        pcls = int(start_class) if k == k0 else pcls
         if at_goal(x, y, yaw):
             return _trace(k, parent, nodes, g[k], expansions)
         hk = h_of(x, y)
@@ -347,6 +358,8 @@ def search(fs: FreeSpace, checker: PoseChecker, start: tuple[float, float, float
                 + (p.turn_cost_s * abs(turn) / dth))
             if unk:
                 cost *= 1.0 + p.unknown_penalty
+            if pcls >= 0 and cls != pcls:
+                cost += p.change_cost_s * float(np.abs(levels[cls] - levels[pcls]).sum())
             ng = g[k] + cost
             if ng < g.get(kk, math.inf) - 1e-12:
                 hh = h_of(nx_, ny_)
