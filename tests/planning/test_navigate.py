@@ -291,9 +291,8 @@ def test_blind_radius_is_where_the_lowest_image_row_meets_the_floor():
 def test_nudged_strides_pass_a_gap_off_the_side_step_lattice(nav):
     """A wall with an opening that the folded body fits only a few centimetres off the start's
     lateral lattice (side steps of 0.1 m): the search shifts a stride sideways and passes. (With
-    posture changes costed, the default, it turns sideways through the gap in the standard posture
-    instead: the nudges are tested with changes free.)"""
-    nav = navigator(load_robot("talos"), nav.env, RES, NavConfig(change_cost_s=0.0))
+    posture changes costed, ``change_cost_s`` 0.5, it turns sideways through the gap in the
+    standard posture instead.)"""
     body = nav.body
     folded = [c for c in body.classes if c.arms == "folded" and c.waist_height_m == max(body.waist_levels_m)][0]
     img = body.images[folded.index]
@@ -314,20 +313,20 @@ def test_nudged_strides_pass_a_gap_off_the_side_step_lattice(nav):
 def test_posture_changes_cost_so_a_box_is_passed_wide_in_the_standard_posture(nav):
     """A box on the line with room beside it: with posture changes free the path passes close,
     twisted (1.26 rad), which the placement can then fail to follow (the box-on-the-line world with
-    stereo); costed per ladder level (``change_cost_s``, default 0.5 s) it goes round wider,
+    stereo); costed per ladder level (``change_cost_s`` 0.5 s; 0 by default) it goes round wider,
     untwisted, for a little more path."""
     boxes = [Box("box", (1.9, 0.1, 0.4), (0.5, 0.6, 0.8))]
     gm = gt_map(boxes)
-    free = navigator(load_robot("talos"), nav.env, RES, NavConfig(change_cost_s=0.0))
-    plans = {"free": free.plan(gm, start_state(free), Goal(3.6, 0.0)),
-             "costed": nav.plan(gm, start_state(nav), Goal(3.6, 0.0))}
-    assert nav.cfg.change_cost_s == 0.5
+    assert nav.cfg.change_cost_s == 0.0
+    costed = navigator(load_robot("talos"), nav.env, RES, NavConfig(change_cost_s=0.5))
+    plans = {"free": nav.plan(gm, start_state(nav), Goal(3.6, 0.0)),
+             "costed": costed.plan(gm, start_state(costed), Goal(3.6, 0.0))}
     twist = {k: max(abs(s.torso_yaw_rad or 0.0) for s in p.steps) for k, p in plans.items()}
     wide = {k: float(np.abs(np.asarray(p.extra["path"])[:, 1]).max()) for k, p in plans.items()}
     assert all(p.stop.kind == StopKind.GOAL_REACHED for p in plans.values())
     assert twist["free"] > 1.0 and twist["costed"] < 0.1, twist
     assert wide["costed"] > wide["free"] + 0.15, wide
-    check_steps(nav, plans["costed"])
+    check_steps(costed, plans["costed"])
 
 
 def test_pose_between_heading_bins_is_checked_with_both(nav):

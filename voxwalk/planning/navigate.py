@@ -70,8 +70,9 @@ class NavConfig:
     duck_cost: float = field(2.0, "extra cost factor at the lowest safe waist height (linear in between)")
     twist_cost: float = field(0.5, "extra cost factor at the largest waist twist (linear in between)")
     fold_cost: float = field(1.0, "extra cost factor with the arms folded")
-    change_cost_s: float = field(0.5, "search: cost of a posture change per ladder level (waist or width) "
-                                      "between consecutive poses [s]; 0 = changes are free")
+    change_cost_s: float = field(0.0, "search: cost of a posture change per ladder level (waist or width) "
+                                      "between consecutive poses [s]; 0 = changes are free (0.5 passes a box on "
+                                      "the line wide and untwisted, but stalls nav/bar_corridor: README)")
     check_transitions: bool = field(True, "a step that moves the arms or twists the waist must fit every posture in "
                                           "between (the hand swings out while the arms fold), not just both ends")
     nominal_step_length_m: float = field(0.20, "step length at the standard waist height [m]")
