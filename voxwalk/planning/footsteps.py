@@ -301,7 +301,7 @@ class _Placer:
         not fit, -1 where none fits), or None (no search classes, or the posture fits all the way)."""
         if self.target_cls is None:
             return None
-        cur = int(self.lad.cls[self.lad.level_at_or_above(h), ul])
+        cur = self.lad.class_at(h, ul)
         for i in range(b + 1, self.N):
             if not self.fk[i, cur]:
                 return cur, int(self.target_cls[i])
@@ -323,7 +323,7 @@ class _Placer:
         fit: those that fit there, then waist changes towards the highest waist at which the current
         width fits there (the search's class may be out of reach: arms that cannot fold in the room
         left), then the rest in their order."""
-        cls = lambda hc, uc: int(self.lad.cls[self.lad.level_at_or_above(hc), uc])  # noqa: E731
+        cls = self.lad.class_at
         i = next((i for i in range(b + 1, self.N) if not self.fk[i, cls(h, ul)]), None)
         if i is None:
             return cands

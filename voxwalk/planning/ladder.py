@@ -17,10 +17,12 @@ class PostureLadder:
         self.waist_desc = body.waist_levels_m[::-1].copy()   # level -> waist height
         self.nw, self.nu = len(self.waist_desc), len(body.u_levels)
         self.cls = np.full((self.nw, self.nu), -1, int)
+        self.levels = np.zeros((len(body.classes), 2), np.int64)  # class -> (waist level, width level)
         for c in body.classes:
             wl = self.nw - 1 - int(np.searchsorted(body.waist_levels_m, c.waist_height_m - 1e-9))
             ul = int(np.searchsorted(body.u_levels, c.u - 1e-9))
             self.cls[wl, ul] = c.index
+            self.levels[c.index] = (wl, ul)
 
     def allow_tables(self, fits: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Per dense pose of ``fits`` (N, K): the highest fitting waist level (-1 none; 0 =
@@ -35,3 +37,7 @@ class PostureLadder:
         """The waist level whose height is the lowest one >= h (its body is at least as tall)."""
         ok = np.nonzero(self.waist_desc >= h - 1e-6)[0]
         return int(ok[-1]) if len(ok) else 0
+
+    def class_at(self, h: float, ul: int) -> int:
+        """The class of waist ``h`` (rounded up to a level) and width level ``ul`` (-1: none)."""
+        return int(self.cls[self.level_at_or_above(h), ul])

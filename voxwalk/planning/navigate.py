@@ -222,6 +222,7 @@ class Navigator:
             raise VoxwalkError("Navigator: start_free_radius_m, start_seen_radius_m: expected radii in metres "
                                "(navigator() resolves null from the body and the cameras)")
         self.env, self.body, self.cfg = env, body, cfg
+        self.ladder = PostureLadder(body)
         self.core = core if core is not None else body
         self.transitions = transitions  # (core, full) TransitionImages of posture changes (None: not checked)
         h_std, h_min = env.standard_waist_height_m, env.lowest_waist_height_m
@@ -374,8 +375,7 @@ class Navigator:
         the state gives no waist height."""
         if state.waist_height_m is None:
             return -1
-        lad = PostureLadder(self.body)
-        return int(lad.cls[lad.level_at_or_above(state.waist_height_m), min(max(state.u_level, 0), lad.nu - 1)])
+        return self.ladder.class_at(state.waist_height_m, min(max(state.u_level, 0), self.ladder.nu - 1))
 
     def _goal_possible(self, checker: PoseChecker, goal: Goal) -> bool:
         yaws = [goal.yaw_rad] if goal.yaw_rad is not None else \

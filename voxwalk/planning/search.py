@@ -26,6 +26,7 @@ from ..errors import VoxwalkError
 from .body import BodyModel
 from .transitions import changes_upper_body
 from .freespace import FreeSpace
+from .ladder import PostureLadder
 
 CHANGE_FULL, CHANGE_CORE, CHANGE_NOT_OCCUPIED = 0, 1, 2  # PoseChecker.transition_fits' checks, strictest first
 
@@ -281,19 +282,13 @@ def move_fits(checker: PoseChecker, a, b, fw: float, lf: float, turn: float) -> 
     return cls, unk
 
 
-def class_levels(body) -> np.ndarray:
-    """(K, 2) int: each class's waist level and width level in the body's ladders."""
-    return np.array([[int(np.searchsorted(body.waist_levels_m, c.waist_height_m - 1e-9)),
-                      int(np.searchsorted(body.u_levels, c.u - 1e-9))] for c in body.classes], np.int64)
-
-
 def search(fs: FreeSpace, checker: PoseChecker, start: tuple[float, float, float],
            goal: tuple[float, float, float | None], p: SearchParams, start_class: int = -1) -> SearchResult:
     """A* from ``start`` to within ``goal_tol_m`` (and ``goal_yaw_tol_rad`` when the goal has a yaw).
     A move whose class differs from the pose it leaves (``start_class`` at the start, -1: none)
     costs ``change_cost_s`` per ladder level more (a detour can be cheaper than ducking in and out)."""
     dth = 2 * math.pi / p.heading_bins
-    levels = class_levels(checker.body)
+    levels = PostureLadder(checker.body).levels
     hfield = heuristic_field(fs, checker, goal[:2])
 
     def h_of(x, y):
