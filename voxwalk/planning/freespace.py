@@ -186,11 +186,12 @@ def overhang_bottoms(labels, cnt_occupied, cnt_vacant, thd: float, k_lo: int, ob
     return out
 
 
-def overhang_cap(gm: GridMap, cfg: MovableConfig, window: tuple[int, int, int, int]) -> np.ndarray:
-    """(bi, bj) float32 [m] over ``window`` (i0, i1, j0, j1): the lowest underside of an observed
-    overhang within ``OVERHANG_SHADOW_M`` (an occupied voxel at least ``OVERHANG_MIN_M`` high over a
-    run of three voxels observed free in its column: a beam, a slab, a gate's board over its
-    opening; a wall's face has no free run under it), ``NO_CAP_M`` where there is none."""
+def overhang_cap(gm: GridMap, cfg: MovableConfig, window: tuple[int, int, int, int]) -> tuple[np.ndarray, np.ndarray]:
+    """Over ``window`` (i0, i1, j0, j1), (bi, bj) each: float32 [m] the lowest underside of an
+    observed overhang within ``OVERHANG_SHADOW_M`` (an occupied voxel at least ``OVERHANG_MIN_M``
+    high over a run of three voxels observed free in its column: a beam, a slab, a gate's board over
+    its opening; a wall's face has no free run under it), ``NO_CAP_M`` where there is none; and bool
+    the columns that hold an overhang themselves."""
     import cv2
 
     i0, i1, j0, j1 = window
@@ -207,28 +208,29 @@ def overhang_cap(gm: GridMap, cfg: MovableConfig, window: tuple[int, int, int, i
     if has.any():
         ker = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * g + 1, 2 * g + 1))
         bottom = cv2.erode(bottom, ker, borderType=cv2.BORDER_CONSTANT, borderValue=NO_CAP_M)
-    return bottom[i0 - a0:i1 - a0, j0 - b0:j1 - b0]
+    inner = (slice(i0 - a0, i1 - a0), slice(j0 - b0, j1 - b0))
+    return bottom[inner], has[inner]
 
 
-def surface_columns(gm: GridMap, cfg: MovableConfig, window: tuple[int, int, int, int]) -> np.ndarray:
-    """(bi, bj) bool over ``window`` (i0, i1, j0, j1): the columns with a voxel above the ground
-    clearance observed occupied and no overhang (:func:`overhang_bottoms`: no run of observed free
-    space under it). What is under such a surface is hidden by it (the inside of a box seen from
-    above), not looked over: the blind disk assumes nothing there."""
-    i0, i1, j0, j1 = window
+def surface_columns(gm: GridMap, cfg: MovableConfig, mask: np.ndarray) -> np.ndarray:
+    """(nx, ny) bool: the columns of ``mask`` with a voxel above the ground clearance occupied
+    (:meth:`GridMap.occupied` at the planner's threshold; only those columns are read, gathered as
+    (n, 1, nz)). What is under such a surface is hidden by it (the inside of a box seen from above),
+    not looked over, unless it is an overhang (observed free space under it, :func:`overhang_cap`)."""
+    from ..mapping.grid import GridSpec
+
+    out = np.zeros(mask.shape, bool)
+    ii, jj = np.nonzero(mask)
+    if len(ii) == 0:
+        return out
     s = gm.spec
-    k_floor = int(np.searchsorted(s.axis_centers(2), cfg.ground_clearance_m - 1e-9))
-    k_lo = int(np.searchsorted(s.axis_centers(2), OVERHANG_MIN_M))
-    thd = np.float32(gm.p_thd if cfg.p_thd is None else cfg.p_thd)
-    lab = gm.labels[i0:i1, j0:j1, k_floor:] == int(Label.OBSERVED)
-    o = gm.cnt_occupied[i0:i1, j0:j1, k_floor:].astype(np.float32)
-    n = o + gm.cnt_vacant[i0:i1, j0:j1, k_floor:].astype(np.float32)
-    occupied = (lab & (o > 0) & (o >= thd * n)).any(axis=2)
-    if not occupied.any():
-        return occupied
-    over = overhang_bottoms(gm.labels[i0:i1, j0:j1], gm.cnt_occupied[i0:i1, j0:j1], gm.cnt_vacant[i0:i1, j0:j1],
-                            float(thd), k_lo, int(Label.OBSERVED)) >= 0
-    return occupied & ~over
+    k0 = int(np.searchsorted(s.axis_centers(2), cfg.ground_clearance_m - 1e-9))
+    col = lambda a: np.ascontiguousarray(a[ii, jj, k0:])[:, None, :]  # noqa: E731
+    o = s.origin_m
+    sub = GridMap(GridSpec((o[0], o[1], o[2] + k0 * s.resolution_m), s.resolution_m, (len(ii), 1, s.shape[2] - k0)),
+                  col(gm.labels), col(gm.cnt_occupied), col(gm.cnt_vacant), gm.p_thd)
+    out[ii, jj] = sub.occupied(cfg.p_thd)[:, 0].any(axis=1)
+    return out
 
 
 def known_run_from(gm: GridMap, cfg: MovableConfig, start_m: np.ndarray, mask: np.ndarray) -> np.ndarray:
@@ -311,8 +313,9 @@ def free_space(gm: GridMap, cfg: MovableConfig, pad: int, levels_m: tuple[float,
         i0, i1, j0, j1 = int(ii.min()), int(ii.max()) + 1, int(jj.min()), int(jj.max()) + 1
         cap = np.zeros(shape, np.float32)
         window = (i0, i1, j0, j1)
-        assume = looked[i0:i1, j0:j1] & ~surface_columns(gm, cfg, window)
-        cap[i0:i1, j0:j1] = np.where(assume, overhang_cap(gm, cfg, window), 0.0)
+        under, overhang = overhang_cap(gm, cfg, window)
+        hidden = surface_columns(gm, cfg, looked)[i0:i1, j0:j1] & ~overhang
+        cap[i0:i1, j0:j1] = np.where(looked[i0:i1, j0:j1] & ~hidden, under, 0.0)
         prior_heights_m = cap if prior_heights_m is None else np.maximum(prior_heights_m, cap)
     if prior.any():
         known = np.where(prior[None], np.maximum(known, opt), known)
