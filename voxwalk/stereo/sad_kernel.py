@@ -40,6 +40,12 @@ IMAX = 2147483647   # trinocular: masked lanes
 SCALE = 16          # trinocular: the top image interpolated in 1/16 (every cost an exact integer)
 
 
+def packed_bits(num_disparities: int, lanes: int = LANES) -> int:
+    """Bits of the hypothesis index in the packed ``(S << bits) | k`` (the disparities rounded up
+    to whole vectors of ``lanes``)."""
+    return max(1, int(np.ceil(np.log2((num_disparities + lanes - 1) // lanes * lanes))))
+
+
 @dataclass(frozen=True)
 class SadLayout:
     """Sizes of one SAD kernel: image, window half-size, disparity range, row bands, pairs."""
@@ -61,7 +67,7 @@ class SadLayout:
     @property
     def bits(self) -> int:
         """Bits of the hypothesis index in the packed ``(S << bits) | k``."""
-        return max(1, int(np.ceil(np.log2(self.blocks * self.lanes))))
+        return packed_bits(self.num_disparities, self.lanes)
 
     @property
     def pad_rows(self) -> int:

@@ -19,7 +19,7 @@ from ..backend import ensure_taichi
 from ..errors import VoxwalkError
 from . import reference as ref
 from .filters import WtaCosts
-from .sad_kernel import LANES, SCALE, SadLayout, input_kernel, kmax_table, sad_kernel
+from .sad_kernel import LANES, SCALE, SadLayout, input_kernel, kmax_table, packed_bits, sad_kernel
 
 
 def vertical_shift(dmin: int, nd: int, ratio: float) -> tuple[np.ndarray, np.ndarray]:
@@ -150,7 +150,7 @@ class TrinocularSad:
 
         ti = ensure_taichi()
         H, W, w, dmin, nd = int(height_px), int(width_px), int(window_half_px), int(min_disparity_px), int(num_disparities)
-        if not self.fits(w, nd, max_value):
+        if not self.fits(w, nd, max_value, int(lanes)):
             raise VoxwalkError(f"window_half_px {w} with {nd} disparities: the packed trinocular SAD would overflow 32 bits")
         if dmin >= W or nd < 2:
             raise VoxwalkError(f"disparity range: min {dmin} px, {nd} disparities does not fit a {W} px wide image")
@@ -187,14 +187,10 @@ class TrinocularSad:
         self._sad_kernel = lambda: sad(*args)
 
     @staticmethod
-    def _bits(nd: int) -> int:
-        return max(1, int(np.ceil(np.log2((nd + LANES - 1) // LANES * LANES))))
-
-    @classmethod
-    def fits(cls, window_half_px: int, num_disparities: int, max_value: int = 255) -> bool:
+    def fits(window_half_px: int, num_disparities: int, max_value: int = 255, lanes: int = LANES) -> bool:
         """Whether the packed costs (S << bits) | k fit a signed 32-bit integer."""
         s_max = 2 * SCALE * (2 * window_half_px + 1) ** 2 * int(max_value)
-        return s_max < (1 << (31 - cls._bits(num_disparities)))
+        return s_max < (1 << (31 - packed_bits(num_disparities, lanes)))
 
     @property
     def costs(self) -> WtaCosts:
