@@ -327,9 +327,9 @@ class _Placer:
         i = next((i for i in range(b + 1, self.N) if not self.fk[i, cls(h, ul)]), None)
         if i is None:
             return cands
-        same = [self.lad.waist_desc[wl] for wl in range(self.lad.nw) if 0 <= self.lad.cls[wl, ul] and
-                self.fk[i, self.lad.cls[wl, ul]]]
-        toward = lambda hc, uc: same and uc == ul and abs(hc - same[0]) < abs(h - same[0]) - 1e-6  # noqa: E731
+        top = next((self.lad.waist_desc[wl] for wl in range(self.lad.nw)
+                    if self.lad.cls[wl, ul] >= 0 and self.fk[i, self.lad.cls[wl, ul]]), None)
+        toward = lambda hc, uc: top is not None and uc == ul and abs(hc - top) < abs(h - top) - 1e-6  # noqa: E731
         return sorted(cands, key=lambda c: 0 if cls(*c) >= 0 and self.fk[i, cls(*c)] else 1 if toward(*c) else 2)
 
     def wanted_change(self, b: int, h: float, ul: int) -> tuple[int, int] | None:
