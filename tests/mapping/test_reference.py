@@ -138,3 +138,8 @@ def test_bad_inputs(small_cam):
         R.view_labels(spec, d, K, skew)
     with pytest.raises(VoxwalkError, match="bounds_min_m < bounds_max_m"):
         GridSpec.from_bounds((2, 1, 0), (3, 1, 2), 0.1)
+    with pytest.raises(VoxwalkError, match="finite bounds"):
+        GridSpec.from_bounds((0, 0, 0), (np.inf, 1, 1), 0.1)
+    with pytest.raises(VoxwalkError, match="not a finite number of voxels"):
+        GridSpec.from_bounds((0, 0, 0), (1e308, 1, 1), 1e-10)
+    assert GridSpec.from_bounds((0, 0, 0), (1e9, 1, 1), 0.1).shape[0] == 10**10 + 1  # no int64 overflow

@@ -55,7 +55,10 @@ def test_goal_reached_around_an_obstacle(nav_run):
 
 def test_goal_options_refused_cleanly(tmp_path):
     for args, word in ((["--goal", "nan", "0"], "--goal"), (["--goal-yaw", "0.5"], "--goal-yaw"),
-                       (["--goal-from-scene"], "navigation")):
+                       (["--goal-from-scene"], "navigation"),
+                       # far goals size a map over the memory cap: refused naming the goal, also
+                       # where the extent in voxels overflows a float
+                       (["--goal", "1e9", "0"], "goal (1e+09, 0) m"), (["--goal", "1e308", "-1e308"], "nearer goal")):
         proc = run_cli("run", "--scene", "gates", "--out", str(tmp_path / "x"), *args)
         assert proc.returncode == 2, proc.stderr
         lines = [ln for ln in proc.stderr.splitlines() if ln.strip()]

@@ -23,6 +23,8 @@ import enum
 from dataclasses import dataclass
 from pathlib import Path
 
+import math
+
 import numpy as np
 
 from ..errors import VoxwalkError
@@ -68,9 +70,16 @@ class GridSpec:
         if np.any(hi <= lo):
             axis = "xyz"[int(np.argmax(hi <= lo))]
             raise VoxwalkError(f"grid bounds: expected bounds_min_m < bounds_max_m on {axis}, got {lo} and {hi}")
-        if not resolution_m > 0:
-            raise VoxwalkError(f"grid resolution_m: expected a positive value, got {resolution_m}")
-        shape = tuple(int(n) for n in np.floor((hi - lo) / resolution_m + 1e-6).astype(int) + 1)
+        if not (resolution_m > 0 and math.isfinite(resolution_m)):
+            raise VoxwalkError(f"grid resolution_m: expected a positive finite value, got {resolution_m}")
+        if not (np.all(np.isfinite(lo)) and np.all(np.isfinite(hi - lo))):
+            raise VoxwalkError(f"grid bounds: expected finite bounds_min_m and bounds_max_m, got {lo} and {hi}")
+        cells = (hi - lo) / resolution_m
+        if not np.all(np.isfinite(cells)):
+            raise VoxwalkError(f"grid bounds: extent {hi - lo} m over resolution {resolution_m:g} m is not a finite "
+                               f"number of voxels")
+        # Python integers: a huge extent gives a huge count (refused by the memory check), not an overflow
+        shape = tuple(math.floor(float(c) + 1e-6) + 1 for c in cells)
         return cls(tuple(float(v) for v in lo), float(resolution_m), shape)
 
     @property

@@ -13,7 +13,7 @@ import numpy as np
 from ..config import check, field
 from ..errors import VoxwalkError
 from ..formats.plan import Plan, Stop, StopKind
-from ..mapping.config import MapConfig, check_memory
+from ..mapping.config import STATE_BYTES_PER_VOXEL, MapConfig, check_memory
 from ..planning.navigate import NavConfig, NavState
 from ..planning.search import wrap
 
@@ -104,6 +104,15 @@ def nav_map_config(base: MapConfig, nav: NavRunConfig, start_xy, goal_xy) -> Map
     hi = (max(start_xy[0], goal_xy[0]) + m, max(start_xy[1], goal_xy[1]) + m, nav.map_top_m)
     cfg = dataclasses.replace(base, bounds_min_m=lo, bounds_max_m=hi, band_min_m=nav.band_min_m,
                               band_max_m=nav.band_max_m)
+    # name the goal (it sized the map) before the grid is built: a far goal is refused in one line
+    cells = [(b - a) / cfg.resolution_m + 1 for a, b in zip(lo, hi)]
+    need_mib = math.prod(cells) * STATE_BYTES_PER_VOXEL / 2**20
+    if not need_mib <= cfg.max_memory_mb:
+        dist = math.hypot(goal_xy[0] - start_xy[0], goal_xy[1] - start_xy[1])
+        raise VoxwalkError(f"goal ({goal_xy[0]:g}, {goal_xy[1]:g}) m: the walking map around start and goal would "
+                           f"need {need_mib:.3g} MiB at {cfg.resolution_m:g} m, over max_memory_mb = "
+                           f"{cfg.max_memory_mb:g} MiB; choose a nearer goal (this one is {dist:.3g} m from the "
+                           f"start), a coarser map resolution_m or a larger max_memory_mb")
     check_memory(cfg.grid_spec(), cfg.max_memory_mb)
     return cfg
 
