@@ -279,7 +279,7 @@ def _pre_window_kernel(state: ti.template(), depth: ti.template(), A: ti.types.m
         k0, k1 = _column_range(p0, step, state.shape[2], fw, fh, fx, fy, cx, cy, zmin, zmax)
         for k in range(k0, k1 + 1):
             p = p0 + ti.cast(k, ti.f32) * step
-            code = _view_code(depth, p, fw, fh, fx, fy, cx, cy, res, zmin, zmax, inf_free)
+            code = _view_code(depth, p, fw, fh, fx, fy, cx, cy, res, zmin, zmax, inf_free, depth, False)
             if code != _OOV:
                 state[i, j, k] = _accumulate_one(state[i, j, k], code)
 

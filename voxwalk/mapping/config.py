@@ -27,6 +27,10 @@ class MapConfig:
                                            "camera (camera z [m]; paper IV: 4 m); null = no limit")
     inf_as_free: bool = field(False, "treat depth = inf as a ray that hit nothing (voxels Vacant) instead "
                                      "of 'no range' (Unknown, the paper's rule); for exact depth only")
+    vacancy_fill_px: int = field(0, "a voxel whose pixel has no range is Vacant when it lies a voxel in front of the "
+                                    "nearest range within this many pixels (rays through the voxel itself out to "
+                                    "f * resolution / (2 r) m; reference.vacancy_depth); 0 = the paper's rule "
+                                    "(Unknown). Navigation runs use nav.vacancy_fill_px")
     max_memory_mb: float = field(512.0, "refuse grids whose state would need more than this [MiB] "
                                         "(4 bytes per voxel), before allocating")
     frame_step: int = field(1, "use every n-th frame of the dataset")
@@ -43,6 +47,8 @@ class MapConfig:
         check(self.band_max_m is None or self.band_max_m > self.band_min_m, "band_max_m",
               f"null or a distance greater than band_min_m = {self.band_min_m} m", self.band_max_m)
         check(self.max_memory_mb > 0, "max_memory_mb", "a positive size in MiB", self.max_memory_mb)
+        check(isinstance(self.vacancy_fill_px, int) and not isinstance(self.vacancy_fill_px, bool) and 0 <= self.vacancy_fill_px <= 16, "vacancy_fill_px",
+              "an integer in 0..16 (pixels)", self.vacancy_fill_px)
         check(self.frame_step >= 1, "frame_step", "an integer >= 1", self.frame_step)
         check(self.max_frames is None or self.max_frames >= 1, "max_frames", "null or >= 1", self.max_frames)
         check(self.render_timeout_s > 0, "render_timeout_s", "a positive time in seconds", self.render_timeout_s)

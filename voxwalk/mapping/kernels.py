@@ -34,8 +34,10 @@ _BIG = 3.0e38  # depth at or above this is "no range" (inf)
 
 
 @ti.func
-def _view_code(depth, p, fw, fh, fx, fy, cx, cy, res, zmin, zmax, inf_free):
-    """Eq. (3)-(4) and the III-C rule for one voxel at camera coordinates ``p`` [m]."""
+def _view_code(depth, p, fw, fh, fx, fy, cx, cy, res, zmin, zmax, inf_free, fill, use_fill: ti.template()):
+    """Eq. (3)-(4) and the III-C rule for one voxel at camera coordinates ``p`` [m]; ``use_fill``:
+    a pixel without range clears the voxel when it is clear of ``fill`` (the vacancy depth of
+    :func:`voxwalk.mapping.reference.vacancy_depth`, 0 where none) by a voxel."""
     code = _OOV
     z = p[2]
     if z > 0.0 and z >= zmin and z <= zmax:
@@ -43,9 +45,14 @@ def _view_code(depth, p, fw, fh, fx, fy, cx, cy, res, zmin, zmax, inf_free):
         col = ti.floor(fx * p[0] * iz + cx + 0.5)
         row = ti.floor(fy * p[1] * iz + cy + 0.5)
         if col >= 0.0 and col < fw and row >= 0.0 and row < fh:
-            Z = depth[ti.cast(row, ti.i32), ti.cast(col, ti.i32)]
+            ri = ti.cast(row, ti.i32)
+            ci = ti.cast(col, ti.i32)
+            Z = depth[ri, ci]
             if Z >= _BIG:
                 code = _VAC if inf_free else _UNK
+                if ti.static(use_fill):
+                    if not inf_free and z < fill[ri, ci] - res:
+                        code = _VAC
             elif ti.abs(Z - z) < res:
                 code = _OCC
             elif z < Z:
@@ -132,7 +139,8 @@ def _column_range(p0, s, nz, fw, fh, fx, fy, cx, cy, zmin, zmax):
 def _view_kernel(dst: ti.template(), depth: ti.template(), A: ti.types.matrix(3, 3, ti.f32),
                  b: ti.types.vector(3, ti.f32), fx: ti.f32, fy: ti.f32, cx: ti.f32, cy: ti.f32,
                  res: ti.f32, zmin: ti.f32, zmax: ti.f32, inf_free: ti.i32,
-                 i0: ti.i32, ni: ti.i32, j0: ti.i32, nj: ti.i32, accumulate: ti.template()):
+                 i0: ti.i32, ni: ti.i32, j0: ti.i32, nj: ti.i32, fill: ti.template(), use_fill: ti.template(),
+                 accumulate: ti.template()):
     """One view over the columns of the window: with ``accumulate`` the III-D update of the packed
     ``dst`` state over each column's in-view range, else the III-C single-view labels of every
     voxel into ``dst`` (u8)."""
@@ -146,20 +154,33 @@ def _view_kernel(dst: ti.template(), depth: ti.template(), A: ti.types.matrix(3,
             k0, k1 = _column_range(p0, step, dst.shape[2], fw, fh, fx, fy, cx, cy, zmin, zmax)
             for k in range(k0, k1 + 1):
                 p = p0 + ti.cast(k, ti.f32) * step
-                code = _view_code(depth, p, fw, fh, fx, fy, cx, cy, res, zmin, zmax, inf_free)
+                code = _view_code(depth, p, fw, fh, fx, fy, cx, cy, res, zmin, zmax, inf_free, fill, use_fill)
                 if code != _OOV:
                     dst[i, j, k] = _accumulate_one(dst[i, j, k], code)
         else:
             for k in range(dst.shape[2]):
                 p = p0 + ti.cast(k, ti.f32) * step
-                dst[i, j, k] = ti.cast(_view_code(depth, p, fw, fh, fx, fy, cx, cy, res, zmin, zmax, inf_free), ti.u8)
+                dst[i, j, k] = ti.cast(_view_code(depth, p, fw, fh, fx, fy, cx, cy, res, zmin, zmax, inf_free, fill,
+                                                  use_fill), ti.u8)
 
 
-def accumulate_kernel(state, depth, *args) -> None:
+def vacancy_depth_fast(depth_m: np.ndarray, fill_px: int) -> np.ndarray:
+    """:func:`voxwalk.mapping.reference.vacancy_depth` through OpenCV's min filter (the same values:
+    a minimum is exact)."""
+    import cv2
+
+    r = int(fill_px)
+    m = cv2.erode(np.ascontiguousarray(depth_m, dtype=np.float32), np.ones((2 * r + 1, 2 * r + 1), np.uint8),
+                  borderType=cv2.BORDER_CONSTANT, borderValue=float("inf"))
+    m[~np.isfinite(m)] = 0.0
+    return m
+
+
+def accumulate_kernel(state, depth, *args, fill=None) -> None:
     """The III-D update of one view on an explicit column window (``args``: the camera terms of
     :meth:`MapAccumulator._prepare`, then i0, ni, j0, nj), for tests and benchmarks that time or
-    compare windows."""
-    _view_kernel(state, depth, *args, True)
+    compare windows; ``fill``: the vacancy depth field (None: the paper's rule)."""
+    _view_kernel(state, depth, *args, depth if fill is None else fill, fill is not None, True)
 
 
 @ti.kernel
@@ -304,6 +325,8 @@ class MapAccumulator:
     def _alloc_depth(self, h: int, w: int) -> None:
         ti = ensure_taichi()
         self.depth = ti.field(ti.f32, shape=(h, w))
+        use = self.cfg.vacancy_fill_px > 0 and not self.cfg.inf_as_free  # inf_as_free clears them all anyway
+        self.fill = ti.field(ti.f32, shape=(h, w)) if use else None
 
     def _prepare(self, depth_m, K, world_from_cam, name: str):
         hw = None if self.depth is None else self.depth.shape
@@ -311,6 +334,8 @@ class MapAccumulator:
         if self.depth is None:
             self._alloc_depth(*d.shape)
         self.depth.from_numpy(np.ascontiguousarray(d))
+        if self.fill is not None:
+            self.fill.from_numpy(vacancy_depth_fast(d, self.cfg.vacancy_fill_px))
         cam_from_world = invert(T)
         R, t = cam_from_world[:3, :3], cam_from_world[:3, 3]
         A = (R * self.spec.resolution_m).astype(np.float32)
@@ -324,6 +349,10 @@ class MapAccumulator:
         zmax = min(zmax, 3.0e38)
         return (ti.Matrix(A.tolist()), ti.Vector(b.tolist()), float(K[0, 0]), float(K[1, 1]), float(K[0, 2]),
                 float(K[1, 2]), float(self.spec.resolution_m), float(zmin), float(zmax), int(self.cfg.inf_as_free))
+
+    def _fill_args(self) -> tuple:
+        """The kernel's (fill field, use it): the depth field stands in when there is no fill."""
+        return (self.depth, False) if self.fill is None else (self.fill, True)
 
     def _window_args(self) -> tuple[int, int, int, int] | None:
         w = self.last_window
@@ -346,7 +375,7 @@ class MapAccumulator:
         args = self._prepare(depth_m, K, world_from_cam, name)
         win = self._window_args()
         if win is not None:
-            _view_kernel(self.state, self.depth, *args, *win, True)
+            _view_kernel(self.state, self.depth, *args, *win, *self._fill_args(), True)
             w, u = self.last_window, self.seen_window
             self.seen_window = w if u is None else (min(w[0], u[0]), max(w[1], u[1]), min(w[2], u[2]), max(w[3], u[3]))
         self.num_frames += 1
@@ -361,7 +390,7 @@ class MapAccumulator:
         if win != (0, self.spec.shape[0], 0, self.spec.shape[1]):
             self._labels_out.fill(_OOV)
         if win is not None:
-            _view_kernel(self._labels_out, self.depth, *args, *win, False)
+            _view_kernel(self._labels_out, self.depth, *args, *win, *self._fill_args(), False)
         out = np.empty(self.spec.shape, np.uint8)
         _copy_out_kernel(self._labels_out, out)
         return out

@@ -12,7 +12,15 @@ Single view (III-C), for every voxel centre ``g_R``:
 4. The pixel has a range ``Z`` (finite): OCCUPIED if ``|Z - z| < resolution``, else VACANT if
    ``z < Z`` (the range is farther), else HIDDEN (the range is nearer).
 5. The pixel has no range (``inf``): UNKNOWN (or VACANT with ``inf_as_free``, for exact depth
-   where ``inf`` means "no surface along this ray").
+   where ``inf`` means "no surface along this ray"). With a vacancy fill of ``r`` px (not the
+   paper's rule, off by default; :func:`vacancy_depth`): VACANT if ``z < F - resolution``, where
+   ``F`` is the nearest range among the pixels within ``r`` px (a (2r+1)^2 window) of it, that is
+   when the voxel is clear of every surface its neighbouring rays measured; else UNKNOWN. A 2 cm
+   voxel covers more than 2 px out to f * 0.02 / 4 m (5.2 m for f = 1047 px), so at r = 2 these
+   are rays through the voxel itself: a ray caster (OctoMap) would clear it through them, where the
+   centre-pixel rule leaves every voxel whose centre falls on a 1 px line of removed matches
+   (the competitive filter's lines on a slanted floor) unknown in every view from about the same
+   place.
 
 Accumulation (III-D) of one view code ``c`` into a voxel (label ``l``, counters ``o``, ``v``):
 
@@ -87,9 +95,27 @@ def voxel_camera_coords(spec: GridSpec, K: np.ndarray, world_from_cam: np.ndarra
     return zc, col, row
 
 
+def vacancy_depth(depth_m: np.ndarray, fill_px: int) -> np.ndarray:
+    """float32 (H, W): the nearest finite depth among the pixels within ``fill_px`` px (a square
+    window, clipped at the image border) of each pixel; 0 where none has a range (nothing is
+    cleared there). Rule 5 of the module docstring."""
+    d = np.asarray(depth_m, np.float32)
+    r = int(fill_px)
+    fin = np.where(np.isfinite(d), d, np.float32(np.inf))
+    p = np.pad(fin, r, constant_values=np.inf)
+    h, w = d.shape
+    out = np.full((h, w), np.inf, np.float32)
+    for dy in range(2 * r + 1):
+        for dx in range(2 * r + 1):
+            out = np.minimum(out, p[dy:dy + h, dx:dx + w])
+    return np.where(np.isfinite(out), out, np.float32(0.0)).astype(np.float32)
+
+
 def view_labels(spec: GridSpec, depth_m: np.ndarray, K: np.ndarray, world_from_cam: np.ndarray,
-                band_m: tuple[float, float] = (0.0, np.inf), inf_as_free: bool = False) -> np.ndarray:
-    """Single-view labels (III-C), uint8 (nx, ny, nz) of :class:`Label` values."""
+                band_m: tuple[float, float] = (0.0, np.inf), inf_as_free: bool = False,
+                vacancy_fill_px: int = 0) -> np.ndarray:
+    """Single-view labels (III-C), uint8 (nx, ny, nz) of :class:`Label` values; ``vacancy_fill_px``
+    > 0: rule 5's vacancy fill for pixels without range (0: the paper's rule)."""
     d, K, T = check_view_inputs(spec, depth_m, K, world_from_cam)
     h, w = d.shape
     zc, col, row = voxel_camera_coords(spec, K, T)
@@ -109,6 +135,9 @@ def view_labels(spec: GridSpec, depth_m: np.ndarray, K: np.ndarray, world_from_c
     labels[vac] = Label.VACANT
     labels[hid] = Label.HIDDEN
     labels[unk] = Label.VACANT if inf_as_free else Label.UNKNOWN
+    if vacancy_fill_px > 0 and not inf_as_free:
+        F = vacancy_depth(d, vacancy_fill_px)[ri, ci].astype(np.float64)
+        labels[unk & (zc < F - spec.resolution_m)] = Label.VACANT
     return labels
 
 
@@ -139,14 +168,15 @@ def accumulate(labels: np.ndarray, cnt_o: np.ndarray, cnt_v: np.ndarray, view: n
 class ReferenceAccumulator:
     """The accumulator of :class:`voxwalk.mapping.kernels.MapAccumulator` in plain NumPy."""
 
-    def __init__(self, spec: GridSpec, band_m=(0.0, np.inf), inf_as_free: bool = False):
+    def __init__(self, spec: GridSpec, band_m=(0.0, np.inf), inf_as_free: bool = False, vacancy_fill_px: int = 0):
         self.spec = spec
         self.band_m = band_m
         self.inf_as_free = inf_as_free
+        self.vacancy_fill_px = vacancy_fill_px
         self.labels = np.zeros(spec.shape, np.uint8)
         self.cnt_o = np.zeros(spec.shape, np.uint16)
         self.cnt_v = np.zeros(spec.shape, np.uint16)
 
     def integrate(self, depth_m, K, world_from_cam) -> None:
-        view = view_labels(self.spec, depth_m, K, world_from_cam, self.band_m, self.inf_as_free)
+        view = view_labels(self.spec, depth_m, K, world_from_cam, self.band_m, self.inf_as_free, self.vacancy_fill_px)
         accumulate(self.labels, self.cnt_o, self.cnt_v, view)

@@ -22,6 +22,11 @@ from ..planning.search import wrap
 class NavRunConfig:
     planner: NavConfig = field(NavConfig(), "the navigation planner")
     map_margin_m: float = field(2.0, "the walking map covers the start and the goal and this much around them [m]")
+    vacancy_fill_px: int = field(2, "the walking map's MapConfig.vacancy_fill_px: a voxel whose pixel has no range is "
+                                    "cleared by the ranges within this many pixels when it is in front of all of "
+                                    "them (with stereo, the competitive filter's 1 px lines on a slanted floor "
+                                    "left voxels unknown in every view: nav/narrow_slot stalled 2.7 m before its "
+                                    "slot); 0 = the paper's rule")
     map_top_m: float = field(2.0, "height of the walking map's top [m] (above it counts as free)")
     band_min_m: float = field(0.3, "accumulate voxels from this far in front of the camera [m] (the gates "
                                    "defaults use 2 m; navigation needs the near field: what is nearer than the "
@@ -103,7 +108,7 @@ def nav_map_config(base: MapConfig, nav: NavRunConfig, start_xy, goal_xy) -> Map
     lo = (min(start_xy[0], goal_xy[0]) - m, min(start_xy[1], goal_xy[1]) - m, base.bounds_min_m[2])
     hi = (max(start_xy[0], goal_xy[0]) + m, max(start_xy[1], goal_xy[1]) + m, nav.map_top_m)
     cfg = dataclasses.replace(base, bounds_min_m=lo, bounds_max_m=hi, band_min_m=nav.band_min_m,
-                              band_max_m=nav.band_max_m)
+                              band_max_m=nav.band_max_m, vacancy_fill_px=nav.vacancy_fill_px)
     # name the goal (it sized the map) before the grid is built: a far goal is refused in one line
     cells = [(b - a) / cfg.resolution_m + 1 for a, b in zip(lo, hi)]
     need_mib = math.prod(cells) * STATE_BYTES_PER_VOXEL / 2**20
