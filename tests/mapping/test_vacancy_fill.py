@@ -93,6 +93,10 @@ def test_fill_clears_the_air_over_a_floor_with_removed_lines_and_never_a_surface
 def test_vacancy_fill_px_config_checked():
     from voxwalk.config import FieldError
 
+    from voxwalk.online.nav_config import NavRunConfig
+
     for bad in (-1, 17, 1.5, True):
         with pytest.raises(FieldError, match="vacancy_fill_px"):
             MapConfig(vacancy_fill_px=bad)
+        with pytest.raises(FieldError, match="vacancy_fill_px"):
+            NavRunConfig(vacancy_fill_px=bad)

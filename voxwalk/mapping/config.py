@@ -11,6 +11,14 @@ from .grid import GridSpec, Label
 STATE_BYTES_PER_VOXEL = 4  # one uint32: 4-bit label, 14-bit CNT_o, 14-bit CNT_v (paper: 4 bytes)
 
 
+MAX_VACANCY_FILL_PX = 16
+
+
+def is_pixel_radius(v) -> bool:
+    """An integer (not a bool) in 0..MAX_VACANCY_FILL_PX: a vacancy fill radius."""
+    return isinstance(v, int) and not isinstance(v, bool) and 0 <= v <= MAX_VACANCY_FILL_PX
+
+
 @dataclass(frozen=True)
 class MapConfig:
     bounds_min_m: tuple[float, float, float] | None = field(
@@ -47,8 +55,8 @@ class MapConfig:
         check(self.band_max_m is None or self.band_max_m > self.band_min_m, "band_max_m",
               f"null or a distance greater than band_min_m = {self.band_min_m} m", self.band_max_m)
         check(self.max_memory_mb > 0, "max_memory_mb", "a positive size in MiB", self.max_memory_mb)
-        check(isinstance(self.vacancy_fill_px, int) and not isinstance(self.vacancy_fill_px, bool) and 0 <= self.vacancy_fill_px <= 16, "vacancy_fill_px",
-              "an integer in 0..16 (pixels)", self.vacancy_fill_px)
+        check(is_pixel_radius(self.vacancy_fill_px), "vacancy_fill_px", "an integer in 0..16 (pixels)",
+              self.vacancy_fill_px)
         check(self.frame_step >= 1, "frame_step", "an integer >= 1", self.frame_step)
         check(self.max_frames is None or self.max_frames >= 1, "max_frames", "null or >= 1", self.max_frames)
         check(self.render_timeout_s > 0, "render_timeout_s", "a positive time in seconds", self.render_timeout_s)

@@ -20,10 +20,9 @@ Voxel (i, j, k) has its centre at ``origin_m + resolution_m * (i, j, k)``; a gri
 from __future__ import annotations
 
 import enum
+import math
 from dataclasses import dataclass
 from pathlib import Path
-
-import math
 
 import numpy as np
 

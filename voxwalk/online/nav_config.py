@@ -13,7 +13,7 @@ import numpy as np
 from ..config import check, field
 from ..errors import VoxwalkError
 from ..formats.plan import Plan, Stop, StopKind
-from ..mapping.config import STATE_BYTES_PER_VOXEL, MapConfig, check_memory
+from ..mapping.config import STATE_BYTES_PER_VOXEL, MapConfig, check_memory, is_pixel_radius
 from ..planning.navigate import NavConfig, NavState
 from ..planning.search import wrap
 
@@ -79,6 +79,8 @@ class NavRunConfig:
     log_views: bool = field(False, "print one JSON line per view (position, gaze, plan stop, timing)")
 
     def __post_init__(self):
+        check(is_pixel_radius(self.vacancy_fill_px), "vacancy_fill_px", "an integer in 0..16 (pixels)",
+              self.vacancy_fill_px)
         check(2 <= self.stall_views <= 100_000, "stall_views", "an integer in 2..100000", self.stall_views)
         for k in ("map_margin_m", "map_top_m", "band_max_m", "traversed_radius_m", "stall_radius_m"):
             v = getattr(self, k)
