@@ -47,9 +47,11 @@ MAX_TURNS_TO_LOOK = 12     # turns in place in a row to look (a full turn at 0.3
 OBSERVE_TRIES = 2         # views from the same place before walking closer to space that stays unobserved
 MAX_STEP_BACKS = 3        # walks to a viewpoint per run (look.step_back_to_look)
 VIEW_WALK_STEPS = 12      # ... at most this many steps each (all in observed free space)
-STUCK_VIEWS = 6           # ... also after this many views within stall_radius_m while space stays unobserved
-                          # (small steps reset the idle count: nav/gates_walled with stereo shuffled 1 cm a view
-                          # at x = 1.0 m, looking at a wall 0.85 m away, until the stall stop)
+STUCK_VIEWS = 12          # ... also after this many views within stall_radius_m (after the initial scan) while
+                          # space stays unobserved (small steps reset the idle count: nav/gates_walled with stereo
+                          # shuffled 1 cm a view at x = 1.0 m, looking at a wall 0.85 m away, until the stall stop;
+                          # at 6, views spent looking from one place as a plan asks sent nav/bar_corridor with
+                          # exact depth walking to viewpoints, and it ended no_path)
 RENDER_NEAR_M = 0.2  # near plane of the head cameras: nothing of the head itself (the ray caster also hits
                      # back faces, so a camera pitched inside its own head mesh saw only the head)
 
@@ -273,7 +275,8 @@ class NavigationRun:
             take = take[:keep]
         # stuck for views in a row before space that stays unobserved (too near to measure): walk to a
         # viewpoint from which it can be seen (over as many views as the walk there takes)
-        tried = stuck(self.idle, self.recent, OBSERVE_TRIES, STUCK_VIEWS, self.cfg.nav.stall_radius_m)
+        after_scan = self.recent[len(self.cfg.nav.initial_gaze_deg):]
+        tried = stuck(self.idle, after_scan, OBSERVE_TRIES, STUCK_VIEWS, self.cfg.nav.stall_radius_m)
         if kind == StopKind.UNOBSERVED and targets and (self.view_goal is not None or (
                 tried and self.step_backs < MAX_STEP_BACKS)):
             back = step_back_to_look(self, np.asarray(targets, float), VIEW_WALK_STEPS, self.view_goal)
