@@ -47,11 +47,13 @@ MAX_TURNS_TO_LOOK = 12     # turns in place in a row to look (a full turn at 0.3
 OBSERVE_TRIES = 2         # views from the same place before walking closer to space that stays unobserved
 MAX_STEP_BACKS = 3        # walks to a viewpoint per run (look.step_back_to_look)
 VIEW_WALK_STEPS = 12      # ... at most this many steps each (all in observed free space)
-STUCK_VIEWS = 12          # ... also after this many views within stall_radius_m (after the initial scan) while
-                          # space stays unobserved (small steps reset the idle count: nav/gates_walled with stereo
+STUCK_VIEWS = 12          # ... also after this many views within STUCK_RADIUS_M (after the initial scan) while
+STUCK_RADIUS_M = 0.05     # space stays unobserved (small steps reset the idle count: nav/gates_walled with stereo
                           # shuffled 1 cm a view at x = 1.0 m, looking at a wall 0.85 m away, until the stall stop;
-                          # at 6, views spent looking from one place as a plan asks sent nav/bar_corridor with
-                          # exact depth walking to viewpoints, and it ended no_path)
+                          # at 6 views counting the scan, looking from one place as the plans asked sent
+                          # nav/bar_corridor with exact depth walking to viewpoints, and it ended no_path; at 12
+                          # views within stall_radius_m (0.15 m), nav/duck_twist_fold with exact depth, edging 24 cm
+                          # on in 12 views, walked to viewpoints and ended unobservable)
 RENDER_NEAR_M = 0.2  # near plane of the head cameras: nothing of the head itself (the ray caster also hits
                      # back faces, so a camera pitched inside its own head mesh saw only the head)
 
@@ -276,7 +278,7 @@ class NavigationRun:
         # stuck for views in a row before space that stays unobserved (too near to measure): walk to a
         # viewpoint from which it can be seen (over as many views as the walk there takes)
         after_scan = self.recent[len(self.cfg.nav.initial_gaze_deg):]
-        tried = stuck(self.idle, after_scan, OBSERVE_TRIES, STUCK_VIEWS, self.cfg.nav.stall_radius_m)
+        tried = stuck(self.idle, after_scan, OBSERVE_TRIES, STUCK_VIEWS, STUCK_RADIUS_M)
         if kind == StopKind.UNOBSERVED and targets and (self.view_goal is not None or (
                 tried and self.step_backs < MAX_STEP_BACKS)):
             back = step_back_to_look(self, np.asarray(targets, float), VIEW_WALK_STEPS, self.view_goal)
