@@ -22,11 +22,12 @@ from ..planning.search import wrap
 class NavRunConfig:
     planner: NavConfig = field(NavConfig(), "the navigation planner")
     map_margin_m: float = field(2.0, "the walking map covers the start and the goal and this much around them [m]")
-    vacancy_fill_px: int = field(2, "the walking map's MapConfig.vacancy_fill_px: a voxel whose pixel has no range is "
+    vacancy_fill_px: int = field(0, "the walking map's MapConfig.vacancy_fill_px: a voxel whose pixel has no range is "
                                     "cleared by the ranges within this many pixels when it is in front of all of "
-                                    "them (with stereo, the competitive filter's 1 px lines on a slanted floor "
-                                    "left voxels unknown in every view: nav/narrow_slot stalled 2.7 m before its "
-                                    "slot); 0 = the paper's rule")
+                                    "them; 0 = the paper's rule. With stereo, 2 made nav/narrow_slot pass (the "
+                                    "competitive filter's 1 px lines on a slanted floor had left voxels unknown in "
+                                    "every view: it stalled 2.7 m before its slot) but nav/turn_around stop "
+                                    "kinematics instead of reaching its goal, so it is off")
     map_top_m: float = field(2.0, "height of the walking map's top [m] (above it counts as free)")
     band_min_m: float = field(0.3, "accumulate voxels from this far in front of the camera [m] (the gates "
                                    "defaults use 2 m; navigation needs the near field: what is nearer than the "
