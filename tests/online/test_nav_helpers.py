@@ -7,7 +7,7 @@ import pytest
 
 from voxwalk.config import FieldError
 from voxwalk.formats.plan import Plan, Pose2D, Stop, StopKind
-from voxwalk.online.nav_config import NavRunConfig, idle_views, no_progress_stop, stalled, stuck
+from voxwalk.online.nav_config import NavRunConfig, idle_views, no_progress_stop, stalled
 
 
 def test_steps_back_and_forth_are_a_stall_walking_on_is_not():
@@ -21,18 +21,6 @@ def test_steps_back_and_forth_are_a_stall_walking_on_is_not():
     assert not stalled(walking, 30, 0.15)
     # a stall that ends: the window slides past it
     assert not stalled(jitter[:20] + walking[:20], 30, 0.15)
-
-
-def test_stuck_counts_centimetre_shuffles_as_no_progress():
-    # 1 cm a view (each view "moved", so the idle count stays 0): stuck after 12 views, as
-    # nav/gates_walled with stereo shuffled at x = 1.0 m in front of a wall too near to measure
-    shuffle = [(1.0 + 0.002 * k, -0.08 + 0.001 * k) for k in range(12)]
-    assert not stuck(0, shuffle[:11], 2, 12, 0.05)
-    assert stuck(0, shuffle, 2, 12, 0.05)
-    assert not stuck(0, [(0.1 * k, 0.0) for k in range(12)], 2, 12, 0.05)  # walking on
-    # edging on 2 cm a view (nav/duck_twist_fold with exact depth, 24 cm in 12 views) is progress
-    assert not stuck(0, [(2.84 + 0.02 * k, 0.0) for k in range(12)], 2, 12, 0.05)
-    assert stuck(3, [], 2, 12, 0.05) and not stuck(2, [], 2, 12, 0.05)  # the idle count alone
 
 
 def test_no_progress_stop_keeps_the_plans_kind():

@@ -229,14 +229,6 @@ def stalled(recent_xy_m, views: int, radius_m: float) -> bool:
     return bool(np.max(np.hypot(*(P - P.mean(axis=0)).T)) <= radius_m)
 
 
-def stuck(idle: int, recent_xy_m, observe_tries: int, stuck_views: int, radius_m: float) -> bool:
-    """Whether looking from here has been tried enough: more than ``observe_tries`` views in a row
-    without progress, or the last ``stuck_views`` body positions within ``radius_m`` of their mean
-    (steps of a centimetre reset the idle count but do not get the cameras any farther from what
-    they cannot measure)."""
-    return idle > observe_tries or stalled(recent_xy_m, stuck_views, radius_m)
-
-
 def no_progress_stop(plan: Plan, x: float, y: float, what: str, unconfirmed=()) -> Stop:
     """The run's stop when it makes no progress (``what`` says how): the last plan's kind and
     reason (``unobservable`` when it was waiting for space not observed enough), or the last final

@@ -38,7 +38,7 @@ from .frames import apply2d, compose2d, inverse2d, lift2d, step_in
 from .gaze import Gaze
 from .look import step_back_to_look, turn_to_look
 from .nav_config import (NavRunConfig, mean_target, nav_map_config, nav_state_after,  # noqa: F401 (re-exported)
-                         planner_config, start_sector, traversed_mask, no_progress_stop, stalled, stuck, idle_views)
+                         planner_config, start_sector, traversed_mask, no_progress_stop, stalled, idle_views)
 from .nav_config import moved as moved_since
 from .recording import view_time_s
 
@@ -47,13 +47,6 @@ MAX_TURNS_TO_LOOK = 12     # turns in place in a row to look (a full turn at 0.3
 OBSERVE_TRIES = 2         # views from the same place before walking closer to space that stays unobserved
 MAX_STEP_BACKS = 3        # walks to a viewpoint per run (look.step_back_to_look)
 VIEW_WALK_STEPS = 12      # ... at most this many steps each (all in observed free space)
-STUCK_VIEWS = 12          # ... also after this many views within STUCK_RADIUS_M (after the initial scan) while
-STUCK_RADIUS_M = 0.05     # space stays unobserved (small steps reset the idle count: nav/gates_walled with stereo
-                          # shuffled 1 cm a view at x = 1.0 m, looking at a wall 0.85 m away, until the stall stop;
-                          # at 6 views counting the scan, looking from one place as the plans asked sent
-                          # nav/bar_corridor with exact depth walking to viewpoints, and it ended no_path; at 12
-                          # views within stall_radius_m (0.15 m), nav/duck_twist_fold with exact depth, edging 24 cm
-                          # on in 12 views, walked to viewpoints and ended unobservable)
 RENDER_NEAR_M = 0.2  # near plane of the head cameras: nothing of the head itself (the ray caster also hits
                      # back faces, so a camera pitched inside its own head mesh saw only the head)
 
@@ -98,7 +91,6 @@ class NavigationRun:
         self.step_backs, self.view_goal = 0, None  # walks to a viewpoint so far, the one walked to now
         self.turns_in_row = 0
         self.idle = 0
-        self.recent: list[tuple[float, float]] = []  # body (x, y) after each view
         self.cam_pose = None  # (neck pitch, yaw) -> world_from_cam of the last view's robot posture
         self.self_pixels = 0
         # odometry drift: est_from_true (x, y, yaw); the map and the planner live in the estimate
@@ -277,10 +269,8 @@ class NavigationRun:
             take = take[:keep]
         # stuck for views in a row before space that stays unobserved (too near to measure): walk to a
         # viewpoint from which it can be seen (over as many views as the walk there takes)
-        after_scan = self.recent[len(self.cfg.nav.initial_gaze_deg):]
-        tried = stuck(self.idle, after_scan, OBSERVE_TRIES, STUCK_VIEWS, STUCK_RADIUS_M)
         if kind == StopKind.UNOBSERVED and targets and (self.view_goal is not None or (
-                tried and self.step_backs < MAX_STEP_BACKS)):
+                self.idle > OBSERVE_TRIES and self.step_backs < MAX_STEP_BACKS)):
             back = step_back_to_look(self, np.asarray(targets, float), VIEW_WALK_STEPS, self.view_goal)
             self.step_backs += back is not None and self.view_goal is None
             self.view_goal = None if back is None or back.extra["viewpoint_reached"] else \
@@ -328,7 +318,7 @@ class NavigationRun:
 
         d0 = math.hypot(self.goal.x_m - self.start[0], self.goal.y_m - self.start[1])
         bar = progress_bar_m("to goal", d0, self.progress)
-        idle, recent, unconfirmed = 0, self.recent, []  # per view: body (x, y), the plan's unconfirmed final stop
+        idle, recent, unconfirmed = 0, [], []  # per view: body (x, y), the plan's unconfirmed final stop
         try:
             for view in range(self.cfg.nav.max_views):
                 before = (self.state.body_pose, self.state.waist_height_m, self.state.u_level)
