@@ -190,3 +190,41 @@ def test_gaze_leaves_out_targets_whose_surface_is_nearer_than_stereo_measures():
     gm.labels[wall], gm.cnt_occupied[wall] = Label.UNKNOWN, 0
     gm.labels[np.abs(xs - 2.0) < 0.011], gm.cnt_occupied[np.abs(xs - 2.0) < 0.011] = Label.OBSERVED, 3
     assert stereo.best_view(lambda p, y: T, far) is not None and stereo.best_view(lambda p, y: T, pts) is not None
+
+
+def test_navigation_stereo_searches_to_its_own_nearest_depth():
+    """With stereo a navigation run searches disparities down to ``nav.stereo_min_depth_m`` (0.6 m:
+    corridor walls 0.5-1 m from the cameras are measured), not the paper's 1 m; a config that fixes
+    the disparities keeps them; bad values are refused naming the field."""
+    from tests.stereo.synth import warp_pair
+    from voxwalk.config import FieldError
+    from voxwalk.errors import VoxwalkError
+    from voxwalk.online.nav_config import nav_stereo_config
+    from voxwalk.stereo.config import StereoConfig
+    from voxwalk.stereo.matcher import StereoMatcher
+
+    f_px, B = 1047.4, 0.144
+    nav = NavRunConfig()
+    assert nav.stereo_min_depth_m == 0.6
+    cfg = nav_stereo_config(StereoConfig(), nav)
+    assert cfg.min_depth_m == 0.6 and StereoConfig().min_depth_m == 1.0, "the paper's config is unchanged"
+    assert nav_stereo_config(StereoConfig(num_disparities=64), nav).num_disparities == 64
+    assert nav_stereo_config(StereoConfig(), NavRunConfig(stereo_min_depth_m=None)).min_depth_m == 1.0
+    with pytest.raises(VoxwalkError, match="stereo_min_depth_m"):
+        nav_stereo_config(StereoConfig(min_depth_m=0.3, max_depth_m=0.5), nav)
+    for bad in (0.0, -1.0, float("nan")):
+        with pytest.raises(FieldError, match="stereo_min_depth_m"):
+            NavRunConfig(stereo_min_depth_m=bad)
+    near, paper = StereoMatcher(cfg, f_px, B), StereoMatcher(StereoConfig(), f_px, B)
+    assert 0.59 < near.nearest_depth_m <= 0.6 and 0.99 < paper.nearest_depth_m <= 1.0
+    # a textured surface 0.75 m away (disparity 201 px), seeded: measured to 0.25 px by the
+    # navigation matcher; the paper's range (largest disparity 151 px) cannot measure it
+    d_true = f_px * B / 0.75
+    left, right, d = warp_pair(np.random.default_rng(7), 96, 400, lambda x, y: np.full_like(x, d_true))
+    inner = np.s_[20:-20, 240:-20]
+    r_near, r_paper = near.match(left, right), paper.match(left, right)
+    ok = np.isfinite(r_near.disparity_px[inner])
+    assert ok.mean() > 0.9
+    assert np.median(np.abs(r_near.disparity_px[inner][ok] - d[inner][ok])) < 0.25
+    good_paper = np.abs(np.where(np.isfinite(r_paper.disparity_px), r_paper.disparity_px, -1e9) - d) < 1.0
+    assert good_paper[inner].mean() < 0.01, "beyond the paper matcher's largest disparity"

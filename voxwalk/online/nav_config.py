@@ -16,6 +16,7 @@ from ..formats.plan import Plan, Stop, StopKind
 from ..mapping.config import STATE_BYTES_PER_VOXEL, MapConfig, check_memory, is_pixel_radius
 from ..planning.navigate import NavConfig, NavState
 from ..planning.search import wrap
+from ..stereo.config import StereoConfig
 
 
 @dataclass(frozen=True)
@@ -33,6 +34,12 @@ class NavRunConfig:
                                    "defaults use 2 m; navigation needs the near field: what is nearer than the "
                                    "stereo range is still crossed by rays to farther surfaces)")
     band_max_m: float = field(5.0, "... up to this far [m]")
+    stereo_min_depth_m: float | None = field(
+        0.6, "with stereo depth, the nearest depth the matcher searches in a navigation run [m] (its largest "
+             "disparity; replaces stereo.min_depth_m there unless stereo.num_disparities is set; null = "
+             "stereo.min_depth_m, the paper's 1 m). Talos's cameras stand 0.5-1 m from a corridor's walls and "
+             "from the space its arms sweep: at 1 m nav/gates_walled matched 1.4 % of a view's pixels beside "
+             "the wall and stalled there")
     stereo_optimistic_min_observations: int = field(1, "with stereo depth, the planner's optimistic reading (path "
                                                        "search, no-path and goal-in-obstacle stops) counts a voxel "
                                                        "as occupied after this many observations (e.g. 3: a stereo "
@@ -86,6 +93,9 @@ class NavRunConfig:
         for k in ("map_margin_m", "map_top_m", "band_max_m", "traversed_radius_m", "stall_radius_m"):
             v = getattr(self, k)
             check(math.isfinite(v) and v > 0, k, "a positive finite length in metres", v)
+        check(self.stereo_min_depth_m is None or (math.isfinite(self.stereo_min_depth_m) and
+                                                  self.stereo_min_depth_m > 0), "stereo_min_depth_m",
+              "null or a positive finite depth in metres", self.stereo_min_depth_m)
         check(isinstance(self.stereo_optimistic_min_observations, int) and self.stereo_optimistic_min_observations >= 1,
               "stereo_optimistic_min_observations", "an integer >= 1", self.stereo_optimistic_min_observations)
         check(isinstance(self.stereo_final_min_observations, int) and self.stereo_final_min_observations >= 1,
@@ -103,6 +113,17 @@ class NavRunConfig:
         for g in self.initial_gaze_deg:
             check(len(g) == 2 and all(math.isfinite(v) for v in g), "initial_gaze_deg",
                   "a list of (pitch, yaw) pairs of finite degrees", self.initial_gaze_deg)
+
+
+def nav_stereo_config(stereo: StereoConfig, nav: NavRunConfig) -> StereoConfig:
+    """The navigation run's stereo config: ``nav.stereo_min_depth_m`` as the nearest depth searched
+    (unless the config fixes the number of disparities itself)."""
+    if nav.stereo_min_depth_m is None or stereo.num_disparities is not None:
+        return stereo
+    if not nav.stereo_min_depth_m < stereo.max_depth_m:
+        raise VoxwalkError(f"nav.stereo_min_depth_m: expected a depth below stereo.max_depth_m "
+                           f"({stereo.max_depth_m:g} m), got {nav.stereo_min_depth_m:g}")
+    return dataclasses.replace(stereo, min_depth_m=nav.stereo_min_depth_m)
 
 
 def nav_map_config(base: MapConfig, nav: NavRunConfig, start_xy, goal_xy) -> MapConfig:

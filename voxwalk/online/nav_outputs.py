@@ -80,6 +80,9 @@ def write_nav_outputs(run, stop: Stop, walk_result, elapsed: float, out_dir: Pat
         "folded_arms_steps": sum(s.arms == "folded" for s in ex),
         "min_body_clearance_m": min((s.body_clearance_m for s in ex if s.body_clearance_m is not None), default=None),
         "odometry_drift": drift,
+        "stereo": None if run.matcher is None else {
+            "nearest_depth_m": round(run.matcher.nearest_depth_m, 4), "min_disparity_px": run.matcher.dmin,
+            "num_disparities": run.matcher.nd},
         "measured_state": {"corrections": run.corrections, "total_m": [round(v, 4) for v in run.correction_m],
                            "largest_m": round(run.largest_correction_m, 4)},
         "map": {"bounds_min_m": list(run.map_cfg.bounds_min_m), "bounds_max_m": list(run.map_cfg.bounds_max_m),

@@ -37,7 +37,7 @@ from ..planning.navigate import Goal, NavState, navigator
 from .frames import apply2d, compose2d, inverse2d, lift2d, step_in
 from .gaze import Gaze
 from .look import step_back_to_look, turn_to_look
-from .nav_config import (NavRunConfig, mean_target, nav_map_config, nav_state_after,  # noqa: F401 (re-exported)
+from .nav_config import (NavRunConfig, mean_target, nav_map_config, nav_state_after, nav_stereo_config,  # noqa: F401 (re-exported)
                          planner_config, start_sector, traversed_mask, no_progress_stop, stalled, idle_views)
 from .nav_config import moved as moved_since
 from .recording import view_time_s
@@ -73,7 +73,8 @@ class NavigationRun:
         rig = robot.rig
         self.K, self.f_px, self.B = rig.camera.K, float(rig.camera.K[0, 0]), rig.baseline_m
         self.acc = MapAccumulator(self.spec, self.map_cfg, image_size=(rig.camera.width_px, rig.camera.height_px))
-        self.matcher = StereoMatcher(cfg.stereo, self.f_px, self.B, rig.top_offset_m) if cfg.depth == "stereo" else None
+        self.matcher = StereoMatcher(nav_stereo_config(cfg.stereo, cfg.nav), self.f_px, self.B,
+                                     rig.top_offset_m) if cfg.depth == "stereo" else None
         self.nav = navigator(robot, self.env, self.spec.resolution_m, planner_config(cfg.nav, self.matcher is not None),
                              cfg.plan.envelope)
         self.body = self.nav.body
