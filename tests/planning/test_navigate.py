@@ -386,6 +386,42 @@ def test_blind_disk_around_the_robot_stops_at_an_overhangs_underside(nav):
     assert np.all(nav.free_space(gm, None).unpadded("known")[near] < 0.1), "without the disk nothing is free"
 
 
+def test_blind_disk_is_not_capped_by_a_wall_face_measured_in_front_of_itself(nav, monkeypatch):
+    """A board standing on the floor (x 2.59..2.66, observed occupied from the floor up), whose face
+    stereo measured one voxel in front of itself from 0.3 m up while the rays to its foot passed
+    under (x 2.58: occupied over a free run): the face of a wall, not an overhang, so the blind disk
+    around the robot (observed free below 0.4 m only) is not capped at 0.29 m (on nav/gates_walled
+    with stereo that left a posture change's knee sweep unobserved 0.9 m from gate 1). A true
+    overhang beside it still caps the disk at its underside."""
+    import voxwalk.planning.freespace as F
+
+    gm = gt_map([], lo=(1.0, -1.0), hi=(3.0, 1.0))
+    zs, xs = gm.spec.axis_centers(2), gm.spec.axis_centers(0)
+    cols = lambda sel: sel[:, None, None] & np.ones(gm.spec.shape, bool)  # noqa: E731
+    board = cols((xs > 2.59) & (xs < 2.66))
+    gm.labels[board], gm.cnt_occupied[board], gm.cnt_vacant[board] = Label.OBSERVED, 3, 0
+    front = cols(np.abs(xs - 2.58) < 0.011) & (zs > 0.3)[None, None, :]
+    gm.labels[front], gm.cnt_occupied[front], gm.cnt_vacant[front] = Label.OBSERVED, 3, 0
+    near = (xs > 1.8) & (xs < 2.25)
+    unseen = cols(near) & (zs > 0.4)[None, None, :]
+    gm.labels[unseen], gm.cnt_occupied[unseen], gm.cnt_vacant[unseen] = Label.OUT_OF_VIEW, 0, 0
+    k = F.overhang_bottoms(gm.labels, gm.cnt_occupied, gm.cnt_vacant, float(gm.p_thd),
+                           int(np.searchsorted(zs, F.OVERHANG_MIN_M)), int(Label.OBSERVED))
+    assert (k[np.abs(xs - 2.58) < 0.011] >= 0).all(), "column by column the measured face looks like an overhang"
+    around = np.ones(gm.spec.shape[:2], bool)
+    known = nav.free_space(gm, None, None, around).unpadded("known")
+    assert np.all(known[near] > 1.9), "whole columns looked over: no cap from a wall's face"
+    with monkeypatch.context() as m:
+        m.setattr(F, "face_of_a_wall", lambda gm, cfg, window, bottoms: np.zeros(bottoms.shape, bool))
+        capped = nav.free_space(gm, None, None, around).unpadded("known")
+    assert np.allclose(capped[near], 0.41, atol=0.03), "taken for an overhang, the face capped the disk"
+    # a slab at 1.2 m over observed free space beside the board (x 2.3..2.5): an overhang, still capping
+    slab = cols((xs > 2.3) & (xs < 2.5)) & ((zs > 1.2) & (zs < 1.3))[None, None, :]
+    gm.labels[slab], gm.cnt_occupied[slab], gm.cnt_vacant[slab] = Label.OBSERVED, 3, 0
+    known = nav.free_space(gm, None, None, around).unpadded("known")
+    assert np.allclose(known[near], 1.19, atol=0.03), "up to the slab's underside near it"
+
+
 def test_blind_disk_assumes_nothing_under_an_observed_surface(nav):
     """A box's top observed occupied (0.8 m), its inside hidden, rays passing above it: the blind
     disk around the robot does not free the box's columns below the top (the hand of a ducked,

@@ -142,6 +142,7 @@ def seen_columns(gm: GridMap, cfg: MovableConfig, mask: np.ndarray) -> np.ndarra
 OVERHANG_SHADOW_M = 1.0  # around an observed overhang the blind disk frees only up to its underside (its depth is unknown)
 NO_CAP_M = 1.0e3         # no overhang near: no cap
 OVERHANG_MIN_M = 0.3     # an occupied voxel at least this high with observed free space under it is an overhang
+WALL_FACE_CELLS = 1      # ... unless a column within this many cells is occupied below it (a wall's face)
 
 
 def overhang_bottoms_numpy(labels, cnt_occupied, cnt_vacant, thd: float, k_lo: int) -> np.ndarray:
@@ -186,6 +187,30 @@ def overhang_bottoms(labels, cnt_occupied, cnt_vacant, thd: float, k_lo: int, ob
     return out
 
 
+def face_of_a_wall(gm: GridMap, cfg: MovableConfig, window: tuple[int, int, int, int], bottoms: np.ndarray) -> np.ndarray:
+    """(bi, bj) bool over ``window``: the overhang candidates of ``bottoms`` (:func:`overhang_bottoms`
+    over the window; -1 none) next to a column (one of its 8 neighbours) occupied somewhere between
+    the ground clearance and their underside: the face of a wall or a board that stands on the
+    floor, measured a voxel in front of itself at some heights (stereo), not an overhang. On
+    nav/gates_walled with stereo gate 1's board, measured so from 0.3 m up with the rays to its foot
+    passing under, capped the blind disk around the robot 0.9 m away at 0.29 m: the knees' sweep of
+    a posture change stayed unobserved there and the run stalled."""
+    i0, i1, j0, j1 = window
+    thd = gm.p_thd if cfg.p_thd is None else cfg.p_thd
+    k_floor = int(np.searchsorted(gm.spec.axis_centers(2), cfg.ground_clearance_m - 1e-9))
+    o = gm.cnt_occupied[i0:i1, j0:j1, k_floor:].astype(np.float32)
+    n = o + gm.cnt_vacant[i0:i1, j0:j1, k_floor:]
+    occ = (gm.labels[i0:i1, j0:j1, k_floor:] == int(Label.OBSERVED)) & (o > 0) & (o >= thd * n)
+    nz = gm.spec.shape[2]
+    lowest = np.where(occ.any(axis=2), np.argmax(occ, axis=2) + k_floor, nz).astype(np.float32)
+    import cv2
+
+    ring = np.ones((2 * WALL_FACE_CELLS + 1,) * 2, np.uint8)
+    ring[WALL_FACE_CELLS, WALL_FACE_CELLS] = 0  # the neighbours only: the candidate's own column may hold a box
+    nb_lowest = cv2.erode(lowest, ring, borderType=cv2.BORDER_CONSTANT, borderValue=float(nz))
+    return (bottoms >= 0) & (nb_lowest < bottoms)
+
+
 def overhang_cap(gm: GridMap, cfg: MovableConfig, window: tuple[int, int, int, int]) -> tuple[np.ndarray, np.ndarray]:
     """Over ``window`` (i0, i1, j0, j1), (bi, bj) each: float32 [m] the lowest underside of an
     observed overhang within ``OVERHANG_SHADOW_M`` (an occupied voxel at least ``OVERHANG_MIN_M``
@@ -203,6 +228,7 @@ def overhang_cap(gm: GridMap, cfg: MovableConfig, window: tuple[int, int, int, i
     thd = gm.p_thd if cfg.p_thd is None else cfg.p_thd
     k = overhang_bottoms(gm.labels[a0:a1, b0:b1], gm.cnt_occupied[a0:a1, b0:b1], gm.cnt_vacant[a0:a1, b0:b1],
                          float(thd), k_lo, int(Label.OBSERVED))
+    k = np.where(face_of_a_wall(gm, cfg, (a0, a1, b0, b1), k), -1, k)
     has = k >= 0
     bottom = np.where(has, zs[np.maximum(k, 0)] - s.resolution_m / 2, NO_CAP_M).astype(np.float32)
     if has.any():
