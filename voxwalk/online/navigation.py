@@ -37,8 +37,9 @@ from ..planning.navigate import Goal, NavState, navigator
 from .frames import apply2d, compose2d, inverse2d, lift2d, step_in
 from .gaze import Gaze
 from .look import step_back_to_look, turn_to_look
-from .nav_config import (NavRunConfig, mean_target, nav_map_config, nav_state_after, nav_stereo_config,  # noqa: F401 (re-exported)
-                         planner_config, start_sector, traversed_mask, no_progress_stop, stalled, idle_views)
+from .nav_config import (NavRunConfig, mean_target, nav_map_config, nav_state_after,  # noqa: F401 (re-exported)
+                         nav_stereo_config, planner_config, start_sector, traversed_mask, no_progress_stop, stalled,
+                         idle_views)
 from .nav_config import moved as moved_since
 from .recording import view_time_s
 
