@@ -20,7 +20,8 @@ def _pair(rng, H=40, W=90, shift=6):
 
 
 @pytest.mark.parametrize("H,W,w,dmin,nd,bands,size,cap", [(33, 57, 3, 0, 17, 3, 7, 20), (40, 50, 2, 1, 10, 1, 3, 0),
-                                                          (30, 64, 2, 2, 12, 2, 5, 31)])
+                                                          (30, 64, 2, 2, 12, 2, 5, 31), (24, 45, 2, 7, 9, 2, 5, 31),
+                                                          (20, 40, 2, 3, 9, 2, 111, 31)])
 def test_prep_kernel_matches_reference(H, W, w, dmin, nd, bands, size, cap):
     rng = np.random.default_rng(H + W + cap)
     left = rng.integers(0, 256, (H, W), dtype=np.uint8)
@@ -34,6 +35,30 @@ def test_prep_kernel_matches_reference(H, W, w, dmin, nd, bands, size, cap):
     got = {"k": m.k_out.to_numpy(), "s0": m.s0.to_numpy(), "s_m1": m.sm1.to_numpy(), "s_p1": m.sp1.to_numpy()}
     for key, v in got.items():
         np.testing.assert_array_equal(v, want[key], err_msg=key)
+
+
+@pytest.mark.parametrize("size", [15, 109])
+def test_prep_rounding_is_the_integer_definition(size):
+    """The pre-filter's rint(I - S/N) in float32 (window sizes up to 109 px, N <= FLOAT_EXACT_MAX_N)
+    equals the exact integer floor((2 (N I - S) + N) / 2N) for every I and the window sums S
+    nearest to a half-integer (the only ones rounding could get wrong), fed to the kernel directly."""
+    from voxwalk.stereo.sad_inputs import FLOAT_EXACT_MAX_N
+
+    N, cap = size * size, 127
+    assert N <= FLOAT_EXACT_MAX_N
+    rng = np.random.default_rng(size)
+    v = np.arange(256, dtype=np.int64)[:, None]
+    j = rng.integers(-256, 256, (256, 40))
+    m = np.concatenate([N * j - (N + 1) // 2, N * j - (N - 1) // 2], axis=1)  # (2m + N) = 2Nj -+ 1
+    s = np.clip(v * N - m, 0, 255 * N)
+    H, W = s.shape
+    left = np.broadcast_to(v, (H, W)).astype(np.uint8)
+    mat = SadMatcher(H, W, 1, 0, 2, bands=1)
+    mat.build_prep(size, cap)
+    mat._prep_kernel(left, left, s.astype(np.int32), s.astype(np.int32))
+    want = np.clip((2 * (v * N - s) + N) // (2 * N), -cap, cap) + cap
+    P, w = mat.layout.pad_rows, 1
+    np.testing.assert_array_equal(mat.Lp.to_numpy()[P:P + H, w + 1:w + 1 + W], want)
 
 
 @pytest.mark.parametrize("off", [(), ("texture", "spike"), ("subpixel", "competitive"), ("prefilter",)])

@@ -14,8 +14,8 @@ from ..backend import ensure_taichi
 from ..errors import VoxwalkError
 from .filters import WtaCosts
 from .reference import check_pair
-from .sad_kernel import (BIG, GRAIN, LANES, SadLayout, input_kernel, kmax_table, prefilter_input_kernel,
-                         sad_kernel)
+from .sad_inputs import input_kernel, prefilter_input_kernel
+from .sad_kernel import BIG, GRAIN, LANES, SadLayout, kmax_table, sad_kernel
 
 __all__ = ["GRAIN", "LANES", "SadMatcher"]
 

@@ -3,7 +3,8 @@
 :func:`sad_kernel` is a cached factory: one compiled skeleton per :class:`SadLayout` (image size,
 window, disparity range, bands, pairs), taking its buffers as ``ti.template()`` arguments (the
 fields of a :class:`~voxwalk.stereo.sad.SadMatcher` or
-:class:`~voxwalk.stereo.trinocular.TrinocularSad`, which also build its inputs). The skeleton
+:class:`~voxwalk.stereo.trinocular.TrinocularSad`, which also build its inputs with the kernels of
+:mod:`voxwalk.stereo.sad_inputs`). The skeleton
 (measured on a 2-core CPU, see docs/stereo.md): the image is cut into ``bands`` horizontal bands
 matched in parallel; inside a band the rows are processed in order with running sums, the way the
 paper's recursive correlation (Kagami et al.) and StereoBM do:
@@ -312,81 +313,3 @@ def sad_kernel(layout: SadLayout):
                     _row(Lp, Rs, cs, S, kidx, k_out, s0, sm1, sp1, Tt, csv, Sv, Sc, r0v, av, dv16v, b, y, y0)
 
     return sad
-
-
-@functools.lru_cache(maxsize=None)
-def input_kernel(layout: SadLayout):
-    """``inputs(Lp, Rs, Tt, left, right, top)``: the SAD kernel's inputs from uint8 (H, W) images,
-    edge-clamped: the padded left image ``Lp`` (int32), the column-reversed right image ``Rs``
-    (``Rs[row, u] = R(row, U0 - dmin - u)``) and, with the vertical pair, the transposed top image
-    ``Tt`` (otherwise ``Tt`` and ``top`` are not read)."""
-    ti = ensure_taichi()
-    L = layout
-    H, W, w, dmin, P, U0 = L.height_px, L.width_px, L.window_half_px, L.min_disparity_px, L.pad_rows, L.u0
-    TRI = bool(L.vertical)
-
-    @ti.kernel
-    def inputs(Lp: ti.template(), Rs: ti.template(), Tt: ti.template(), lim: ti.types.ndarray(dtype=ti.u8, ndim=2),
-               rim: ti.types.ndarray(dtype=ti.u8, ndim=2), tim: ti.types.ndarray(dtype=ti.u8, ndim=2)):
-        for yp, xi in Lp:
-            Lp[yp, xi] = ti.cast(lim[ti.min(ti.max(yp - P, 0), H - 1), ti.min(ti.max(xi - w - 1, 0), W - 1)], ti.i32)
-        for yp, u in Rs:
-            Rs[yp, u] = rim[ti.min(ti.max(yp - P, 0), H - 1), ti.min(ti.max(U0 - dmin - u, 0), W - 1)]
-        if ti.static(TRI):
-            for xi, yp in Tt:
-                Tt[xi, yp] = ti.cast(tim[ti.min(ti.max(yp - P, 0), H - 1), ti.min(ti.max(xi - w - 1, 0), W - 1)],
-                                     ti.i32)
-
-    return inputs
-
-
-@functools.lru_cache(maxsize=None)
-def prefilter_input_kernel(layout: SadLayout, size_px: int, cap: int):
-    """``prep(Lp, Rs, left, right, lsum, rsum)``: pre-filter + the padded inputs of the horizontal
-    pair in one pass.
-
-    Same definition as :func:`reference.prefilter` in exact integers: rint(I - S/N) =
-    floor((2 (N I - S) + N) / 2N) (no ties since N is odd), S = the ``size_px`` window sum given by
-    the caller (``lsum`` / ``rsum``, OpenCV's integer box filter, SIMD). Each row is written straight
-    into the padded left image and the reversed right image (edge-replicated), rows spread over
-    the threads; ``cap`` 0 = no pre-filter.
-    """
-    ti = ensure_taichi()
-    L = layout
-    H, W, w, dmin, P, U0 = L.height_px, L.width_px, L.window_half_px, L.min_disparity_px, L.pad_rows, L.u0
-    XS, RW = L.sum_columns, L.right_columns
-    rp = int(size_px) // 2
-    Np = (2 * rp + 1) ** 2
-    cap = int(cap)
-    G = 4  # iterations per row: Taichi's CPU range-for runs on one thread below ~1024 iterations
-
-    @ti.func
-    def pre(v, s):
-        out = v
-        if ti.static(cap > 0):
-            # floor division of a number made positive (+ 2N * 256): a plain truncating one
-            out = ti.min(ti.max(ti.raw_div(2 * (v * Np - s) + Np + 2 * Np * 256, 2 * Np) - 256, -cap), cap) + cap
-        return out
-
-    @ti.kernel
-    def prep(Lp: ti.template(), Rs: ti.template(), lim: ti.types.ndarray(dtype=ti.u8, ndim=2),
-             rim: ti.types.ndarray(dtype=ti.u8, ndim=2), lsum: ti.types.ndarray(dtype=ti.i32, ndim=2),
-             rsum: ti.types.ndarray(dtype=ti.i32, ndim=2)):
-        for t in range(H * G):
-            if t % G == 0:
-                y = t // G
-                lo = y + P
-                hi = y + P
-                if y == 0:
-                    lo = 0
-                if y == H - 1:
-                    hi = H + 2 * P - 1
-                for yp in range(lo, hi + 1):
-                    for xi in range(XS):
-                        x = ti.min(ti.max(xi - w - 1, 0), W - 1)
-                        Lp[yp, xi] = pre(ti.cast(lim[y, x], ti.i32), lsum[y, x])
-                    for u in range(RW):
-                        x = ti.min(ti.max(U0 - dmin - u, 0), W - 1)
-                        Rs[yp, u] = ti.cast(pre(ti.cast(rim[y, x], ti.i32), rsum[y, x]), ti.u8)
-
-    return prep

@@ -19,7 +19,8 @@ from ..backend import ensure_taichi
 from ..errors import VoxwalkError
 from . import reference as ref
 from .filters import WtaCosts
-from .sad_kernel import LANES, SCALE, SadLayout, input_kernel, kmax_table, packed_bits, sad_kernel
+from .sad_inputs import input_kernel
+from .sad_kernel import LANES, SCALE, SadLayout, kmax_table, packed_bits, sad_kernel
 
 
 def vertical_shift(dmin: int, nd: int, ratio: float) -> tuple[np.ndarray, np.ndarray]:
