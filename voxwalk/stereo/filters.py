@@ -23,6 +23,8 @@ from .config import FILTERS, StereoConfig
 
 CODE = {name: i + 1 for i, name in enumerate(FILTERS)}  # border 1 ... spike 7
 SPIKE_SCALE = 16
+INT_MAX = 2147483647  # an empty competitive-filter cell
+POST_LANES = 8  # pixels per vector in the filter kernel
 
 
 @dataclass(frozen=True)
@@ -191,12 +193,98 @@ class PostFilter:
 
 
 @functools.lru_cache(maxsize=None)
+def post_row_func(W: int, rows_vectors: bool = False):
+    """``post_row(...)`` (a ``ti.func``): the sub-pixel fit and the filters of one image row ``y``
+    of W pixels, writing ``disp`` / ``code`` / ``qd`` (NumPy arrays) at row ``y``. The WTA costs
+    are read at row ``r`` of ``k`` / ``s0`` / ``sm1`` / ``sp1`` / ``kmaxf``: (H, W) fields
+    (``r = y``), or with ``rows_vectors`` the fused SAD kernel's one-row buffers, vector fields of
+    :data:`POST_LANES` pixels (``r`` = the band). The competitive filter's cells are row ``band``
+    of ``cell_s`` / ``cell_x``. Shared by :func:`post_kernel` and
+    :func:`voxwalk.stereo.sad_kernel.fused_kernel`.
+
+    The filters run on vectors of :data:`POST_LANES` pixels, branch-free: Taichi's scalar loop
+    over pixels reloaded its array pointers after every store and did not vectorise (measured, one
+    thread, 616x472: 8.3 ms scalar with branches, the same branch-free)."""
+    ti = ensure_taichi()
+    C = CODE
+    SQ, NOQ, PL = float(SPIKE_SCALE), NO_DISP_Q, POST_LANES
+    XB = (W + PL - 1) // PL
+
+    @ti.func
+    def at(f: ti.template(), r, x):
+        v = 0
+        if ti.static(rows_vectors):
+            v = f[r, x // PL][x % PL]
+        else:
+            v = f[r, x]
+        return v
+
+    @ti.func
+    def lanes(f: ti.template(), r, xb):
+        v = ti.Vector.zero(ti.i32, PL)
+        if ti.static(rows_vectors):
+            v = f[r, xb]
+        else:
+            v = ti.Vector([f[r, ti.min(xb * PL + j, W - 1)] for j in ti.static(range(PL))])
+        return v
+
+    @ti.func
+    def post_row(k: ti.template(), s0: ti.template(), sm1: ti.template(), sp1: ti.template(), kmaxf: ti.template(),
+                 r, y, band, cell_s: ti.template(), cell_x: ti.template(), tex: ti.template(),
+                 dmin, use_comp, use_limit, use_minsad, sad_thd, use_sharp, sharp_thd, use_tex, tex_thd, use_sub,
+                 disp: ti.template(), code: ti.template(), qd: ti.template()):
+        # competitive filter: cell per right pixel holds the best (smallest SAD, first x)
+        for x in range(W):
+            cell_s[band, x] = INT_MAX
+            cell_x[band, x] = -1
+        for x in range(W):
+            kk = at(k, r, x)
+            if kk >= 0:
+                xr = x - dmin - kk
+                sv = at(s0, r, x)
+                if sv < cell_s[band, xr]:
+                    cell_s[band, xr] = sv
+                    cell_x[band, xr] = x
+        for xb in range(XB):
+            xs = ti.Vector([xb * PL + j for j in ti.static(range(PL))])
+            kk, a, b, e = lanes(k, r, xb), lanes(sm1, r, xb), lanes(s0, r, xb), lanes(sp1, r, xb)
+            fa, fb, fe = ti.cast(a, ti.f32), ti.cast(b, ti.f32), ti.cast(e, ti.f32)
+            ha, he = a >= 0, e >= 0
+            # eq. (2): the mean of the existing neighbours (0.0 + S = S exactly, as the reference
+            # sums; over two as a product by 0.5: the same float, one division less)
+            mean = ti.select(ha, fa, 0.0) + ti.select(he, fe, 0.0)
+            mean = mean * ti.select(ha & he, 0.5, 1.0)
+            sharp = ti.select((ha | he) & (mean > 0.0), 1.0 - fb / mean, 0.0)
+            tx = ti.Vector([tex[y, ti.min(xb * PL + j, W - 1)] for j in ti.static(range(PL))])
+            # the cell of each lane's right pixel (clamped: lanes past the row end hold stale costs)
+            xr = ti.min(ti.max(xs - dmin - kk, 0), W - 1)
+            owner = ti.Vector([cell_x[band, xr[j]] for j in ti.static(range(PL))])
+            c = ti.select((tx < tex_thd) & (use_tex != 0), C["texture"], 0)
+            c = ti.select((sharp < sharp_thd) & (use_sharp != 0), C["sharpness"], c)
+            c = ti.select((fb > sad_thd) & (use_minsad != 0), C["min_sad"], c)
+            c = ti.select(((kk == 0) | (kk == lanes(kmaxf, r, xb))) & (use_limit != 0), C["limit"], c)
+            c = ti.select((owner != xs) & (use_comp != 0), C["competitive"], c)
+            c = ti.select(kk < 0, C["border"], c)
+            den = fa - 2.0 * fb + fe
+            fit = ha & he & (den > 0.0) & (use_sub != 0)
+            d = ti.cast(dmin + kk, ti.f32) + ti.select(fit, (fa - fe) / (2.0 * den), 0.0)
+            dv = ti.select(c == 0, d, ti.math.inf)
+            q = ti.select(c == 0, ti.cast(ti.floor(d * SQ + 0.5), ti.i32), NOQ)
+            for j in ti.static(range(PL)):
+                if xs[j] < W:
+                    code[y, xs[j]] = c[j]
+                    disp[y, xs[j]] = dv[j]
+                    qd[y, xs[j]] = ti.cast(q[j], ti.i16)
+
+    return post_row
+
+
+@functools.lru_cache(maxsize=None)
 def post_kernel(H: int, W: int, NBP: int, G: int):
     """The filter kernel for (H, W) images in NBP row bands of G iterations each (cached; the
     costs and the competitive filter's cells ``cell_s`` / ``cell_x`` (NBP, W) are arguments)."""
     ti = ensure_taichi()
-    C = CODE
-    SQ, NOQ = float(SPIKE_SCALE), NO_DISP_Q
+    post_row = post_row_func(W)
 
     @ti.kernel
     def post(k: ti.template(), s0: ti.template(), sm1: ti.template(), sp1: ti.template(), kmaxf: ti.template(),
@@ -217,57 +305,8 @@ def post_kernel(H: int, W: int, NBP: int, G: int):
             if t % G != 0:
                 hi = lo
             for y in range(lo, hi):
-                # competitive filter: cell per right pixel holds the best (smallest SAD, first x)
-                for x in range(W):
-                    cell_s[band, x] = 2147483647
-                    cell_x[band, x] = -1
-                for x in range(W):
-                    kk = k[y, x]
-                    if kk >= 0:
-                        xr = x - dmin - kk
-                        if s0[y, x] < cell_s[band, xr]:
-                            cell_s[band, xr] = s0[y, x]
-                            cell_x[band, xr] = x
-                for x in range(W):
-                    kk = k[y, x]
-                    c = 0
-                    d = ti.cast(dmin + kk, ti.f32)
-                    if kk < 0:
-                        c = C["border"]
-                    else:
-                        a = sm1[y, x]
-                        b = s0[y, x]
-                        e = sp1[y, x]
-                        kmax = kmaxf[y, x]
-                        if use_comp and cell_x[band, x - dmin - kk] != x:
-                            c = C["competitive"]
-                        elif use_limit and (kk == 0 or kk == kmax):
-                            c = C["limit"]
-                        elif use_minsad and ti.cast(b, ti.f32) > sad_thd:
-                            c = C["min_sad"]
-                        else:
-                            n = 0.0
-                            mean = 0.0
-                            if a >= 0:
-                                n += 1.0
-                                mean += ti.cast(a, ti.f32)
-                            if e >= 0:
-                                n += 1.0
-                                mean += ti.cast(e, ti.f32)
-                            sharp = 0.0
-                            if n > 0.0 and mean > 0.0:
-                                sharp = 1.0 - ti.cast(b, ti.f32) / (mean / n)
-                            if use_sharp and sharp < sharp_thd:
-                                c = C["sharpness"]
-                            elif use_tex and tex[y, x] < tex_thd:
-                                c = C["texture"]
-                        if use_sub and a >= 0 and e >= 0:
-                            den = ti.cast(a, ti.f32) - 2.0 * ti.cast(b, ti.f32) + ti.cast(e, ti.f32)
-                            if den > 0.0:
-                                d += (ti.cast(a, ti.f32) - ti.cast(e, ti.f32)) / (2.0 * den)
-                    code[y, x] = c
-                    disp[y, x] = d if c == 0 else ti.math.inf
-                    qd[y, x] = ti.cast(ti.floor(d * SQ + 0.5), ti.i16) if c == 0 else ti.cast(NOQ, ti.i16)
+                post_row(k, s0, sm1, sp1, kmaxf, y, y, band, cell_s, cell_x, tex, dmin, use_comp, use_limit,
+                         use_minsad, sad_thd, use_sharp, sharp_thd, use_tex, tex_thd, use_sub, disp, code, qd)
 
     return post
 
