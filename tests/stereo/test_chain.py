@@ -91,3 +91,39 @@ def test_fused_chain_matches_reference(rng, off):
     assert np.all(np.isinf(res.disparity_px[res.code != 0]))
     assert np.array_equal(res.valid, res.code == 0)
     assert sum(res.removed.values()) == int((res.code != 0).sum())
+
+
+def _same_result(a, b):
+    np.testing.assert_array_equal(a.code, b.code)
+    np.testing.assert_array_equal(a.disparity_px, b.disparity_px)
+    assert a.removed == b.removed
+
+
+@pytest.mark.parametrize("bands,off", [(1, ()), (3, ("competitive", "limit")),
+                                       (2, ("texture", "subpixel", "sharpness", "min_sad"))])
+def test_fused_filters_equal_the_post_kernel(rng, bands, off):
+    """The filters inside the SAD kernel's row loop (the default) give the arrays of the SAD kernel
+    followed by PostFilter, bit for bit (width 90: a partly filled last 8-pixel vector)."""
+    left, right = _pair(rng)
+    cfg = StereoConfig(window_half_px=3, min_disparity_px=2, num_disparities=16, prefilter_size_px=5,
+                       min_sad_thd=20.0, sharp_thd=0.1, sharp_ref_window_px=None, texture_thd=3.0,
+                       spike_area_px=40, spike_thd_px=1.0, bands=bands, **{name: False for name in off})
+    fused, plain = StereoMatcher(cfg), StereoMatcher(cfg, fused=False)
+    for _ in range(2):  # the second frame reuses the row buffers and cells
+        a, b = fused.match(left, right), plain.match(left, right)
+        _same_result(a, b)
+    assert (a.code == 0).any() and (a.code != 0).any()
+
+
+def test_fused_filters_equal_the_post_kernel_on_the_motorcycle_pair():
+    from skimage import data
+
+    import cv2
+
+    l, r, _ = data.stereo_motorcycle()
+    size = (320, 216)
+    l, r = (cv2.resize(cv2.cvtColor(im, cv2.COLOR_RGB2GRAY), size, interpolation=cv2.INTER_AREA) for im in (l, r))
+    cfg = StereoConfig(window_half_px=7, min_disparity_px=4, num_disparities=40)
+    a, b = StereoMatcher(cfg).match(l, r), StereoMatcher(cfg, fused=False).match(l, r)
+    _same_result(a, b)
+    assert 30.0 < a.density_pct < 95.0

@@ -4,7 +4,8 @@ image size) and :func:`match` (matchers cached per config, rig and size).
 The paper matcher: SAD + winner-take-all (:mod:`voxwalk.stereo.sad` binocular,
 :mod:`voxwalk.stereo.trinocular` with the top camera; both on the kernel of
 :mod:`voxwalk.stereo.sad_kernel`), then the sub-pixel fit and the filters
-(:mod:`voxwalk.stereo.filters`); or OpenCV's StereoBM / SGBM. Invalid pixels are inf.
+(:mod:`voxwalk.stereo.filters`; binocular: inside the SAD kernel's row loop); or OpenCV's
+StereoBM / SGBM. Invalid pixels are inf.
 """
 
 from __future__ import annotations
@@ -52,11 +53,15 @@ class StereoMatcher:
 
     ``focal_px``/``baseline_m`` give the disparity range from the depth range (unless the config
     sets it); ``top_offset_m`` (the top camera's height above the left one) enables trinocular.
+    ``fused``: binocular, the filters run inside the SAD kernel's row loop
+    (``SadMatcher.run_fused``); False = the SAD kernel, then :class:`~voxwalk.stereo.filters.PostFilter`
+    (the same outputs; kept for the A/B timing in ``benchmarks/stereo.py``).
     """
 
     def __init__(self, cfg: StereoConfig, focal_px: float | None = None, baseline_m: float | None = None,
-                 top_offset_m: float | None = None):
+                 top_offset_m: float | None = None, *, fused: bool = True):
         self.cfg = cfg
+        self.fused = bool(fused)
         self.focal_px = focal_px
         self.baseline_m = baseline_m
         self.top_offset_m = top_offset_m
@@ -92,6 +97,8 @@ class StereoMatcher:
             self._sad = SadMatcher(H, W, self.cfg.window_half_px, self.dmin, self.nd, bands=self.cfg.bands)
             # pre-filter + texture map fused with building the SAD kernel's inputs (one Taichi pass)
             self._sad.build_prep(self.cfg.prefilter_size_px, self.cfg.prefilter_cap)
+            if self.fused:
+                self._sad.build_fused()
         self._tri = None
         if self.cfg.matcher == "paper" and self.cfg.trinocular and self.top_offset_m is not None and self.baseline_m:
             from .trinocular import TrinocularSad
@@ -126,18 +133,24 @@ class StereoMatcher:
         self._ensure(left.shape)
         if not cfg.trinocular:
             # binocular: texture map and pre-filter window sums (OpenCV box filters) -> [Taichi:
-            # pre-filter into the padded SAD inputs; SAD + WTA; sub-pixel + filters writing the
-            # final arrays] -> spike filter (OpenCV, in place)
+            # pre-filter into the padded SAD inputs; SAD + WTA with (fused) sub-pixel + filters
+            # writing the final arrays] -> spike filter (OpenCV, in place)
             s = self._sad
-            # OpenCV work in two worker threads: the texture map (beside the Taichi kernels) and the
-            # right image's pre-filter window sums (beside the left's)
+            # OpenCV work in two worker threads: the texture map (beside the pre-filter kernel) and
+            # the right image's pre-filter window sums (beside the left's)
             pool = self._pool()
             tex_job = pool.submit(flt.texture_fast, left, cfg.window_half_px) if cfg.texture else None
-            s.run_prepared(left, right, pool)
-            texture = tex_job.result() if tex_job is not None else None
+            if self.fused:
+                s.prepare(left, right, pool)
+                texture = tex_job.result() if tex_job is not None else None
+                filtered = s.run_fused(texture, cfg)
+            else:
+                s.run_prepared(left, right, pool)
+                texture = tex_job.result() if tex_job is not None else None
+                filtered = self._post.run(s.costs, texture, cfg)
             timing["sad_s"] = time.perf_counter() - t0
             t1 = time.perf_counter()
-            disp, code = flt.finish(self._post.run(s.costs, texture, cfg), cfg)
+            disp, code = flt.finish(filtered, cfg)
             timing["filters_s"] = time.perf_counter() - t1
             timing["match_s"] = time.perf_counter() - t0
             return StereoResult(disp, code == 0, code, removed_counts(code), self.dmin, self.nd, timing)

@@ -12,10 +12,10 @@ import numpy as np
 
 from ..backend import ensure_taichi
 from ..errors import VoxwalkError
-from .filters import WtaCosts
+from .filters import POST_LANES, Filtered, WtaCosts
 from .reference import check_pair
 from .sad_inputs import input_kernel, prefilter_input_kernel
-from .sad_kernel import BIG, GRAIN, LANES, SadLayout, kmax_table, sad_kernel
+from .sad_kernel import BIG, GRAIN, LANES, SadLayout, fused_kernel, kmax_table, sad_kernel
 
 __all__ = ["GRAIN", "LANES", "SadMatcher"]
 
@@ -78,8 +78,8 @@ class SadMatcher:
         self._prep_kernel = lambda *arrays: prep(self.Lp, self.Rs, *arrays)
         self._prep_size = (int(prefilter_size_px) // 2 * 2 + 1, int(prefilter_cap))
 
-    def run_prepared(self, left: np.ndarray, right: np.ndarray, pool=None) -> None:
-        """Pre-filter and match from the raw images (see :meth:`build_prep`); results in the fields.
+    def prepare(self, left: np.ndarray, right: np.ndarray, pool=None) -> None:
+        """Pre-filter the raw images into the SAD kernel's inputs (see :meth:`build_prep`).
 
         ``pool``: an executor; the right image's window sums are then computed beside the left's.
         """
@@ -100,7 +100,45 @@ class SadMatcher:
         else:
             ls = rs = np.zeros(self.shape, dtype=np.int32)
         self._prep_kernel(left, right, ls, rs)
+
+    def run_prepared(self, left: np.ndarray, right: np.ndarray, pool=None) -> None:
+        """Pre-filter and match from the raw images (see :meth:`build_prep`); results in the fields."""
+        self.prepare(left, right, pool)
         self._sad_kernel()
+
+    def build_fused(self) -> None:
+        """Allocate and compile :meth:`run_fused`'s kernel (SAD + WTA + the filters,
+        :func:`~voxwalk.stereo.sad_kernel.fused_kernel`): one-row cost buffers and competitive
+        cells per band."""
+        ti = ensure_taichi()
+        (H, W), NB = self.shape, self.layout.bands
+        PL = POST_LANES
+        XB = (W + PL - 1) // PL
+        self.k_row, self.s0_row, self.sm1_row, self.sp1_row, self.kmax_row = (
+            ti.Vector.field(PL, ti.i32, shape=(NB, XB)) for _ in range(5))
+        self.cell_s, self.cell_x = (ti.field(ti.i32, shape=(NB, W)) for _ in range(2))
+        kmax = np.full(XB * PL, -1, dtype=np.int32)
+        kmax[:W] = self._kmax[0]
+        self.kmax_row.from_numpy(np.ascontiguousarray(np.broadcast_to(kmax.reshape(XB, PL), (NB, XB, PL))))
+        self._fused = fused_kernel(self.layout)
+        self._no_tex = np.zeros((H, W), dtype=np.float32)
+
+    def run_fused(self, texture: np.ndarray | None, cfg) -> Filtered:
+        """Match the inputs left by :meth:`prepare` and filter them in the same kernel: the
+        :class:`~voxwalk.stereo.filters.Filtered` that ``PostFilter.run(self.costs, texture, cfg)``
+        gives after :meth:`run_prepared` (the same arrays; the cost fields are not written)."""
+        H, W = self.shape
+        w = cfg.window_half_px
+        use_tex = cfg.texture and texture is not None
+        tex = np.ascontiguousarray(texture, dtype=np.float32) if use_tex else self._no_tex
+        out = Filtered(np.empty((H, W), dtype=np.float32), np.empty((H, W), dtype=np.int32),
+                       np.empty((H, W), dtype=np.int16))
+        self._fused(self.Lp, self.Rs, self.cs, self.Srow, self.kidx, self.k_row, self.s0_row, self.sm1_row,
+                    self.sp1_row, self.kmax_row, self.cell_s, self.cell_x, tex, int(self.params["dmin"]),
+                    int(cfg.competitive), int(cfg.limit), int(cfg.min_sad),
+                    float(cfg.min_sad_thd * (2 * w + 1) ** 2), int(cfg.sharpness), float(cfg.sharp_thd_effective),
+                    int(use_tex), float(cfg.texture_thd), int(cfg.subpixel), out.disparity_px, out.code, out.q)
+        return out
 
     def upload(self, left: np.ndarray, right: np.ndarray) -> None:
         """The images into the SAD kernel's inputs (padded left, reversed right), not pre-filtered."""

@@ -187,8 +187,10 @@ def _wta_funcs(layout: SadLayout, adh, adv):
     return _wta_pair1, _wta_pair2
 
 
-def _row_func(layout: SadLayout, adh, adv, wta1, wta2):
-    """One image row of a band: column sums updated, running sums, winner-take-all, neighbours."""
+def _row_func(layout: SadLayout, adh, adv, wta1, wta2, row_lanes: int = 0):
+    """One image row of a band: column sums updated, running sums, winner-take-all, neighbours
+    (written at row ``y`` of the (H, W) outputs, or with ``row_lanes`` at row ``b`` of one-row
+    buffers, vector fields of ``row_lanes`` pixels)."""
     ti = ensure_taichi()
     L = layout
     H, W, w, dmin, nd = L.height_px, L.width_px, L.window_half_px, L.min_disparity_px, L.num_disparities
@@ -255,10 +257,16 @@ def _row_func(layout: SadLayout, adh, adv, wta1, wta2):
                         c = Sc[b, (k + 1) // V][(k + 1) % V]
                     else:
                         c = S[b, (k + 1) // V][(k + 1) % V]
-            k_out[y, x] = k
-            s0[y, x] = m >> bits
-            sm1[y, x] = a
-            sp1[y, x] = c
+            if ti.static(row_lanes):
+                k_out[b, x // row_lanes][x % row_lanes] = k
+                s0[b, x // row_lanes][x % row_lanes] = m >> bits
+                sm1[b, x // row_lanes][x % row_lanes] = a
+                sp1[b, x // row_lanes][x % row_lanes] = c
+            else:
+                k_out[y, x] = k
+                s0[y, x] = m >> bits
+                sm1[y, x] = a
+                sp1[y, x] = c
 
     return _row
 
@@ -271,17 +279,45 @@ def kmax_table(layout: SadLayout) -> np.ndarray:
     return np.broadcast_to(np.where(kmax >= 0, kmax, -1), (L.height_px, L.width_px)).astype(np.int32)
 
 
+def _band_func(layout: SadLayout, adh, adv):
+    """A band's rows (y0, y1) and the column sums of its first row."""
+    ti = ensure_taichi()
+    L = layout
+    H, w, NB, V, KB, P, XS = L.height_px, L.window_half_px, L.bands, L.lanes, L.blocks, L.pad_rows, L.sum_columns
+    TRI = bool(L.vertical)
+
+    @ti.func
+    def _band(Lp: ti.template(), Rs: ti.template(), cs: ti.template(), Tt: ti.template(), csv: ti.template(),
+              r0v: ti.template(), av: ti.template(), b):
+        y0 = b * H // NB
+        y1 = (b + 1) * H // NB
+        for xi in range(XS):
+            for kb in range(KB):
+                ah = ti.Vector.zero(ti.i32, V)
+                avv = ti.Vector.zero(ti.i32, V)
+                for yy in range(y0 - w, y0 + w + 1):
+                    l = Lp[yy + P, xi]
+                    ah += adh(Rs, yy + P, xi, kb, l)
+                    if ti.static(TRI):
+                        avv += adv(Tt, r0v, av, yy + P, xi, kb, l)
+                cs[b, xi, kb] = ah
+                if ti.static(TRI):
+                    csv[b, xi, kb] = avv
+        return y0, y1
+
+    return _band
+
+
 @functools.lru_cache(maxsize=None)
 def sad_kernel(layout: SadLayout):
     """The SAD + WTA kernel of ``layout``: ``sad(Lp, Rs, cs, S, kidx, k_out, s0, sm1, sp1, Tt, csv,
     Sv, Sc, r0v, av, dv16v)`` (the last seven only read with ``layout.vertical``; pass any field
     otherwise)."""
     ti = ensure_taichi()
-    L = layout
-    H, w, NB, V, KB, P, XS = L.height_px, L.window_half_px, L.bands, L.lanes, L.blocks, L.pad_rows, L.sum_columns
-    TRI = bool(L.vertical)
+    NB = layout.bands
     adh, adv = _pair_funcs(layout)
     _row = _row_func(layout, adh, adv, *_wta_funcs(layout, adh, adv))
+    _band = _band_func(layout, adh, adv)
 
     # NB: no `+=` on fields in these loops: Taichi turns it into an atomic add that it does not
     # always demote inside this loop nest (measured 20x slower); plain stores instead.
@@ -294,22 +330,49 @@ def sad_kernel(layout: SadLayout):
         for t in range(NB * GRAIN):
             if t % GRAIN == 0:
                 b = t // GRAIN
-                y0 = b * H // NB
-                y1 = (b + 1) * H // NB
-                # column sums of the band's first row
-                for xi in range(XS):
-                    for kb in range(KB):
-                        ah = ti.Vector.zero(ti.i32, V)
-                        avv = ti.Vector.zero(ti.i32, V)
-                        for yy in range(y0 - w, y0 + w + 1):
-                            l = Lp[yy + P, xi]
-                            ah += adh(Rs, yy + P, xi, kb, l)
-                            if ti.static(TRI):
-                                avv += adv(Tt, r0v, av, yy + P, xi, kb, l)
-                        cs[b, xi, kb] = ah
-                        if ti.static(TRI):
-                            csv[b, xi, kb] = avv
+                y0, y1 = _band(Lp, Rs, cs, Tt, csv, r0v, av, b)
                 for y in range(y0, y1):
                     _row(Lp, Rs, cs, S, kidx, k_out, s0, sm1, sp1, Tt, csv, Sv, Sc, r0v, av, dv16v, b, y, y0)
 
     return sad
+
+
+@functools.lru_cache(maxsize=None)
+def fused_kernel(layout: SadLayout):
+    """The binocular SAD + WTA kernel with the sub-pixel fit and the filters fused into its row
+    loop: ``fused(Lp, Rs, cs, S, kidx, k_row, s0_row, sm1_row, sp1_row, kmax_row, cell_s, cell_x,
+    tex, dmin, use_comp, use_limit, use_minsad, sad_thd, use_sharp, sharp_thd, use_tex, tex_thd,
+    use_sub, disp, code, qd)``. Each band writes a row's WTA costs into its one-row buffers
+    (vector fields of ``filters.POST_LANES`` pixels, in cache), then runs :func:`voxwalk.stereo.filters.post_row_func` on
+    them, writing the final arrays as :func:`voxwalk.stereo.filters.post_kernel` does (same
+    outputs, no (H, W) cost fields written and read back)."""
+    from .filters import POST_LANES, post_row_func
+
+    ti = ensure_taichi()
+    NB = layout.bands
+    adh, adv = _pair_funcs(layout)
+    _row = _row_func(layout, adh, adv, *_wta_funcs(layout, adh, adv), row_lanes=POST_LANES)
+    _band = _band_func(layout, adh, adv)
+    post_row = post_row_func(layout.width_px, rows_vectors=True)
+
+    @ti.kernel
+    def fused(Lp: ti.template(), Rs: ti.template(), cs: ti.template(), S: ti.template(), kidx: ti.template(),
+              k_row: ti.template(), s0_row: ti.template(), sm1_row: ti.template(), sp1_row: ti.template(),
+              kmax_row: ti.template(), cell_s: ti.template(), cell_x: ti.template(),
+              tex: ti.types.ndarray(dtype=ti.f32, ndim=2), dmin: ti.i32, use_comp: ti.i32, use_limit: ti.i32,
+              use_minsad: ti.i32, sad_thd: ti.f32, use_sharp: ti.i32, sharp_thd: ti.f32, use_tex: ti.i32,
+              tex_thd: ti.f32, use_sub: ti.i32, disp: ti.types.ndarray(dtype=ti.f32, ndim=2),
+              code: ti.types.ndarray(dtype=ti.i32, ndim=2), qd: ti.types.ndarray(dtype=ti.i16, ndim=2)):
+        ti.loop_config(block_dim=1)
+        for t in range(NB * GRAIN):
+            if t % GRAIN == 0:
+                b = t // GRAIN
+                y0, y1 = _band(Lp, Rs, cs, Lp, cs, kidx, kidx, b)
+                for y in range(y0, y1):
+                    _row(Lp, Rs, cs, S, kidx, k_row, s0_row, sm1_row, sp1_row, Lp, cs, S, S, kidx, kidx, kidx,
+                         b, y, y0)
+                    post_row(k_row, s0_row, sm1_row, sp1_row, kmax_row, b, y, b, cell_s, cell_x, tex, dmin,
+                             use_comp, use_limit, use_minsad, sad_thd, use_sharp, sharp_thd, use_tex, tex_thd,
+                             use_sub, disp, code, qd)
+
+    return fused
