@@ -94,9 +94,11 @@ def test_fused_chain_matches_reference(rng, off):
 
 
 def _same_result(a, b):
+    from voxwalk.stereo.matcher import removed_counts
+
     np.testing.assert_array_equal(a.code, b.code)
     np.testing.assert_array_equal(a.disparity_px, b.disparity_px)
-    assert a.removed == b.removed
+    assert a.removed == b.removed == removed_counts(a.code)  # the kernels' counts
 
 
 @pytest.mark.parametrize("bands,off", [(1, ()), (3, ("competitive", "limit")),

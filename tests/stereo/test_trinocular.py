@@ -56,6 +56,9 @@ def test_taichi_chain_equals_numpy_chain(rng):
     np.testing.assert_array_equal(a.code, b.code)
     np.testing.assert_array_equal(a.disparity_px, b.disparity_px)
     assert a.density_pct > 50.0
+    from voxwalk.stereo.matcher import removed_counts
+
+    assert a.removed == b.removed == removed_counts(a.code)  # the filter kernel's counts
 
 
 def test_vertical_rows():

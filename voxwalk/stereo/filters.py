@@ -25,6 +25,7 @@ CODE = {name: i + 1 for i, name in enumerate(FILTERS)}  # border 1 ... spike 7
 SPIKE_SCALE = 16
 INT_MAX = 2147483647  # an empty competitive-filter cell
 POST_LANES = 8  # pixels per vector in the filter kernel
+KERNEL_CODES = CODE["texture"]  # codes 1 .. texture come from the kernel, spike from finish()
 
 
 @dataclass(frozen=True)
@@ -63,6 +64,25 @@ class Filtered:
     disparity_px: np.ndarray
     code: np.ndarray
     q: np.ndarray
+    # the kernel's counts per row of the codes before the spike filter ((H, KERNEL_CODES) int32:
+    # column i = code i + 1), and :func:`finish`'s count of the pixels the spike filter removed
+    counts: np.ndarray | None = None
+    spiked: int = 0
+
+    @classmethod
+    def empty(cls, height_px: int, width_px: int) -> "Filtered":
+        """Arrays for a kernel to fill."""
+        H, W = int(height_px), int(width_px)
+        return cls(np.empty((H, W), dtype=np.float32), np.empty((H, W), dtype=np.int32),
+                   np.empty((H, W), dtype=np.int16), np.empty((H, KERNEL_CODES), dtype=np.int32))
+
+    def removed(self) -> dict[str, int]:
+        """Pixels removed by each filter (as ``matcher.removed_counts(code)`` after :func:`finish`),
+        from the kernel's counts: no pass over the code image."""
+        total = self.counts.sum(axis=0)
+        out = {name: int(total[CODE[name] - 1]) for name in FILTERS if CODE[name] <= KERNEL_CODES}
+        out["spike"] = int(self.spiked)
+        return out
 
 
 def texture_fast(left: np.ndarray, w: int, vertical: bool = False) -> np.ndarray:
@@ -173,13 +193,12 @@ class PostFilter:
         use_tex = cfg.texture and texture is not None
         tex = np.ascontiguousarray(texture, dtype=np.float32) if use_tex else self._no_tex
         H, W = self.shape
-        out = Filtered(np.empty((H, W), dtype=np.float32), np.empty((H, W), dtype=np.int32),
-                       np.empty((H, W), dtype=np.int16))
+        out = Filtered.empty(H, W)
         self._post(costs.k, costs.s0, costs.s_m1, costs.s_p1, costs.kmax, self.cell_s, self.cell_x, tex,
                    int(costs.dmin), int(cfg.competitive),
                    int(cfg.limit), int(cfg.min_sad), float(costs.pairs * cfg.min_sad_thd * (2 * w + 1) ** 2),
                    int(cfg.sharpness), float(cfg.sharp_thd_effective), int(use_tex), float(cfg.texture_thd),
-                   int(cfg.subpixel), out.disparity_px, out.code, out.q)
+                   int(cfg.subpixel), out.disparity_px, out.code, out.q, out.counts)
         return out
 
     def run_arrays(self, costs: dict | WtaCosts, texture, dmin: int, cfg: StereoConfig, pairs: float = 1) -> Filtered:
@@ -195,7 +214,8 @@ class PostFilter:
 @functools.lru_cache(maxsize=None)
 def post_row_func(W: int, rows_vectors: bool = False):
     """``post_row(...)`` (a ``ti.func``): the sub-pixel fit and the filters of one image row ``y``
-    of W pixels, writing ``disp`` / ``code`` / ``qd`` (NumPy arrays) at row ``y``. The WTA costs
+    of W pixels, writing ``disp`` / ``code`` / ``qd`` (NumPy arrays) and ``counts`` (the row's
+    pixels per code, :attr:`Filtered.counts`) at row ``y``. The WTA costs
     are read at row ``r`` of ``k`` / ``s0`` / ``sm1`` / ``sp1`` / ``kmaxf``: (H, W) fields
     (``r = y``), or with ``rows_vectors`` the fused SAD kernel's one-row buffers, vector fields of
     :data:`POST_LANES` pixels (``r`` = the band). The competitive filter's cells are row ``band``
@@ -207,7 +227,7 @@ def post_row_func(W: int, rows_vectors: bool = False):
     thread, 616x472: 8.3 ms scalar with branches, the same branch-free)."""
     ti = ensure_taichi()
     C = CODE
-    SQ, NOQ, PL = float(SPIKE_SCALE), NO_DISP_Q, POST_LANES
+    SQ, NOQ, PL, NK = float(SPIKE_SCALE), NO_DISP_Q, POST_LANES, KERNEL_CODES
     XB = (W + PL - 1) // PL
 
     @ti.func
@@ -232,7 +252,7 @@ def post_row_func(W: int, rows_vectors: bool = False):
     def post_row(k: ti.template(), s0: ti.template(), sm1: ti.template(), sp1: ti.template(), kmaxf: ti.template(),
                  r, y, band, cell_s: ti.template(), cell_x: ti.template(), tex: ti.template(),
                  dmin, use_comp, use_limit, use_minsad, sad_thd, use_sharp, sharp_thd, use_tex, tex_thd, use_sub,
-                 disp: ti.template(), code: ti.template(), qd: ti.template()):
+                 disp: ti.template(), code: ti.template(), qd: ti.template(), counts: ti.template()):
         # competitive filter: cell per right pixel holds the best (smallest SAD, first x)
         for x in range(W):
             cell_s[band, x] = INT_MAX
@@ -245,6 +265,7 @@ def post_row_func(W: int, rows_vectors: bool = False):
                 if sv < cell_s[band, xr]:
                     cell_s[band, xr] = sv
                     cell_x[band, xr] = x
+        acc = ti.Matrix.zero(ti.i32, NK, PL)   # pixels of this row per code 1 .. NK, per lane
         for xb in range(XB):
             xs = ti.Vector([xb * PL + j for j in ti.static(range(PL))])
             kk, a, b, e = lanes(k, r, xb), lanes(sm1, r, xb), lanes(s0, r, xb), lanes(sp1, r, xb)
@@ -270,11 +291,17 @@ def post_row_func(W: int, rows_vectors: bool = False):
             d = ti.cast(dmin + kk, ti.f32) + ti.select(fit, (fa - fe) / (2.0 * den), 0.0)
             dv = ti.select(c == 0, d, ti.math.inf)
             q = ti.select(c == 0, ti.cast(ti.floor(d * SQ + 0.5), ti.i32), NOQ)
+            cm = ti.select(xs < W, c, 0)
+            for i in ti.static(range(NK)):
+                for j in ti.static(range(PL)):
+                    acc[i, j] += ti.select(cm[j] == i + 1, 1, 0)
             for j in ti.static(range(PL)):
                 if xs[j] < W:
                     code[y, xs[j]] = c[j]
                     disp[y, xs[j]] = dv[j]
                     qd[y, xs[j]] = ti.cast(q[j], ti.i16)
+        for i in ti.static(range(NK)):
+            counts[y, i] = acc[i, :].sum()
 
     return post_row
 
@@ -292,7 +319,7 @@ def post_kernel(H: int, W: int, NBP: int, G: int):
              dmin: ti.i32, use_comp: ti.i32, use_limit: ti.i32, use_minsad: ti.i32, sad_thd: ti.f32,
              use_sharp: ti.i32, sharp_thd: ti.f32, use_tex: ti.i32, tex_thd: ti.f32, use_sub: ti.i32,
              disp: ti.types.ndarray(dtype=ti.f32, ndim=2), code: ti.types.ndarray(dtype=ti.i32, ndim=2),
-             qd: ti.types.ndarray(dtype=ti.i16, ndim=2)):
+             qd: ti.types.ndarray(dtype=ti.i16, ndim=2), counts: ti.types.ndarray(dtype=ti.i32, ndim=2)):
         # outputs straight into NumPy arrays (one pass; no field -> NumPy copies): the disparity
         # where valid, inf elsewhere. Bands of rows, each spread over G iterations: Taichi's CPU
         # range-for is single-threaded below ~1024 iterations; the band's rows run in order with
@@ -306,15 +333,16 @@ def post_kernel(H: int, W: int, NBP: int, G: int):
                 hi = lo
             for y in range(lo, hi):
                 post_row(k, s0, sm1, sp1, kmaxf, y, y, band, cell_s, cell_x, tex, dmin, use_comp, use_limit,
-                         use_minsad, sad_thd, use_sharp, sharp_thd, use_tex, tex_thd, use_sub, disp, code, qd)
+                         use_minsad, sad_thd, use_sharp, sharp_thd, use_tex, tex_thd, use_sub, disp, code, qd, counts)
 
     return post
 
 
 def finish(f: Filtered, cfg: StereoConfig) -> tuple[np.ndarray, np.ndarray]:
     """Spike filter in place on :meth:`PostFilter.run`'s outputs (inf = invalid; ``f.q`` is
-    overwritten): (disparity float32, code int32)."""
+    overwritten; ``f.spiked`` set): (disparity float32, code int32)."""
     disp, code, q = f.disparity_px, f.code, f.q
+    f.spiked = 0
     if cfg.spike:
         import cv2
 
@@ -323,4 +351,5 @@ def finish(f: Filtered, cfg: StereoConfig) -> tuple[np.ndarray, np.ndarray]:
         gone &= code == 0
         np.copyto(code, CODE["spike"], where=gone)
         np.copyto(disp, np.inf, where=gone)
+        f.spiked = int(np.count_nonzero(gone))
     return disp, code

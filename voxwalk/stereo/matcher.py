@@ -44,7 +44,9 @@ class StereoResult:
 
 
 def removed_counts(code: np.ndarray) -> dict[str, int]:
-    """Pixels removed by each filter. One comparison per filter: ~5x faster than np.bincount on int32 (measured, 616x472)."""
+    """Pixels removed by each filter. One comparison per filter: ~5x faster than np.bincount on int32 (measured, 616x472).
+    The matcher takes them from the filter kernel's counts instead (``Filtered.removed``, the same
+    numbers; this function is their reference)."""
     return {name: int(np.count_nonzero(code == flt.CODE[name])) for name in FILTERS}
 
 
@@ -153,7 +155,7 @@ class StereoMatcher:
             disp, code = flt.finish(filtered, cfg)
             timing["filters_s"] = time.perf_counter() - t1
             timing["match_s"] = time.perf_counter() - t0
-            return StereoResult(disp, code == 0, code, removed_counts(code), self.dmin, self.nd, timing)
+            return StereoResult(disp, code == 0, code, filtered.removed(), self.dmin, self.nd, timing)
         texture = None
         if cfg.texture:
             texture = flt.texture_fast(left, cfg.window_half_px, vertical=cfg.trinocular)
@@ -171,16 +173,17 @@ class StereoMatcher:
             self._tri.run(left, right, top)
             timing["sad_s"] = time.perf_counter() - t0
             t1 = time.perf_counter()
-            disp, code = flt.finish(self._post.run(self._tri.costs, texture, cfg), cfg)
+            filtered = self._post.run(self._tri.costs, texture, cfg)
         else:
             costs = trinocular_costs(left, right, top, cfg.window_half_px, self.dmin, self.nd,
                                      self.top_offset_m / self.baseline_m)
             timing["sad_s"] = time.perf_counter() - t0
             t1 = time.perf_counter()
-            disp, code = flt.finish(self._post.run_arrays(costs, texture, self.dmin, cfg, pairs=2 * SCALE), cfg)
+            filtered = self._post.run_arrays(costs, texture, self.dmin, cfg, pairs=2 * SCALE)
+        disp, code = flt.finish(filtered, cfg)
         timing["filters_s"] = time.perf_counter() - t1
         timing["match_s"] = time.perf_counter() - t0
-        return StereoResult(disp, code == 0, code, removed_counts(code), self.dmin, self.nd, timing)
+        return StereoResult(disp, code == 0, code, filtered.removed(), self.dmin, self.nd, timing)
 
 
 _CACHE: dict = {}

@@ -131,13 +131,13 @@ class SadMatcher:
         w = cfg.window_half_px
         use_tex = cfg.texture and texture is not None
         tex = np.ascontiguousarray(texture, dtype=np.float32) if use_tex else self._no_tex
-        out = Filtered(np.empty((H, W), dtype=np.float32), np.empty((H, W), dtype=np.int32),
-                       np.empty((H, W), dtype=np.int16))
+        out = Filtered.empty(H, W)
         self._fused(self.Lp, self.Rs, self.cs, self.Srow, self.kidx, self.k_row, self.s0_row, self.sm1_row,
                     self.sp1_row, self.kmax_row, self.cell_s, self.cell_x, tex, int(self.params["dmin"]),
                     int(cfg.competitive), int(cfg.limit), int(cfg.min_sad),
                     float(cfg.min_sad_thd * (2 * w + 1) ** 2), int(cfg.sharpness), float(cfg.sharp_thd_effective),
-                    int(use_tex), float(cfg.texture_thd), int(cfg.subpixel), out.disparity_px, out.code, out.q)
+                    int(use_tex), float(cfg.texture_thd), int(cfg.subpixel), out.disparity_px, out.code, out.q,
+                    out.counts)
         return out
 
     def upload(self, left: np.ndarray, right: np.ndarray) -> None:

@@ -342,7 +342,7 @@ def fused_kernel(layout: SadLayout):
     """The binocular SAD + WTA kernel with the sub-pixel fit and the filters fused into its row
     loop: ``fused(Lp, Rs, cs, S, kidx, k_row, s0_row, sm1_row, sp1_row, kmax_row, cell_s, cell_x,
     tex, dmin, use_comp, use_limit, use_minsad, sad_thd, use_sharp, sharp_thd, use_tex, tex_thd,
-    use_sub, disp, code, qd)``. Each band writes a row's WTA costs into its one-row buffers
+    use_sub, disp, code, qd, counts)``. Each band writes a row's WTA costs into its one-row buffers
     (vector fields of ``filters.POST_LANES`` pixels, in cache), then runs :func:`voxwalk.stereo.filters.post_row_func` on
     them, writing the final arrays as :func:`voxwalk.stereo.filters.post_kernel` does (same
     outputs, no (H, W) cost fields written and read back)."""
@@ -362,7 +362,8 @@ def fused_kernel(layout: SadLayout):
               tex: ti.types.ndarray(dtype=ti.f32, ndim=2), dmin: ti.i32, use_comp: ti.i32, use_limit: ti.i32,
               use_minsad: ti.i32, sad_thd: ti.f32, use_sharp: ti.i32, sharp_thd: ti.f32, use_tex: ti.i32,
               tex_thd: ti.f32, use_sub: ti.i32, disp: ti.types.ndarray(dtype=ti.f32, ndim=2),
-              code: ti.types.ndarray(dtype=ti.i32, ndim=2), qd: ti.types.ndarray(dtype=ti.i16, ndim=2)):
+              code: ti.types.ndarray(dtype=ti.i32, ndim=2), qd: ti.types.ndarray(dtype=ti.i16, ndim=2),
+              counts: ti.types.ndarray(dtype=ti.i32, ndim=2)):
         ti.loop_config(block_dim=1)
         for t in range(NB * GRAIN):
             if t % GRAIN == 0:
@@ -373,6 +374,6 @@ def fused_kernel(layout: SadLayout):
                          b, y, y0)
                     post_row(k_row, s0_row, sm1_row, sp1_row, kmax_row, b, y, b, cell_s, cell_x, tex, dmin,
                              use_comp, use_limit, use_minsad, sad_thd, use_sharp, sharp_thd, use_tex, tex_thd,
-                             use_sub, disp, code, qd)
+                             use_sub, disp, code, qd, counts)
 
     return fused
