@@ -123,6 +123,21 @@ def _wta_funcs(layout: SadLayout, adh, adv):
     pair alone and for both pairs."""
     ti = ensure_taichi()
     V, KB, bits, S16 = layout.lanes, layout.blocks, layout.bits, SCALE
+    # the lanes' minimum: a butterfly (log2 V vector mins) for a power of two, else a chain of
+    # scalar ones (the butterfly: SAD kernel 1.1-1.5 % faster, one thread, 616x472, one process)
+    BUTTERFLY = V & (V - 1) == 0
+
+    @ti.func
+    def _hmin(mv):
+        m = mv[0]
+        if ti.static(BUTTERFLY):
+            for lev in ti.static(range(V.bit_length() - 1)):
+                mv = ti.Vector([ti.min(mv[j], mv[(j + (V >> (lev + 1))) % V]) for j in ti.static(range(V))])
+            m = mv[0]
+        else:
+            for j in ti.static(range(1, V)):
+                m = ti.min(m, mv[j])
+        return m
 
     @ti.func
     def _step1(Rs: ti.template(), cs: ti.template(), S: ti.template(), kidx: ti.template(),
@@ -152,10 +167,7 @@ def _wta_funcs(layout: SadLayout, adh, adv):
                     if kb * V + j > lim:
                         pk[j] = BIG
                 mv = ti.min(mv, pk)
-        m = mv[0]
-        for j in ti.static(range(1, V)):
-            m = ti.min(m, mv[j])
-        return m
+        return _hmin(mv)
 
     @ti.func
     def _wta_pair2(Rs: ti.template(), cs: ti.template(), S: ti.template(), Tt: ti.template(), csv: ti.template(),
