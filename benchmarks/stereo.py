@@ -12,7 +12,9 @@ B = 0.144 m: disparities 15..151, 137 of them), against cv2.StereoBM(blockSize 3
 numDisparities 144) on the same images in the same process after warm-up, interleaved, median
 over the repeats. Reported: (a) wall time with all threads (noisy on a shared machine), (b)
 CPU time with one thread each (cv2.setNumThreads(1), one Taichi band), the steadier figure.
-Taichi compile time (first call) is reported apart. Also timed: the trinocular full chain
+Taichi compile time (first call) is reported apart. Also timed in turn: the filters fused into
+the SAD kernel's row loop (the default) against the SAD kernel + the post kernel, and the SAD
+kernel's vector width. Also timed: the trinocular full chain
 (Taichi trinocular costs + filters, top camera 70 mm above) and the NumPy trinocular costs it
 replaced. The last line is one JSON object.
 """
@@ -167,8 +169,20 @@ def speed(repeats: int) -> dict:
             m.run(l, r)
             ti.sync()
             acc.append(time.perf_counter() - t)
+    # the filters inside the SAD kernel's row loop (the default) against the SAD kernel followed by
+    # the post kernel, full matches timed in turn
+    unfused = StereoMatcher(cfg, f_px, b_m, fused=False)
+    unfused.match(l, r)
+    t_fused, t_unfused = [], []
+    for _ in range(repeats):
+        for m, acc in ((full, t_fused), (unfused, t_unfused)):
+            t = time.perf_counter()
+            m.match(l, r)
+            acc.append(time.perf_counter() - t)
     med = lambda v: float(np.median(v))  # noqa: E731
     return {"size": f"{W}x{H}", "window": 31, "lanes": sad.layout.lanes,
+            "wall_fused_ms": 1e3 * med(t_fused), "wall_unfused_ms": 1e3 * med(t_unfused),
+            "ratio_fused_vs_unfused": med(t_fused) / med(t_unfused),
             "wall_sad_lanes_ms": 1e3 * med(t_l16), "wall_sad_8_lanes_ms": 1e3 * med(t_l8),
             "ratio_sad_lanes_vs_8": med(t_l16) / med(t_l8), "min_disparity_px": dmin, "num_disparities": nd,
             "compile_and_first_s": compile_s,
@@ -261,6 +275,8 @@ def main() -> None:
           f"{sp['trinocular_compile_and_first_s']:.2f} s)")
     print(f"{'SAD+WTA vector width':28s}{sp['lanes']} lanes {sp['wall_sad_lanes_ms']:.1f} ms against 8 lanes "
           f"{sp['wall_sad_8_lanes_ms']:.1f} ms (ratio {sp['ratio_sad_lanes_vs_8']:.2f}, timed in turn)")
+    print(f"{'filters fused in SAD kernel':28s}{sp['wall_fused_ms']:.1f} ms against SAD kernel + post kernel "
+          f"{sp['wall_unfused_ms']:.1f} ms (ratio {sp['ratio_fused_vs_unfused']:.2f}, full matches timed in turn)")
     print(f"Taichi compile + first frame: {sp['compile_and_first_s']:.2f} s; peak RSS {sp['peak_rss_mib']:.0f} MiB; "
           f"load average {sp['load_average_1min']}")
     paper = {(r_["data"], r_["w"]): r_ for r_ in rows if r_["matcher"] == "paper"}
