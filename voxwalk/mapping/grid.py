@@ -73,7 +73,8 @@ class GridSpec:
             raise VoxwalkError(f"grid resolution_m: expected a positive finite value, got {resolution_m}")
         if not (np.all(np.isfinite(lo)) and np.all(np.isfinite(hi - lo))):
             raise VoxwalkError(f"grid bounds: expected finite bounds_min_m and bounds_max_m, got {lo} and {hi}")
-        cells = (hi - lo) / resolution_m
+        with np.errstate(over="ignore"):  # an overflow is refused just below
+            cells = (hi - lo) / resolution_m
         if not np.all(np.isfinite(cells)):
             raise VoxwalkError(f"grid bounds: extent {hi - lo} m over resolution {resolution_m:g} m is not a finite "
                                f"number of voxels")
