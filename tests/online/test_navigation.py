@@ -193,9 +193,10 @@ def test_gaze_leaves_out_targets_whose_surface_is_nearer_than_stereo_measures():
 
 
 def test_navigation_stereo_searches_to_its_own_nearest_depth():
-    """With stereo a navigation run searches disparities down to ``nav.stereo_min_depth_m`` (0.6 m:
-    corridor walls 0.5-1 m from the cameras are measured), not the paper's 1 m; a config that fixes
-    the disparities keeps them; bad values are refused naming the field."""
+    """With ``nav.stereo_min_depth_m`` (e.g. 0.6 m: corridor walls 0.5-1 m from the cameras are
+    measured) a navigation run's matcher searches disparities down to it instead of the paper's 1 m
+    (off by default); a config that fixes the disparities keeps them; bad values are refused naming
+    the field."""
     from tests.stereo.synth import warp_pair
     from voxwalk.config import FieldError
     from voxwalk.errors import VoxwalkError
@@ -204,8 +205,9 @@ def test_navigation_stereo_searches_to_its_own_nearest_depth():
     from voxwalk.stereo.matcher import StereoMatcher
 
     f_px, B = 1047.4, 0.144
-    nav = NavRunConfig()
-    assert nav.stereo_min_depth_m == 0.6
+    assert NavRunConfig().stereo_min_depth_m is None, "off by default (nav/overhead_slab stalled with it)"
+    assert nav_stereo_config(StereoConfig(), NavRunConfig()) == StereoConfig()
+    nav = NavRunConfig(stereo_min_depth_m=0.6)
     cfg = nav_stereo_config(StereoConfig(), nav)
     assert cfg.min_depth_m == 0.6 and StereoConfig().min_depth_m == 1.0, "the paper's config is unchanged"
     assert nav_stereo_config(StereoConfig(num_disparities=64), nav).num_disparities == 64

@@ -35,11 +35,12 @@ class NavRunConfig:
                                    "stereo range is still crossed by rays to farther surfaces)")
     band_max_m: float = field(5.0, "... up to this far [m]")
     stereo_min_depth_m: float | None = field(
-        0.6, "with stereo depth, the nearest depth the matcher searches in a navigation run [m] (its largest "
-             "disparity; replaces stereo.min_depth_m there unless stereo.num_disparities is set; null = "
-             "stereo.min_depth_m, the paper's 1 m). Talos's cameras stand 0.5-1 m from a corridor's walls and "
-             "from the space its arms sweep: at 1 m nav/gates_walled matched 1.4 % of a view's pixels beside "
-             "the wall and stalled there")
+        None, "with stereo depth, the nearest depth the matcher searches in a navigation run [m] (its largest "
+              "disparity; replaces stereo.min_depth_m there unless stereo.num_disparities is set; null = "
+              "stereo.min_depth_m, the paper's 1 m). Talos's cameras stand 0.5-1 m from a corridor's walls: "
+              "at 1 m nav/gates_walled matched 1.4 % of a view's pixels beside the wall and stalled at x = 1.0 m, "
+              "at 0.6 m it got to 3.13 m; but at 0.6 m nav/overhead_slab stalled at x = 1.0 m (it passes at 1 m), "
+              "so it is off by default")
     stereo_optimistic_min_observations: int = field(1, "with stereo depth, the planner's optimistic reading (path "
                                                        "search, no-path and goal-in-obstacle stops) counts a voxel "
                                                        "as occupied after this many observations (e.g. 3: a stereo "
