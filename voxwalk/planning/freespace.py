@@ -25,7 +25,7 @@ import numpy as np
 from numba import njit
 
 from ..errors import VoxwalkError
-from ..mapping.grid import GridMap, Label
+from ..mapping.grid import GridMap, GridSpec, Label
 from .movable import BLOCK_MAP_TOP, MovableConfig, column_scan_window
 
 
@@ -196,12 +196,15 @@ def face_of_a_wall(gm: GridMap, cfg: MovableConfig, window: tuple[int, int, int,
     passing under, capped the blind disk around the robot 0.9 m away at 0.29 m: the knees' sweep of
     a posture change stayed unobserved there and the run stalled."""
     i0, i1, j0, j1 = window
-    thd = gm.p_thd if cfg.p_thd is None else cfg.p_thd
-    k_floor = int(np.searchsorted(gm.spec.axis_centers(2), cfg.ground_clearance_m - 1e-9))
-    o = gm.cnt_occupied[i0:i1, j0:j1, k_floor:].astype(np.float32)
-    n = o + gm.cnt_vacant[i0:i1, j0:j1, k_floor:]
-    occ = (gm.labels[i0:i1, j0:j1, k_floor:] == int(Label.OBSERVED)) & (o > 0) & (o >= thd * n)
-    nz = gm.spec.shape[2]
+    s = gm.spec
+    k_floor = int(np.searchsorted(s.axis_centers(2), cfg.ground_clearance_m - 1e-9))
+    cut = lambda a: a[i0:i1, j0:j1, k_floor:]  # noqa: E731
+    o = s.origin_m
+    sub = GridMap(GridSpec((o[0] + i0 * s.resolution_m, o[1] + j0 * s.resolution_m, o[2] + k_floor * s.resolution_m),
+                           s.resolution_m, (i1 - i0, j1 - j0, s.shape[2] - k_floor)),
+                  cut(gm.labels), cut(gm.cnt_occupied), cut(gm.cnt_vacant), gm.p_thd)
+    occ = sub.occupied(cfg.p_thd)  # the map's own rule, as surface_columns reads it
+    nz = s.shape[2]
     lowest = np.where(occ.any(axis=2), np.argmax(occ, axis=2) + k_floor, nz).astype(np.float32)
     import cv2
 
@@ -243,8 +246,6 @@ def surface_columns(gm: GridMap, cfg: MovableConfig, mask: np.ndarray) -> np.nda
     (:meth:`GridMap.occupied` at the planner's threshold; only those columns are read, gathered as
     (n, 1, nz)). What is under such a surface is hidden by it (the inside of a box seen from above),
     not looked over, unless it is an overhang (observed free space under it, :func:`overhang_cap`)."""
-    from ..mapping.grid import GridSpec
-
     out = np.zeros(mask.shape, bool)
     ii, jj = np.nonzero(mask)
     if len(ii) == 0:
