@@ -76,6 +76,10 @@ class Filtered:
         return cls(np.empty((H, W), dtype=np.float32), np.empty((H, W), dtype=np.int32),
                    np.empty((H, W), dtype=np.int16), np.empty((H, KERNEL_CODES), dtype=np.int32))
 
+    def kernel_outputs(self) -> tuple:
+        """The arrays a filter kernel writes, in its argument order."""
+        return self.disparity_px, self.code, self.q, self.counts
+
     def removed(self) -> dict[str, int]:
         """Pixels removed by each filter (as ``matcher.removed_counts(code)`` after :func:`finish`),
         from the kernel's counts: no pass over the code image."""
@@ -83,6 +87,18 @@ class Filtered:
         out = {name: int(total[CODE[name] - 1]) for name in FILTERS if CODE[name] <= KERNEL_CODES}
         out["spike"] = int(self.spiked)
         return out
+
+
+def filter_args(cfg: StereoConfig, texture: np.ndarray | None, no_texture: np.ndarray, dmin: int,
+                pairs: float = 1.0) -> tuple:
+    """The filter kernels' inputs after the costs and cells (``post_kernel`` and the fused SAD
+    kernel take the same): the texture map (``no_texture`` when unused), d_min, and each
+    filter's switch and threshold."""
+    use_tex = cfg.texture and texture is not None
+    tex = np.ascontiguousarray(texture, dtype=np.float32) if use_tex else no_texture
+    sad_thd = float(pairs * cfg.min_sad_thd * (2 * cfg.window_half_px + 1) ** 2)
+    return (tex, int(dmin), int(cfg.competitive), int(cfg.limit), int(cfg.min_sad), sad_thd, int(cfg.sharpness),
+            float(cfg.sharp_thd_effective), int(use_tex), float(cfg.texture_thd), int(cfg.subpixel))
 
 
 def texture_fast(left: np.ndarray, w: int, vertical: bool = False) -> np.ndarray:
@@ -189,16 +205,10 @@ class PostFilter:
     def run(self, costs: WtaCosts, texture: np.ndarray | None, cfg: StereoConfig) -> Filtered:
         """Filter a matcher's costs (Taichi fields), before the spike filter (:func:`finish`).
         The kernel writes the outputs straight into NumPy arrays."""
-        w = cfg.window_half_px
-        use_tex = cfg.texture and texture is not None
-        tex = np.ascontiguousarray(texture, dtype=np.float32) if use_tex else self._no_tex
         H, W = self.shape
         out = Filtered.empty(H, W)
-        self._post(costs.k, costs.s0, costs.s_m1, costs.s_p1, costs.kmax, self.cell_s, self.cell_x, tex,
-                   int(costs.dmin), int(cfg.competitive),
-                   int(cfg.limit), int(cfg.min_sad), float(costs.pairs * cfg.min_sad_thd * (2 * w + 1) ** 2),
-                   int(cfg.sharpness), float(cfg.sharp_thd_effective), int(use_tex), float(cfg.texture_thd),
-                   int(cfg.subpixel), out.disparity_px, out.code, out.q, out.counts)
+        self._post(costs.k, costs.s0, costs.s_m1, costs.s_p1, costs.kmax, self.cell_s, self.cell_x,
+                   *filter_args(cfg, texture, self._no_tex, int(costs.dmin), costs.pairs), *out.kernel_outputs())
         return out
 
     def run_arrays(self, costs: dict | WtaCosts, texture, dmin: int, cfg: StereoConfig, pairs: float = 1) -> Filtered:

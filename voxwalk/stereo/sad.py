@@ -12,7 +12,7 @@ import numpy as np
 
 from ..backend import ensure_taichi
 from ..errors import VoxwalkError
-from .filters import POST_LANES, Filtered, WtaCosts
+from .filters import POST_LANES, Filtered, WtaCosts, filter_args
 from .reference import check_pair
 from .sad_inputs import input_kernel, prefilter_input_kernel
 from .sad_kernel import BIG, GRAIN, LANES, SadLayout, fused_kernel, kmax_table, sad_kernel
@@ -128,16 +128,10 @@ class SadMatcher:
         :class:`~voxwalk.stereo.filters.Filtered` that ``PostFilter.run(self.costs, texture, cfg)``
         gives after :meth:`run_prepared` (the same arrays; the cost fields are not written)."""
         H, W = self.shape
-        w = cfg.window_half_px
-        use_tex = cfg.texture and texture is not None
-        tex = np.ascontiguousarray(texture, dtype=np.float32) if use_tex else self._no_tex
         out = Filtered.empty(H, W)
         self._fused(self.Lp, self.Rs, self.cs, self.Srow, self.kidx, self.k_row, self.s0_row, self.sm1_row,
-                    self.sp1_row, self.kmax_row, self.cell_s, self.cell_x, tex, int(self.params["dmin"]),
-                    int(cfg.competitive), int(cfg.limit), int(cfg.min_sad),
-                    float(cfg.min_sad_thd * (2 * w + 1) ** 2), int(cfg.sharpness), float(cfg.sharp_thd_effective),
-                    int(use_tex), float(cfg.texture_thd), int(cfg.subpixel), out.disparity_px, out.code, out.q,
-                    out.counts)
+                    self.sp1_row, self.kmax_row, self.cell_s, self.cell_x,
+                    *filter_args(cfg, texture, self._no_tex, int(self.params["dmin"])), *out.kernel_outputs())
         return out
 
     def upload(self, left: np.ndarray, right: np.ndarray) -> None:
