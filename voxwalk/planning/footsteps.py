@@ -34,7 +34,7 @@ import numpy as np
 from ..formats.plan import Pose2D, StopKind
 from .body import BodyModel
 from .ladder import PostureLadder
-from .search import CHANGE_CORE, CHANGE_FULL, CHANGE_NOT_OCCUPIED, PoseChecker, sweep_samples, wrap
+from .search import CHANGE_CORE, CHANGE_FULL, CHANGE_NOT_OCCUPIED, PoseChecker, change_possible, sweep_samples, wrap
 
 
 @dataclass(frozen=True)
@@ -164,12 +164,20 @@ class _Placer:
         self.target_cls = target_cls
         self.change_check = change_check  # how the postures in between a change are checked (CHANGE_*)
         self.lim, self.rules, self.checker = lim, rules, checker
-        self.lad = PostureLadder(body)
-        self.hl_tab, self.ul_tab = self.lad.allow_tables(fits_known)
+        self.lad, self.N = PostureLadder(body), len(dense)
+        self.hl_tab, _ = self.lad.allow_tables(fits_known)
+        self.feas = self.lad.feasible_widths(fits_known, lambda i, a, b: checker is None or change_possible(
+            checker, dense, fits_known, i, a, b))
+        self.ul_tab = self.lad.feasible_width_table(fits_known, self.feas)  # the widest that leads on
         self.hl_opt, _ = self.lad.allow_tables(fits_opt)
         self.spread = env.feet_spread_m
-        self.N = len(dense)
         self.s = _progress(dense, self.spread / 2)
+
+    def leads_on(self, i: int, h: float, ul: int) -> bool:
+        """Whether posture (h, ul) at dense pose ``i`` leads on along the path (:meth:`PostureLadder.
+        feasible_widths`; True where no posture does at that waist: nothing to choose from)."""
+        wl = self.lad.level_at_or_above(h)
+        return bool(self.feas[i, wl, ul]) or not self.feas[i, wl].any()
 
     def step_len(self, h: float) -> float:
         r = self.rules
@@ -267,7 +275,7 @@ class _Placer:
         for j, land in ((idx[swing], stay), (idx[stance], foot_at(self.dense[idx[stance]], swing, self.spread))):
             ok = math.hypot(land.x_m - st.x_m, land.y_m - st.y_m) <= dmax + 1e-9 if land is stay else \
                 reachable(st, land, swing, self.lim, L, self.spread, dmax)  # standing: only the walker's distance
-            if ok and self.fits_sweep([b], c0, c1, mid_pose(st, land)):
+            if ok and self.leads_on(b, hc, uc) and self.fits_sweep([b], c0, c1, mid_pose(st, land)):
                 return j, land, mid_pose(st, land), b, c1
         return None
 
@@ -292,7 +300,7 @@ class _Placer:
                 continue  # the foot would not move on: a change in place (in_place), not a landing
             bp = mid_pose(feet[stance], land)
             b_new = max(b, (idx[stance] + j) // 2)
-            if self.fits_sweep(range(b, b_new + 1), c0, c1, bp):
+            if self.leads_on(b_new, hc, uc) and self.fits_sweep(range(b, b_new + 1), c0, c1, bp):
                 return j, land, bp, b_new, c1
         return None
 

@@ -33,6 +33,49 @@ class PostureLadder:
         ul = np.where(any_u, np.argmax(grid, axis=2), 10 ** 6)
         return hl, ul
 
+    def feasible_widths(self, fits: np.ndarray, change_fits) -> np.ndarray:
+        """(N, waist levels, width levels): whether the posture at each dense pose of ``fits``
+        (N, K) fits there *and* leads on along the rest of the path, one ladder step at a time: to
+        the same or a neighbouring waist level at the next pose, or to a neighbouring width level
+        there or in place, where ``change_fits(i, a, b)`` says the change from class ``a`` to
+        ``b`` at pose ``i`` fits (the arms' and waist's arc in between; asked only where a level
+        cannot go on as it is). The widest *fitting* level can be a trap: a body twisted far with
+        its arms down may pass a board whose edge its rear hand then blocks, where folding the
+        arms would sweep the hand through the board (nav/gates_walled with stereo); ladder levels
+        that fit are not an interval (the folded body twisted a little is wider than both ends).
+        Beyond a pose where nothing fits on this reading every posture may go on (the rest is
+        unknown: no constraint from there)."""
+        grid = np.where(self.cls >= 0, fits[:, self.cls], False)  # (N, waist levels, width levels)
+        n = len(grid)
+        feas = np.zeros_like(grid)
+        if n == 0:
+            return feas
+        feas[-1] = grid[-1]
+        for i in range(n - 2, -1, -1):
+            nxt = feas[i + 1] if grid[i + 1].any() else np.ones_like(grid[i + 1])
+            on = nxt.copy()
+            on[1:] |= nxt[:-1]
+            on[:-1] |= nxt[1:]  # the same width level at this or a neighbouring waist level
+            f = grid[i] & on
+            for _ in range(self.nu):  # width changes by one level, chained in place
+                grown = False
+                for wl, ul in np.argwhere(grid[i] & ~f):
+                    for u2 in (ul - 1, ul + 1):
+                        if 0 <= u2 < self.nu and (f[wl, u2] or on[wl, u2]) and self.cls[wl, u2] >= 0 and \
+                                change_fits(i, int(self.cls[wl, ul]), int(self.cls[wl, u2])):
+                            f[wl, ul] = grown = True
+                            break
+                if not grown:
+                    break
+            feas[i] = f
+        return feas
+
+    def feasible_width_table(self, fits: np.ndarray, feas: np.ndarray) -> np.ndarray:
+        """:meth:`allow_tables`' width table (N, waist levels) from ``feas`` (:meth:`feasible_widths`):
+        the widest level that fits and leads on; where none does at a waist level, the widest that fits."""
+        _, ul = self.allow_tables(fits)
+        return np.where(feas.any(axis=2), np.argmax(feas, axis=2), ul)
+
     def level_at_or_above(self, h: float) -> int:
         """The waist level whose height is the lowest one >= h (its body is at least as tall)."""
         ok = np.nonzero(self.waist_desc >= h - 1e-6)[0]

@@ -282,6 +282,20 @@ def move_fits(checker: PoseChecker, a, b, fw: float, lf: float, turn: float) -> 
     return cls, unk
 
 
+def change_possible(checker: PoseChecker, dense: np.ndarray, fits: np.ndarray, i: int, a: int, b: int) -> bool:
+    """Whether a posture change from class ``a`` to ``b`` can be made at pose ``i`` of a dense path
+    with ``fits`` (N, K) (in place when ``b`` fits there, else during the stride to ``i + 1``): its
+    arc, the core body, does not meet observed occupied space (unobserved space may yet be seen
+    free: only what was seen rules a change out)."""
+    n, chk = len(dense), CHANGE_NOT_OCCUPIED
+    if fits[i, b] or i + 1 >= n:
+        return checker.transition_fits(*dense[i], a, b, 0.0, 1.0, chk)
+    if fits[i + 1, a]:
+        return checker.transition_fits(*dense[i + 1], a, b, 0.0, 1.0, chk)
+    return checker.transition_fits(*dense[i], a, b, 0.0, 0.5, chk) and \
+        checker.transition_fits(*dense[i + 1], a, b, 0.5, 1.0, chk)
+
+
 def search(fs: FreeSpace, checker: PoseChecker, start: tuple[float, float, float],
            goal: tuple[float, float, float | None], p: SearchParams, start_class: int = -1) -> SearchResult:
     """A* from ``start`` to within ``goal_tol_m`` (and ``goal_yaw_tol_rad`` when the goal has a yaw).
