@@ -16,7 +16,10 @@ def input_kernel(layout: "SadLayout"):
     """``inputs(Lp, Rs, Tt, left, right, top)``: the SAD kernel's inputs from uint8 (H, W) images,
     edge-clamped: the padded left image ``Lp`` (int32), the column-reversed right image ``Rs``
     (``Rs[row, u] = R(row, U0 - dmin - u)``) and, with the vertical pair, the transposed top image
-    ``Tt`` (otherwise ``Tt`` and ``top`` are not read)."""
+    ``Tt``, rows ``yp`` and ``yp + 1`` in one integer (``sad_kernel.TOP_SHIFT``; otherwise ``Tt``
+    and ``top`` are not read)."""
+    from .sad_kernel import TOP_SHIFT
+
     ti = ensure_taichi()
     L = layout
     H, W, w, dmin, P, U0 = L.height_px, L.width_px, L.window_half_px, L.min_disparity_px, L.pad_rows, L.u0
@@ -31,8 +34,9 @@ def input_kernel(layout: "SadLayout"):
             Rs[yp, u] = rim[ti.min(ti.max(yp - P, 0), H - 1), ti.min(ti.max(U0 - dmin - u, 0), W - 1)]
         if ti.static(TRI):
             for xi, yp in Tt:
-                Tt[xi, yp] = ti.cast(tim[ti.min(ti.max(yp - P, 0), H - 1), ti.min(ti.max(xi - w - 1, 0), W - 1)],
-                                     ti.i32)
+                xc = ti.min(ti.max(xi - w - 1, 0), W - 1)
+                Tt[xi, yp] = ti.cast(tim[ti.min(ti.max(yp - P, 0), H - 1), xc], ti.i32) | (
+                    ti.cast(tim[ti.min(ti.max(yp + 1 - P, 0), H - 1), xc], ti.i32) << TOP_SHIFT)
 
     return inputs
 

@@ -20,8 +20,11 @@ Disparities are the lanes of 16-wide int32 vectors (:data:`LANES`; two AVX2 regi
 choice, was slower still: Taichi's scalarised vectors leave its per-pixel argmin to scalar code).
 The right image ``Rs`` is stored column-reversed (uint8, edge-clamped) so that the lanes
 ``R(x - d .. x - d - V + 1)`` of any pixel are consecutive bytes. With the vertical pair, a second set of column and running sums holds the
-SAD against 16 x the top image interpolated at rows ``y + d_v(k)`` (``Tt``, stored transposed),
-and the cost is ``16 S_h + S_v16`` (``32 S_h`` where the top pixel is outside the top image).
+SAD against 16 x the top image interpolated at rows ``y + d_v(k)`` (``Tt``, stored transposed,
+each entry holding two consecutive rows, :data:`TOP_SHIFT`: one load per lane instead of two, and
+the interpolation on whole vectors; trinocular inputs + SAD + WTA 105 -> 55 ms on one thread,
+616x472, measured in one process), and the cost is ``16 S_h + S_v16`` (``32 S_h`` where the top
+pixel is outside the top image).
 
 Outputs (int32 (H, W) fields): ``k`` (-1 = no candidate), ``s0`` its cost, ``sm1`` / ``sp1`` the
 costs at k -+ 1 (-1 = none), as :func:`voxwalk.stereo.reference.wta`.
@@ -39,6 +42,8 @@ GRAIN = 512  # iterations per band in the parallel loop (Taichi's CPU range-for 
 BIG = 1 << 30       # binocular: masked lanes / hypotheses beyond the range
 IMAX = 2147483647   # trinocular: masked lanes
 SCALE = 16          # trinocular: the top image interpolated in 1/16 (every cost an exact integer)
+TOP_SHIFT = 16      # trinocular: Tt[x', row] = T(row) | T(row + 1) << TOP_SHIFT
+TOP_MASK = (1 << TOP_SHIFT) - 1
 
 
 def packed_bits(num_disparities: int, lanes: int = LANES) -> int:
@@ -112,8 +117,11 @@ def _pair_funcs(layout: SadLayout):
         # |16 L - 16 x the top image interpolated at rows yp + d_v(k)|, lanes k = kb*V + j
         r = r0v[kb]
         a = av[kb]
-        t = ti.Vector([(S16 - a[j]) * Tt[xi, yp + r[j]] + a[j] * Tt[xi, yp + r[j] + 1] for j in ti.static(range(V))])
-        return ti.abs(S16 * l - t)
+        # Tt holds rows yp and yp + 1 in one integer (TOP_SHIFT): one load per lane, then
+        # (16 - a) T(yp + r) + a T(yp + r + 1) = 16 lo + a (hi - lo) on whole vectors
+        p = ti.Vector([Tt[xi, yp + r[j]] for j in ti.static(range(V))])
+        lo = p & TOP_MASK
+        return ti.abs(S16 * l - (S16 * lo + a * ((p >> TOP_SHIFT) - lo)))
 
     return adh, adv
 

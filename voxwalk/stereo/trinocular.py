@@ -138,7 +138,8 @@ class TrinocularSad:
     running sum per pixel, 16 hypotheses per int32 vector, winner-take-all as a vector ``min`` over
     ``(S << bits) | k``. Two column sums per hypothesis (horizontal pair ``S_h``, vertical pair
     ``S_v16``); the top image is stored transposed so that the lanes' rows ``y + d_v(k)`` of one
-    column are close together. Results stay in the fields (:attr:`costs`, for
+    column are close together, each entry holding two consecutive rows (one load per lane for the
+    interpolation). Results stay in the fields (:attr:`costs`, for
     :class:`~voxwalk.stereo.filters.PostFilter`); :meth:`compute` returns them as arrays.
     ``max_value`` bounds the image values (255, or 2 x the pre-filter cap): the kernel refuses
     sizes whose packed costs would not fit 31 bits (:meth:`fits`).
