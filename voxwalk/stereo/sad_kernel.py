@@ -131,17 +131,33 @@ def _wta_funcs(layout: SadLayout, adh, adv):
     pair alone and for both pairs."""
     ti = ensure_taichi()
     V, KB, bits, S16 = layout.lanes, layout.blocks, layout.bits, SCALE
-    # the lanes' minimum: a butterfly (log2 V vector mins) for a power of two, else a chain of
-    # scalar ones (the butterfly: SAD kernel 1.1-1.5 % faster, one thread, 616x472, one process)
-    BUTTERFLY = V & (V - 1) == 0
+    # the lanes' minimum: for a power of two a tree of vector mins on halved vectors (16 -> 8 ->
+    # 4 -> 2 -> 1 lanes), else a chain of scalar ones. Measured in one process, one thread,
+    # 616x472: the tree 3.5 % faster than a butterfly on full-width vectors (log2 V permuted
+    # mins), which was 1.1-1.5 % faster than the chain
+    TREE = V & (V - 1) == 0
+
+    def _halved_min(n):
+        # a ti.func reducing lanes 0 .. n-1 of a vector: halves min'ed, then the same on n/2 lanes
+        if n == 1:
+            @ti.func
+            def first(v):
+                return v[0]
+            return first
+        h, rest = n // 2, _halved_min(n // 2)
+
+        @ti.func
+        def halve(v):
+            return rest(ti.Vector([ti.min(v[j], v[j + h]) for j in ti.static(range(h))]))
+        return halve
+
+    tree_min = _halved_min(V)
 
     @ti.func
     def _hmin(mv):
         m = mv[0]
-        if ti.static(BUTTERFLY):
-            for lev in ti.static(range(V.bit_length() - 1)):
-                mv = ti.Vector([ti.min(mv[j], mv[(j + (V >> (lev + 1))) % V]) for j in ti.static(range(V))])
-            m = mv[0]
+        if ti.static(TREE):
+            m = tree_min(mv)
         else:
             for j in ti.static(range(1, V)):
                 m = ti.min(m, mv[j])
@@ -163,18 +179,18 @@ def _wta_funcs(layout: SadLayout, adh, adv):
     def _wta_pair1(Rs: ti.template(), cs: ti.template(), S: ti.template(), kidx: ti.template(),
                    b, y, y0, x, xn, ya, yr, la, lr, lim):
         mv = ti.Vector([BIG] * V, dt=ti.i32)
-        # two copies of the disparity loop: the branch-free one vectorises (the lane mask for
-        # candidates outside the right image costs ~2x where it is needed)
+        # two copies of the disparity loop: without the lane mask for candidates outside the
+        # right image where there are none (one masked copy for all pixels: SAD kernel 22 %
+        # slower, one thread, 616x472, one process)
         if lim >= KB * V - 1:
             for kb in range(KB):
                 mv = ti.min(mv, _step1(Rs, cs, S, kidx, b, y, y0, x, xn, kb, ya, yr, la, lr))
         else:
             for kb in range(KB):
+                # the hypotheses beyond the image masked by one vector compare with their
+                # indices (per-lane branches: SAD kernel 8 % slower, one thread, 616x472)
                 pk = _step1(Rs, cs, S, kidx, b, y, y0, x, xn, kb, ya, yr, la, lr)
-                for j in ti.static(range(V)):
-                    if kb * V + j > lim:
-                        pk[j] = BIG
-                mv = ti.min(mv, pk)
+                mv = ti.min(mv, ti.select(kidx[kb] > lim, BIG, pk))
         return _hmin(mv)
 
     @ti.func
