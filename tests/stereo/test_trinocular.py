@@ -4,6 +4,7 @@ import numpy as np
 
 import pytest
 
+from voxwalk.stereo import reference as ref
 from voxwalk.stereo.config import StereoConfig
 from voxwalk.stereo.metrics import disparity_metrics
 from voxwalk.stereo.pipeline import StereoMatcher, match
@@ -41,6 +42,26 @@ def test_taichi_kernel_equals_numpy_costs(H, W, w, dmin, nd, ratio, bands):
     plain = trinocular_reference(left, right, top, w, dmin, nd, ratio)
     np.testing.assert_array_equal(got["k"], plain["k"])
     assert (got["k"] >= 0).mean() > 0.5 and np.unique(got["k"]).size > 2
+
+
+@pytest.mark.parametrize("H,W,w,dmin,nd,ratio,bands,size,cap", [(26, 40, 2, 1, 9, 0.5, 2, 5, 31),
+                                                                (31, 47, 3, 0, 17, 0.486, 3, 7, 0),
+                                                                (20, 60, 1, 5, 20, 0.9, 1, 111, 20)])
+def test_prefilter_kernel_equals_prefilter_then_inputs(H, W, w, dmin, nd, ratio, bands, size, cap):
+    """run_prefiltered (pre-filter fused with the inputs: Lp, Rs, the packed transposed top image)
+    leaves the fields and costs that the reference pre-filter followed by run gives."""
+    rng = np.random.default_rng(H + W + cap)
+    left = rng.integers(0, 256, (H, W), dtype=np.uint8)
+    right = np.clip(np.roll(left, -4, axis=1) + rng.integers(-30, 31, (H, W)), 0, 255).astype(np.uint8)
+    top = np.clip(np.roll(left, 2, axis=0) + rng.integers(-30, 31, (H, W)), 0, 255).astype(np.uint8)
+    vmax = 2 * cap if cap > 0 else 255
+    fused = TrinocularSad(H, W, w, dmin, nd, ratio, bands=bands, max_value=vmax)
+    fused.build_prep(size, cap)
+    fused.run_prefiltered(left, right, top)
+    plain = TrinocularSad(H, W, w, dmin, nd, ratio, bands=bands, max_value=vmax)
+    plain.run(*(ref.prefilter(im, size, cap) for im in (left, right, top)))
+    for name in ("Lp", "Rs", "Tt", "k_out", "s0", "sm1", "sp1"):
+        np.testing.assert_array_equal(getattr(fused, name).to_numpy(), getattr(plain, name).to_numpy(), err_msg=name)
 
 
 def test_taichi_chain_equals_numpy_chain(rng):

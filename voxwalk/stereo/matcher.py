@@ -110,6 +110,8 @@ class StereoMatcher:
             if TrinocularSad.fits(self.cfg.window_half_px, self.nd, vmax):  # else: the NumPy costs
                 self._tri = TrinocularSad(H, W, self.cfg.window_half_px, self.dmin, self.nd,
                                           self.top_offset_m / self.baseline_m, bands=self.cfg.bands, max_value=vmax)
+                # pre-filter fused with building the kernel's inputs (one Taichi pass)
+                self._tri.build_prep(self.cfg.prefilter_size_px, self.cfg.prefilter_cap)
         self._shape = shape
 
     def _pool(self):
@@ -156,29 +158,35 @@ class StereoMatcher:
             timing["filters_s"] = time.perf_counter() - t1
             timing["match_s"] = time.perf_counter() - t0
             return StereoResult(disp, code == 0, code, filtered.removed(), self.dmin, self.nd, timing)
-        texture = None
-        if cfg.texture:
-            texture = flt.texture_fast(left, cfg.window_half_px, vertical=cfg.trinocular)
-        if cfg.prefilter_cap > 0:
-            left, right = (flt.prefilter(im, cfg.prefilter_size_px, cfg.prefilter_cap) for im in (left, right))
-            if top is not None:
-                top = flt.prefilter(top, cfg.prefilter_size_px, cfg.prefilter_cap)
+        return self._match_trinocular(left, right, top, t0, timing)
+
+    def _match_trinocular(self, left, right, top, t0: float, timing: dict) -> StereoResult:
+        cfg = self.cfg
         if top is None:
             raise VoxwalkError("trinocular: no top image given (the input has no top camera)")
         if self.top_offset_m is None or not self.baseline_m:
             raise VoxwalkError("trinocular: the top camera offset and the baseline are needed")
         from .trinocular import SCALE, trinocular_costs
 
-        if self._tri is not None:  # Taichi kernel (exact, same costs as trinocular_costs)
-            self._tri.run(left, right, top)
-            timing["sad_s"] = time.perf_counter() - t0
-            t1 = time.perf_counter()
-            filtered = self._post.run(self._tri.costs, texture, cfg)
+        # the texture map on a worker thread; the right and top images' window sums (or pre-filter)
+        # on the other, beside the left's
+        pool = self._pool()
+        tex_job = pool.submit(flt.texture_fast, left, cfg.window_half_px, True) if cfg.texture else None
+        if self._tri is not None:  # Taichi kernels: pre-filter + inputs, SAD (the costs of trinocular_costs)
+            self._tri.run_prefiltered(left, right, top, pool)
         else:
+            if cfg.prefilter_cap > 0:
+                jobs = [pool.submit(flt.prefilter, im, cfg.prefilter_size_px, cfg.prefilter_cap) for im in (right, top)]
+                left = flt.prefilter(left, cfg.prefilter_size_px, cfg.prefilter_cap)
+                right, top = (j.result() for j in jobs)
             costs = trinocular_costs(left, right, top, cfg.window_half_px, self.dmin, self.nd,
                                      self.top_offset_m / self.baseline_m)
-            timing["sad_s"] = time.perf_counter() - t0
-            t1 = time.perf_counter()
+        texture = tex_job.result() if tex_job is not None else None
+        timing["sad_s"] = time.perf_counter() - t0
+        t1 = time.perf_counter()
+        if self._tri is not None:
+            filtered = self._post.run(self._tri.costs, texture, cfg)
+        else:
             filtered = self._post.run_arrays(costs, texture, self.dmin, cfg, pairs=2 * SCALE)
         disp, code = flt.finish(filtered, cfg)
         timing["filters_s"] = time.perf_counter() - t1

@@ -14,7 +14,7 @@ from ..backend import ensure_taichi
 from ..errors import VoxwalkError
 from .filters import POST_LANES, Filtered, WtaCosts, filter_args
 from .reference import check_pair
-from .sad_inputs import input_kernel, prefilter_input_kernel
+from .sad_inputs import input_kernel, prefilter_input_kernel, window_sums
 from .sad_kernel import BIG, GRAIN, LANES, SadLayout, fused_kernel, kmax_table, sad_kernel
 
 __all__ = ["GRAIN", "LANES", "SadMatcher"]
@@ -75,7 +75,8 @@ class SadMatcher:
         """Compile :meth:`run_prepared`'s kernel: pre-filter + the padded SAD inputs in one pass
         (:func:`~voxwalk.stereo.sad_kernel.prefilter_input_kernel`)."""
         prep = prefilter_input_kernel(self.layout, int(prefilter_size_px) // 2 * 2 + 1, int(prefilter_cap))
-        self._prep_kernel = lambda *arrays: prep(self.Lp, self.Rs, *arrays)
+        # the top image's arguments are not read without the vertical pair: any stand in
+        self._prep_kernel = lambda left, right, ls, rs: prep(self.Lp, self.Rs, self.Lp, left, right, left, ls, rs, ls)
         self._prep_size = (int(prefilter_size_px) // 2 * 2 + 1, int(prefilter_cap))
 
     def prepare(self, left: np.ndarray, right: np.ndarray, pool=None) -> None:
@@ -83,23 +84,12 @@ class SadMatcher:
 
         ``pool``: an executor; the right image's window sums are then computed beside the left's.
         """
-        import cv2
-
         check_pair(left, right)
         if left.shape != self.shape:
             raise VoxwalkError(f"left image: expected {self.shape[1]}x{self.shape[0]} (this matcher's size), "
                                f"got {left.shape[1]}x{left.shape[0]}")
-        n, cap = self._prep_size
         left, right = np.ascontiguousarray(left), np.ascontiguousarray(right)
-        if cap > 0:
-            box = lambda im: cv2.boxFilter(im, cv2.CV_32S, (n, n), normalize=False,  # noqa: E731
-                                           borderType=cv2.BORDER_REPLICATE)
-            job = pool.submit(box, right) if pool is not None else None
-            ls = box(left)
-            rs = job.result() if job is not None else box(right)
-        else:
-            ls = rs = np.zeros(self.shape, dtype=np.int32)
-        self._prep_kernel(left, right, ls, rs)
+        self._prep_kernel(left, right, *window_sums((left, right), *self._prep_size, pool))
 
     def run_prepared(self, left: np.ndarray, right: np.ndarray, pool=None) -> None:
         """Pre-filter and match from the raw images (see :meth:`build_prep`); results in the fields."""

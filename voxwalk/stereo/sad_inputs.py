@@ -49,32 +49,15 @@ ROW_ITERATIONS = 4   # per image row: Taichi's CPU range-for runs on one thread 
 EDGE_ITERATIONS = 64  # per padding row (the same reason)
 
 
-@functools.lru_cache(maxsize=None)
-def prefilter_input_kernel(layout: "SadLayout", size_px: int, cap: int):
-    """``prep(Lp, Rs, left, right, lsum, rsum)``: pre-filter + the padded inputs of the horizontal
-    pair in one pass.
-
-    Same definition as :func:`reference.prefilter`: rint(I - S/N) = floor((2 (N I - S) + N) / 2N)
-    (no ties since N is odd), S = the ``size_px`` window sum given by the caller (``lsum`` /
-    ``rsum``, OpenCV's integer box filter, SIMD), computed in float32 where that is exact
-    (:data:`FLOAT_EXACT_MAX_N`). Each row is written straight into the padded left image and the
-    reversed right image, rows spread over the threads: the interior columns without clamped
-    indices, then the edge columns and the padding rows as copies (measured in one process, one
-    thread, 616x472: 2.6 ms with clamped indices and the integer division, 1.7 ms so); ``cap`` 0
-    = no pre-filter.
-    """
+def _prefilter_func(size_px: int, cap: int):
+    """``pre(v, s)`` (a ``ti.func``): the pre-filtered value of pixel value v with window sum s
+    (see :func:`prefilter_input_kernel`); v itself with ``cap`` 0."""
     ti = ensure_taichi()
-    L = layout
-    H, W, w, dmin, P, U0 = L.height_px, L.width_px, L.window_half_px, L.min_disparity_px, L.pad_rows, L.u0
-    XS, RW = L.sum_columns, L.right_columns
     rp = int(size_px) // 2
     Np = (2 * rp + 1) ** 2
     cap = int(cap)
-    G, GE = ROW_ITERATIONS, EDGE_ITERATIONS
     use_float = Np <= FLOAT_EXACT_MAX_N
     inv = 1.0 / Np
-    R0 = U0 - dmin                       # Rs[., u] = R(., R0 - u): u = R0 - x
-    XR0, XR1 = max(0, R0 - RW + 1), min(W, R0 + 1)   # the columns x stored in Rs
 
     @ti.func
     def pre(v, s):
@@ -89,14 +72,54 @@ def prefilter_input_kernel(layout: "SadLayout", size_px: int, cap: int):
                 out = ti.min(ti.max(q, -cap), cap) + cap
         return out
 
+    return pre
+
+
+@functools.lru_cache(maxsize=None)
+def prefilter_input_kernel(layout: "SadLayout", size_px: int, cap: int, top_rows: int = 0):
+    """``prep(Lp, Rs, Tt, left, right, top, lsum, rsum, tsum)``: pre-filter + the padded inputs
+    of the horizontal pair in one pass, and with the vertical pair (``layout.vertical``) the
+    transposed top image ``Tt`` of ``top_rows`` rows as :func:`input_kernel` writes it (otherwise
+    ``Tt``, ``top`` and ``tsum`` are not read).
+
+    Same definition as :func:`reference.prefilter`: rint(I - S/N) = floor((2 (N I - S) + N) / 2N)
+    (no ties since N is odd), S = the ``size_px`` window sum given by the caller (``lsum`` /
+    ``rsum``, OpenCV's integer box filter, SIMD), computed in float32 where that is exact
+    (:data:`FLOAT_EXACT_MAX_N`). Each row is written straight into the padded left image and the
+    reversed right image, rows spread over the threads: the interior columns without clamped
+    indices, then the edge columns and the padding rows as copies (measured in one process, one
+    thread, 616x472: 2.6 ms with clamped indices and the integer division, 1.7 ms so); ``cap`` 0
+    = no pre-filter.
+    """
+    from .sad_kernel import TOP_SHIFT
+
+    ti = ensure_taichi()
+    L = layout
+    H, W, w, dmin, P, U0 = L.height_px, L.width_px, L.window_half_px, L.min_disparity_px, L.pad_rows, L.u0
+    XS, RW = L.sum_columns, L.right_columns
+    TRI, TR = bool(L.vertical), int(top_rows)
+    G, GE = ROW_ITERATIONS, EDGE_ITERATIONS
+    pre = _prefilter_func(size_px, cap)
+    R0 = U0 - dmin                       # Rs[., u] = R(., R0 - u): u = R0 - x
+    XR0, XR1 = max(0, R0 - RW + 1), min(W, R0 + 1)   # the columns x stored in Rs
+
     @ti.kernel
-    def prep(Lp: ti.template(), Rs: ti.template(), lim: ti.types.ndarray(dtype=ti.u8, ndim=2),
-             rim: ti.types.ndarray(dtype=ti.u8, ndim=2), lsum: ti.types.ndarray(dtype=ti.i32, ndim=2),
-             rsum: ti.types.ndarray(dtype=ti.i32, ndim=2)):
+    def prep(Lp: ti.template(), Rs: ti.template(), Tt: ti.template(), lim: ti.types.ndarray(dtype=ti.u8, ndim=2),
+             rim: ti.types.ndarray(dtype=ti.u8, ndim=2), tim: ti.types.ndarray(dtype=ti.u8, ndim=2),
+             lsum: ti.types.ndarray(dtype=ti.i32, ndim=2), rsum: ti.types.ndarray(dtype=ti.i32, ndim=2),
+             tsum: ti.types.ndarray(dtype=ti.i32, ndim=2)):
         for t in range(H * G):
             if t % G == 0:
                 y = t // G
                 yp = y + P
+                if ti.static(TRI):
+                    # the transposed top image's row y (rows y + 1 joined in below)
+                    for x in range(W):
+                        Tt[x + w + 1, yp] = pre(ti.cast(tim[y, x], ti.i32), tsum[y, x])
+                    for xi in range(w + 1):
+                        Tt[xi, yp] = Tt[w + 1, yp]
+                    for xi in range(w + 1 + W, XS):
+                        Tt[xi, yp] = Tt[w + W, yp]
                 for x in range(W):
                     Lp[yp, x + w + 1] = pre(ti.cast(lim[y, x], ti.i32), lsum[y, x])
                 for x in range(XR0, XR1):
@@ -124,5 +147,35 @@ def prefilter_input_kernel(layout: "SadLayout", size_px: int, cap: int):
                     Lp[dst, xi] = Lp[src, xi]
                 for u in range(RW):
                     Rs[dst, u] = Rs[src, u]
+        if ti.static(TRI):
+            # per column, in row order: each entry joined with the next row (rows beyond the image:
+            # the first and the last row); columns spread over the threads (GE iterations each)
+            for t in range(XS * GE):
+                if t % GE == 0:
+                    xi = t // GE
+                    first = Tt[xi, P]
+                    for yp in range(P, H - 1 + P):
+                        Tt[xi, yp] = Tt[xi, yp] | (Tt[xi, yp + 1] << TOP_SHIFT)
+                    last = Tt[xi, H - 1 + P] | (Tt[xi, H - 1 + P] << TOP_SHIFT)
+                    for yp in range(P):
+                        Tt[xi, yp] = first | (first << TOP_SHIFT)
+                    for yp in range(H - 1 + P, TR):
+                        Tt[xi, yp] = last
 
     return prep
+
+
+def window_sums(images, size_px: int, cap: int, pool=None) -> list:
+    """The pre-filter's window sums of uint8 images (OpenCV's exact integer box filter, ``size_px``
+    odd, edge replication) for :func:`prefilter_input_kernel`: the first image's on this thread,
+    the others' on ``pool`` (an executor) if given; zeros with ``cap`` 0 (no pre-filter)."""
+    import cv2
+    import numpy as np
+
+    if cap <= 0:
+        return [np.zeros(images[0].shape, dtype=np.int32)] * len(images)
+    box = lambda im: cv2.boxFilter(im, cv2.CV_32S, (size_px, size_px), normalize=False,  # noqa: E731
+                                   borderType=cv2.BORDER_REPLICATE)
+    jobs = [pool.submit(box, im) for im in images[1:]] if pool is not None else []
+    first = box(images[0])
+    return [first] + ([j.result() for j in jobs] if pool is not None else [box(im) for im in images[1:]])

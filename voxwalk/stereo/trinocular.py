@@ -19,7 +19,7 @@ from ..backend import ensure_taichi
 from ..errors import VoxwalkError
 from . import reference as ref
 from .filters import WtaCosts
-from .sad_inputs import input_kernel
+from .sad_inputs import input_kernel, prefilter_input_kernel, window_sums
 from .sad_kernel import LANES, SCALE, SadLayout, kmax_table, packed_bits, sad_kernel
 
 
@@ -181,6 +181,7 @@ class TrinocularSad:
         self.dv16v.from_numpy(pad(dv16))
         self._kmax = kmax_table(layout)
         self.kmax.from_numpy(self._kmax)
+        self._layout, self._top_rows = layout, TR
         inputs = input_kernel(layout)
         self._build_kernel = lambda left, right, top: inputs(self.Lp, self.Rs, self.Tt, left, right, top)
         sad = sad_kernel(layout)
@@ -208,6 +209,27 @@ class TrinocularSad:
             raise VoxwalkError(f"left image: expected {self.shape[1]}x{self.shape[0]} (this matcher's size), "
                                f"got {left.shape[1]}x{left.shape[0]}")
         self._build_kernel(*(np.ascontiguousarray(a) for a in (left, right, top)))
+        self._sad_kernel()
+
+    def build_prep(self, prefilter_size_px: int, prefilter_cap: int) -> None:
+        """Compile :meth:`run_prefiltered`'s kernel: the pre-filter and the SAD kernel's three
+        inputs in one pass (:func:`~voxwalk.stereo.sad_inputs.prefilter_input_kernel`)."""
+        n, cap = int(prefilter_size_px) // 2 * 2 + 1, int(prefilter_cap)
+        prep = prefilter_input_kernel(self._layout, n, cap, self._top_rows)
+        self._prep_kernel = lambda *arrays: prep(self.Lp, self.Rs, self.Tt, *arrays)
+        self._prep_size = (n, cap)
+
+    def run_prefiltered(self, left: np.ndarray, right: np.ndarray, top: np.ndarray, pool=None) -> None:
+        """Pre-filter (as :func:`~voxwalk.stereo.filters.prefilter`, see :meth:`build_prep`) and
+        match the raw images; the results stay in the fields (:attr:`costs`). ``pool``: an
+        executor, for the right and top images' window sums beside the left's."""
+        ref.check_pair(left, right)
+        ref.check_pair(left, top, ("left", "top"))
+        if left.shape != self.shape:
+            raise VoxwalkError(f"left image: expected {self.shape[1]}x{self.shape[0]} (this matcher's size), "
+                               f"got {left.shape[1]}x{left.shape[0]}")
+        images = tuple(np.ascontiguousarray(a) for a in (left, right, top))
+        self._prep_kernel(*images, *window_sums(images, *self._prep_size, pool))
         self._sad_kernel()
 
     def compute(self, left: np.ndarray, right: np.ndarray, top: np.ndarray) -> dict:
