@@ -75,6 +75,40 @@ def _prefilter_func(size_px: int, cap: int):
     return pre
 
 
+def _top_funcs(layout: "SadLayout", top_rows: int, pre):
+    """``(top_row(Tt, top, tsum, y, yp), top_column(Tt, xi))`` (``ti.func``): the pre-filtered
+    top image's row y written into column yp of the transposed ``Tt`` (edge columns clamped),
+    then, once all rows are there, column xi's entries joined with the next row's
+    (``sad_kernel.TOP_SHIFT``; rows beyond the image: the first and the last row)."""
+    from .sad_kernel import TOP_SHIFT
+
+    ti = ensure_taichi()
+    L = layout
+    H, W, w, P, XS, TR = L.height_px, L.width_px, L.window_half_px, L.pad_rows, L.sum_columns, int(top_rows)
+
+    @ti.func
+    def top_row(Tt: ti.template(), tim: ti.template(), tsum: ti.template(), y, yp):
+        for x in range(W):
+            Tt[x + w + 1, yp] = pre(ti.cast(tim[y, x], ti.i32), tsum[y, x])
+        for xi in range(w + 1):
+            Tt[xi, yp] = Tt[w + 1, yp]
+        for xi in range(w + 1 + W, XS):
+            Tt[xi, yp] = Tt[w + W, yp]
+
+    @ti.func
+    def top_column(Tt: ti.template(), xi):
+        first = Tt[xi, P]
+        for yp in range(P, H - 1 + P):  # in row order: row yp + 1 is still alone when read
+            Tt[xi, yp] = Tt[xi, yp] | (Tt[xi, yp + 1] << TOP_SHIFT)
+        last = Tt[xi, H - 1 + P] | (Tt[xi, H - 1 + P] << TOP_SHIFT)
+        for yp in range(P):
+            Tt[xi, yp] = first | (first << TOP_SHIFT)
+        for yp in range(H - 1 + P, TR):
+            Tt[xi, yp] = last
+
+    return top_row, top_column
+
+
 @functools.lru_cache(maxsize=None)
 def prefilter_input_kernel(layout: "SadLayout", size_px: int, cap: int, top_rows: int = 0):
     """``prep(Lp, Rs, Tt, left, right, top, lsum, rsum, tsum)``: pre-filter + the padded inputs
@@ -91,15 +125,14 @@ def prefilter_input_kernel(layout: "SadLayout", size_px: int, cap: int, top_rows
     thread, 616x472: 2.6 ms with clamped indices and the integer division, 1.7 ms so); ``cap`` 0
     = no pre-filter.
     """
-    from .sad_kernel import TOP_SHIFT
-
     ti = ensure_taichi()
     L = layout
     H, W, w, dmin, P, U0 = L.height_px, L.width_px, L.window_half_px, L.min_disparity_px, L.pad_rows, L.u0
     XS, RW = L.sum_columns, L.right_columns
-    TRI, TR = bool(L.vertical), int(top_rows)
+    TRI = bool(L.vertical)
     G, GE = ROW_ITERATIONS, EDGE_ITERATIONS
     pre = _prefilter_func(size_px, cap)
+    top_row, top_column = _top_funcs(layout, int(top_rows), pre)
     R0 = U0 - dmin                       # Rs[., u] = R(., R0 - u): u = R0 - x
     XR0, XR1 = max(0, R0 - RW + 1), min(W, R0 + 1)   # the columns x stored in Rs
 
@@ -113,13 +146,7 @@ def prefilter_input_kernel(layout: "SadLayout", size_px: int, cap: int, top_rows
                 y = t // G
                 yp = y + P
                 if ti.static(TRI):
-                    # the transposed top image's row y (rows y + 1 joined in below)
-                    for x in range(W):
-                        Tt[x + w + 1, yp] = pre(ti.cast(tim[y, x], ti.i32), tsum[y, x])
-                    for xi in range(w + 1):
-                        Tt[xi, yp] = Tt[w + 1, yp]
-                    for xi in range(w + 1 + W, XS):
-                        Tt[xi, yp] = Tt[w + W, yp]
+                    top_row(Tt, tim, tsum, y, yp)
                 for x in range(W):
                     Lp[yp, x + w + 1] = pre(ti.cast(lim[y, x], ti.i32), lsum[y, x])
                 for x in range(XR0, XR1):
@@ -152,15 +179,7 @@ def prefilter_input_kernel(layout: "SadLayout", size_px: int, cap: int, top_rows
             # the first and the last row); columns spread over the threads (GE iterations each)
             for t in range(XS * GE):
                 if t % GE == 0:
-                    xi = t // GE
-                    first = Tt[xi, P]
-                    for yp in range(P, H - 1 + P):
-                        Tt[xi, yp] = Tt[xi, yp] | (Tt[xi, yp + 1] << TOP_SHIFT)
-                    last = Tt[xi, H - 1 + P] | (Tt[xi, H - 1 + P] << TOP_SHIFT)
-                    for yp in range(P):
-                        Tt[xi, yp] = first | (first << TOP_SHIFT)
-                    for yp in range(H - 1 + P, TR):
-                        Tt[xi, yp] = last
+                    top_column(Tt, t // GE)
 
     return prep
 

@@ -126,6 +126,23 @@ def _pair_funcs(layout: SadLayout):
     return adh, adv
 
 
+def _halved_min(n: int):
+    """A ``ti.func`` giving the minimum of lanes 0 .. n-1 of a vector (n a power of two): the
+    halves min'ed, then the same on n/2 lanes."""
+    ti = ensure_taichi()
+    if n == 1:
+        @ti.func
+        def first(v):
+            return v[0]
+        return first
+    h, rest = n // 2, _halved_min(n // 2)
+
+    @ti.func
+    def halve(v):
+        return rest(ti.Vector([ti.min(v[j], v[j + h]) for j in ti.static(range(h))]))
+    return halve
+
+
 def _wta_funcs(layout: SadLayout, adh, adv):
     """(wta1, wta2): one pixel's running sums updated and its packed minimum, for the horizontal
     pair alone and for both pairs."""
@@ -136,22 +153,7 @@ def _wta_funcs(layout: SadLayout, adh, adv):
     # 616x472: the tree 3.5 % faster than a butterfly on full-width vectors (log2 V permuted
     # mins), which was 1.1-1.5 % faster than the chain
     TREE = V & (V - 1) == 0
-
-    def _halved_min(n):
-        # a ti.func reducing lanes 0 .. n-1 of a vector: halves min'ed, then the same on n/2 lanes
-        if n == 1:
-            @ti.func
-            def first(v):
-                return v[0]
-            return first
-        h, rest = n // 2, _halved_min(n // 2)
-
-        @ti.func
-        def halve(v):
-            return rest(ti.Vector([ti.min(v[j], v[j + h]) for j in ti.static(range(h))]))
-        return halve
-
-    tree_min = _halved_min(V)
+    tree_min = _halved_min(V) if TREE else None
 
     @ti.func
     def _hmin(mv):
