@@ -777,3 +777,41 @@ def foot_at_(pose, side, env):
     from voxwalk.planning.footsteps import foot_at
 
     return foot_at(pose, side, env.feet_spread_m)
+
+
+def test_feasible_widths_fold_the_arms_before_a_gate_that_traps_the_twisted_body(nav):
+    """A gate that the body twisted far with its arms down passes, after which only folded postures
+    fit, where folding there would sweep the hand through the board (nav/gates_walled with stereo:
+    a stop in the gate): with ``feasible_widths`` the arms fold before the gate and the placement
+    goes through; without it (the default) it takes the twisted body in and stalls there."""
+    import dataclasses
+
+    from voxwalk.planning.footsteps import STALL_MARK, place_steps
+
+    body, env = nav.body, nav.env
+    K, n = len(body.classes), 201
+    dense = np.column_stack([np.linspace(0.0, 2.0, n), np.zeros(n), np.zeros(n)])
+    twisted = {6.0, 7.0}  # standard arms, waist twisted 1.17 / 1.26 rad
+    fk = np.ones((n, K), bool)
+    gate, after = slice(60, 91), slice(91, n)  # the gate 0.6-0.9 m ahead, a few strides from the start
+    fk[gate] = [[c.u in twisted or c.u == max(body.u_levels) for c in body.classes]] * 31  # twisted, or folded flat
+    fk[after] = [[c.arms == "folded" for c in body.classes]] * (n - 91)
+
+    class Checker:
+        def fits(self, *pose):
+            return np.ones(K, bool), np.ones(K, bool)
+
+        def transition_fits(self, x, y, yaw, a, b, s_lo=0.0, s_hi=1.0, check=0):
+            fold = body.classes[a].arms != body.classes[b].arms
+            return not (fold and 0.55 <= x <= 0.95)  # the hand's arc meets the board there
+
+    feet = {"left": foot_at_(dense[0], "left", env), "right": foot_at_(dense[0], "right", env)}
+    args = (dense, fk, fk.copy(), body, env, nav.limits)
+    tail = (feet, "left", env.standard_waist_height_m, 0, 40, Checker(), np.ones(n, int))
+    assert not nav.rules.feasible_widths  # off by default
+    off = place_steps(*args, nav.rules, *tail)
+    assert off.stop_kind is not None and (off.stop_kind == StopKind.KINEMATICS or STALL_MARK in off.stop_reason)
+    on = place_steps(*args, dataclasses.replace(nav.rules, feasible_widths=True), *tail)
+    assert on.steps and on.stop_kind is None, (on.stop_kind, on.stop_reason)
+    in_gate = [s for s in on.steps if 0.6 <= s.body_pose[0] <= 0.9]
+    assert in_gate and all(body.classes[s.body_class].arms == "folded" for s in in_gate)

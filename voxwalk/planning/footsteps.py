@@ -58,6 +58,7 @@ class PostureRules:
     min_step_length_m: float
     width_lead: float = 2.0  # a width change starts when the steps left <= width_lead x the levels to go + 1
     changes_through_unobserved: bool = False  # last attempt: a change's arc in space not observed occupied
+    feasible_widths: bool = False  # narrow to the widest level that leads on (PostureLadder.feasible_widths)
 
 
 STALL_MARK = "no step placed from"  # in a stop reason: the placement stalled on a posture change
@@ -160,24 +161,28 @@ class _Placer:
 
     def __init__(self, dense, fits_known, fits_opt, body, env, lim, rules, checker, target_cls=None,
                  change_check: int = CHANGE_FULL):
-        self.dense, self.fk, self.fo, self.body, self.env = dense, fits_known, fits_opt, body, env
-        self.target_cls = target_cls
+        self.dense, self.fk, self.fo, self.body, self.env, self.target_cls = dense, fits_known, fits_opt, body, env, \
+            target_cls
         self.change_check = change_check  # how the postures in between a change are checked (CHANGE_*)
         self.lim, self.rules, self.checker = lim, rules, checker
         self.lad, self.N = PostureLadder(body), len(dense)
-        self.hl_tab, _ = self.lad.allow_tables(fits_known)
-        self.feas = self.lad.feasible_widths(fits_known, lambda i, a, b: checker is None or change_possible(
-            checker, dense, fits_known, i, a, b))
-        self.ul_tab = self.lad.feasible_width_table(fits_known, self.feas)  # the widest that leads on
+        self.hl_tab, self.ul_tab = self.lad.allow_tables(fits_known)
+        self.feas = None  # without rules.feasible_widths every level that fits leads on
+        if rules.feasible_widths:
+            self.feas = self.lad.feasible_widths(fits_known, lambda i, a, b: checker is None or change_possible(
+                checker, dense, fits_known, i, a, b))
+            self.ul_tab = self.lad.feasible_width_table(fits_known, self.feas)  # the widest that leads on
         self.hl_opt, _ = self.lad.allow_tables(fits_opt)
         self.spread = env.feet_spread_m
         self.s = _progress(dense, self.spread / 2)
 
-    def leads_on(self, i: int, h: float, ul: int) -> bool:
-        """Whether posture (h, ul) at dense pose ``i`` leads on along the path (:meth:`PostureLadder.
-        feasible_widths`; True where no posture does at that waist: nothing to choose from)."""
+    def leads_on(self, i: int, h: float, ul: int, uc: int) -> bool:
+        """Whether width ``uc`` (waist ``h``, from ``ul``) at dense pose ``i`` leads on (``self.feas``; kept or
+        changed to), or no width does at that waist (nothing to choose from)."""
+        if self.feas is None:
+            return True
         wl = self.lad.level_at_or_above(h)
-        return bool(self.feas[i, wl, ul]) or not self.feas[i, wl].any()
+        return bool(self.feas[i, wl, uc]) or not self.feas[i, wl].any()
 
     def step_len(self, h: float) -> float:
         r = self.rules
@@ -275,7 +280,7 @@ class _Placer:
         for j, land in ((idx[swing], stay), (idx[stance], foot_at(self.dense[idx[stance]], swing, self.spread))):
             ok = math.hypot(land.x_m - st.x_m, land.y_m - st.y_m) <= dmax + 1e-9 if land is stay else \
                 reachable(st, land, swing, self.lim, L, self.spread, dmax)  # standing: only the walker's distance
-            if ok and self.leads_on(b, hc, uc) and self.fits_sweep([b], c0, c1, mid_pose(st, land)):
+            if ok and self.leads_on(b, hc, ul, uc) and self.fits_sweep([b], c0, c1, mid_pose(st, land)):
                 return j, land, mid_pose(st, land), b, c1
         return None
 
@@ -300,7 +305,7 @@ class _Placer:
                 continue  # the foot would not move on: a change in place (in_place), not a landing
             bp = mid_pose(feet[stance], land)
             b_new = max(b, (idx[stance] + j) // 2)
-            if self.leads_on(b_new, hc, uc) and self.fits_sweep(range(b, b_new + 1), c0, c1, bp):
+            if self.leads_on(b_new, hc, ul, uc) and self.fits_sweep(range(b, b_new + 1), c0, c1, bp):
                 return j, land, bp, b_new, c1
         return None
 

@@ -85,6 +85,13 @@ class NavConfig:
                "observed occupied (with stereo the space beside the body, nearer than the matcher's range, often "
                "stays unobserved). Off by default: on nav/l_corridor with stereo it let the left hand untwist "
                "into the unobserved corner of the inner wall (a contact); false: the placement stops there")
+    feasible_widths: bool = field(
+        False, "narrow only to width levels that lead on along the path (a backward pass over it: the levels that "
+               "fit and can change one ladder step at a time, each change's arc clear of observed occupied space; "
+               "PostureLadder.feasible_widths), not to the widest that fits here. Off by default: it passes "
+               "nav/gates_walled with exact depth in 41 views (50 without) and, replayed, the stereo run's gate-2 "
+               "trap, but it shifted nav/duck_twist_fold with exact depth onto a path where the placement's "
+               "in-place posture changes undo each other (kinematics at x = 3.16 m)")
     lookahead_m: float = field(3.0, "walking planning space: how far along the path the posture rules look [m]")
     max_side_step_m: float = field(0.10, "largest lateral step beyond the nominal feet spread [m]")
     max_backward_step_m: float = field(0.05, "largest step backwards [m]")
@@ -238,7 +245,8 @@ class Navigator:
                                  cfg.min_feet_spread_m, cfg.max_turn_step_rad, cfg.max_step_distance_m)
         self.rules = PostureRules(cfg.max_waist_change_m, cfg.lookahead_m, cfg.nominal_step_length_m,
                                   cfg.step_reach_fraction, cfg.min_step_length_m,
-                                  changes_through_unobserved=cfg.posture_changes_through_unobserved)
+                                  changes_through_unobserved=cfg.posture_changes_through_unobserved,
+                                  feasible_widths=cfg.feasible_widths)
         self.params = SearchParams(cfg.stride_m, cfg.short_stride_m, cfg.side_step_m, cfg.key_res_m, cfg.goal_tol_m,
                                    cfg.goal_yaw_tol_rad, cfg.unknown_penalty, cfg.side_cost_factor, cfg.turn_cost_s,
                                    cfg.max_expansions, cfg.heuristic_weight, cfg.heading_bins, cfg.change_cost_s)
