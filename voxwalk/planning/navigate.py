@@ -88,10 +88,10 @@ class NavConfig:
     feasible_widths: bool = field(
         False, "narrow only to width levels that lead on along the path (a backward pass over it: the levels that "
                "fit and can change one ladder step at a time, each change's arc clear of observed occupied space; "
-               "PostureLadder.feasible_widths), not to the widest that fits here. Off by default: it passes "
-               "nav/gates_walled with exact depth in 41 views (50 without) and, replayed, the stereo run's gate-2 "
-               "trap, but it shifted nav/duck_twist_fold with exact depth onto a path where the placement's "
-               "in-place posture changes undo each other (kinematics at x = 3.16 m)")
+               "PostureLadder.feasible_widths), not to the widest that fits here. Off by default: replayed, it "
+               "passes the nav/gates_walled stereo run's gate-2 trap, but closed loop with exact depth "
+               "nav/gates_walled and nav/duck_twist_fold stop kinematics (x = 6.44 and 3.16 m), where the "
+               "placement's in-place posture changes undo each other view after view")
     lookahead_m: float = field(3.0, "walking planning space: how far along the path the posture rules look [m]")
     max_side_step_m: float = field(0.10, "largest lateral step beyond the nominal feet spread [m]")
     max_backward_step_m: float = field(0.05, "largest step backwards [m]")
