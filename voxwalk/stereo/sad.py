@@ -14,7 +14,7 @@ from ..backend import ensure_taichi
 from ..errors import VoxwalkError
 from .filters import POST_LANES, Filtered, WtaCosts, filter_args
 from .reference import check_pair
-from .sad_inputs import input_kernel, prefilter_input_kernel, window_sums
+from .sad_inputs import check_size, input_kernel, prefilter_input_kernel, prefilter_size, window_sums
 from .sad_kernel import BIG, GRAIN, LANES, SadLayout, fused_kernel, kmax_table, sad_kernel
 
 __all__ = ["GRAIN", "LANES", "SadMatcher"]
@@ -74,10 +74,10 @@ class SadMatcher:
     def build_prep(self, prefilter_size_px: int, prefilter_cap: int) -> None:
         """Compile :meth:`run_prepared`'s kernel: pre-filter + the padded SAD inputs in one pass
         (:func:`~voxwalk.stereo.sad_kernel.prefilter_input_kernel`)."""
-        prep = prefilter_input_kernel(self.layout, int(prefilter_size_px) // 2 * 2 + 1, int(prefilter_cap))
+        self._prep_size = prefilter_size(prefilter_size_px, prefilter_cap)
+        prep = prefilter_input_kernel(self.layout, *self._prep_size)
         # the top image's arguments are not read without the vertical pair: any stand in
         self._prep_kernel = lambda left, right, ls, rs: prep(self.Lp, self.Rs, self.Lp, left, right, left, ls, rs, ls)
-        self._prep_size = (int(prefilter_size_px) // 2 * 2 + 1, int(prefilter_cap))
 
     def prepare(self, left: np.ndarray, right: np.ndarray, pool=None) -> None:
         """Pre-filter the raw images into the SAD kernel's inputs (see :meth:`build_prep`).
@@ -85,9 +85,7 @@ class SadMatcher:
         ``pool``: an executor; the right image's window sums are then computed beside the left's.
         """
         check_pair(left, right)
-        if left.shape != self.shape:
-            raise VoxwalkError(f"left image: expected {self.shape[1]}x{self.shape[0]} (this matcher's size), "
-                               f"got {left.shape[1]}x{left.shape[0]}")
+        check_size(left, self.shape)
         left, right = np.ascontiguousarray(left), np.ascontiguousarray(right)
         self._prep_kernel(left, right, *window_sums((left, right), *self._prep_size, pool))
 
@@ -127,9 +125,7 @@ class SadMatcher:
     def upload(self, left: np.ndarray, right: np.ndarray) -> None:
         """The images into the SAD kernel's inputs (padded left, reversed right), not pre-filtered."""
         check_pair(left, right)
-        if left.shape != self.shape:
-            raise VoxwalkError(f"left image: expected {self.shape[1]}x{self.shape[0]} (this matcher's size), "
-                               f"got {left.shape[1]}x{left.shape[0]}")
+        check_size(left, self.shape)
         self._inputs(np.ascontiguousarray(left), np.ascontiguousarray(right))
 
     def compute(self, left: np.ndarray, right: np.ndarray) -> dict[str, np.ndarray]:

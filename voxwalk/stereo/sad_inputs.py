@@ -198,3 +198,18 @@ def window_sums(images, size_px: int, cap: int, pool=None) -> list:
     jobs = [pool.submit(box, im) for im in images[1:]] if pool is not None else []
     first = box(images[0])
     return [first] + ([j.result() for j in jobs] if pool is not None else [box(im) for im in images[1:]])
+
+
+def prefilter_size(size_px: int, cap: int) -> tuple[int, int]:
+    """(window, cap) as :func:`prefilter_input_kernel` and :func:`window_sums` take them: the
+    window rounded to the odd size at or above ``size_px``."""
+    return int(size_px) // 2 * 2 + 1, int(cap)
+
+
+def check_size(left, shape: tuple[int, int]) -> None:
+    """A one-line error unless the left image has a kernel's compiled ``shape`` (H, W)."""
+    from ..errors import VoxwalkError
+
+    if left.shape != tuple(shape):
+        raise VoxwalkError(f"left image: expected {shape[1]}x{shape[0]} (this matcher's size), "
+                           f"got {left.shape[1]}x{left.shape[0]}")

@@ -19,7 +19,7 @@ from ..backend import ensure_taichi
 from ..errors import VoxwalkError
 from . import reference as ref
 from .filters import WtaCosts
-from .sad_inputs import input_kernel, prefilter_input_kernel, window_sums
+from .sad_inputs import check_size, input_kernel, prefilter_input_kernel, prefilter_size, window_sums
 from .sad_kernel import LANES, SCALE, SadLayout, kmax_table, packed_bits, sad_kernel
 
 
@@ -205,19 +205,16 @@ class TrinocularSad:
         """Match; the results stay in the fields (:attr:`costs`)."""
         ref.check_pair(left, right)
         ref.check_pair(left, top, ("left", "top"))
-        if left.shape != self.shape:
-            raise VoxwalkError(f"left image: expected {self.shape[1]}x{self.shape[0]} (this matcher's size), "
-                               f"got {left.shape[1]}x{left.shape[0]}")
+        check_size(left, self.shape)
         self._build_kernel(*(np.ascontiguousarray(a) for a in (left, right, top)))
         self._sad_kernel()
 
     def build_prep(self, prefilter_size_px: int, prefilter_cap: int) -> None:
         """Compile :meth:`run_prefiltered`'s kernel: the pre-filter and the SAD kernel's three
         inputs in one pass (:func:`~voxwalk.stereo.sad_inputs.prefilter_input_kernel`)."""
-        n, cap = int(prefilter_size_px) // 2 * 2 + 1, int(prefilter_cap)
-        prep = prefilter_input_kernel(self._layout, n, cap, self._top_rows)
+        self._prep_size = prefilter_size(prefilter_size_px, prefilter_cap)
+        prep = prefilter_input_kernel(self._layout, *self._prep_size, self._top_rows)
         self._prep_kernel = lambda *arrays: prep(self.Lp, self.Rs, self.Tt, *arrays)
-        self._prep_size = (n, cap)
 
     def run_prefiltered(self, left: np.ndarray, right: np.ndarray, top: np.ndarray, pool=None) -> None:
         """Pre-filter (as :func:`~voxwalk.stereo.filters.prefilter`, see :meth:`build_prep`) and
@@ -225,9 +222,7 @@ class TrinocularSad:
         executor, for the right and top images' window sums beside the left's."""
         ref.check_pair(left, right)
         ref.check_pair(left, top, ("left", "top"))
-        if left.shape != self.shape:
-            raise VoxwalkError(f"left image: expected {self.shape[1]}x{self.shape[0]} (this matcher's size), "
-                               f"got {left.shape[1]}x{left.shape[0]}")
+        check_size(left, self.shape)
         images = tuple(np.ascontiguousarray(a) for a in (left, right, top))
         self._prep_kernel(*images, *window_sums(images, *self._prep_size, pool))
         self._sad_kernel()
