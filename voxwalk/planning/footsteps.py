@@ -33,8 +33,9 @@ import numpy as np
 
 from ..formats.plan import Pose2D, StopKind
 from .body import BodyModel
-from .ladder import PostureLadder
-from .search import CHANGE_CORE, CHANGE_FULL, CHANGE_NOT_OCCUPIED, PoseChecker, change_possible, sweep_samples, wrap
+from .dense_path import LANDING_STEP_M, progress_along
+from .ladder import PostureLadder, posture_key
+from .search import CHANGE_CORE, CHANGE_FULL, CHANGE_NOT_OCCUPIED, PoseChecker, change_possible, wrap
 
 
 @dataclass(frozen=True)
@@ -77,6 +78,7 @@ class PlacedStep:
     body_class: int
     body_pose: tuple[float, float, float]
     step_length_m: float = 0.0      # the landing ahead of the support foot, in its frame
+    in_place: bool = False          # a posture change in place (_Placer.in_place), not a landing
 
 
 @dataclass
@@ -90,43 +92,21 @@ class Placement:
     change: tuple[int, int] | None = None  # stalled on a posture change: (from class, to class)
 
 
-LANDING_STEP_M = 0.01  # spacing of the landing positions between the search's checked poses
-
-
-def densify(poses: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """((M, 3) poses, (M,) bool checked): poses through the given ones, every ``LANDING_STEP_M``,
-    where ``checked`` marks the cut the search made to check each move's sweep
-    (:func:`~voxwalk.planning.search.sweep_samples`): only those carry the search's evidence."""
-    out, checked = [poses[0]], [True]
-    for a, b in zip(poses[:-1], poses[1:]):
-        d = math.hypot(b[0] - a[0], b[1] - a[1])
-        dyaw = wrap(b[2] - a[2])
-        n = sweep_samples(d, dyaw)
-        sub = max(1, int(math.ceil(d / n / LANDING_STEP_M - 1e-9)))
-        for k in range(1, n * sub + 1):
-            t = k / (n * sub)
-            out.append(np.array([a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1]), wrap(a[2] + t * dyaw)]))
-            checked.append(k % sub == 0)
-    return np.array(out), np.array(checked)
-
-
-def spread_fits(fits: np.ndarray, checked: np.ndarray) -> np.ndarray:
-    """Fits at the unchecked poses: those of the nearest checked pose (the search's samples are
-    the evidence; the clearance margins cover the body between two samples)."""
-    out = fits.copy()
-    idx = np.nonzero(checked)[0]
-    for a, b in zip(idx[:-1], idx[1:]):
-        if b > a + 1:
-            mid = (a + b) // 2
-            out[a + 1:mid + 1] = fits[a]
-            out[mid + 1:b] = fits[b]
-    return out
-
-
 def foot_at(pose, side: str, spread_m: float) -> Pose2D:
     x, y, yaw = pose
     o = spread_m / 2 if side == "left" else -spread_m / 2
     return Pose2D(float(x - math.sin(yaw) * o), float(y + math.cos(yaw) * o), float(wrap(yaw)))
+
+
+def foot_index(dense: np.ndarray, foot: Pose2D, side: str, spread_m: float) -> int:
+    """The last dense pose, from the first on, whose ``side`` foot place ``foot`` is already at or ahead
+    of (along the pose's heading, to half a landing spacing): a landing of that foot lies beyond it
+    (a front foot half a stride ahead of the body does not "land" a few millimetres from where it stands)."""
+    o = spread_m / 2 if side == "left" else -spread_m / 2
+    c, s = np.cos(dense[:, 2]), np.sin(dense[:, 2])
+    ahead = c * (foot.x_m - (dense[:, 0] - s * o)) + s * (foot.y_m - (dense[:, 1] + c * o))
+    behind = np.nonzero(ahead < -LANDING_STEP_M / 2)[0]
+    return int(len(dense) - 1 if not len(behind) else max(behind[0] - 1, 0))
 
 
 def mid_pose(a: Pose2D, b: Pose2D) -> tuple[float, float, float]:
@@ -150,12 +130,6 @@ def reachable(stance: Pose2D, land: Pose2D, swing: str, lim: StepLimits, fwd_max
     return abs(wrap(land.yaw_rad - stance.yaw_rad)) <= lim.max_turn_rad + 1e-9
 
 
-def _progress(dense: np.ndarray, turn_equiv_m: float) -> np.ndarray:
-    d = np.hypot(np.diff(dense[:, 0]), np.diff(dense[:, 1]))
-    t = np.abs([wrap(a) for a in np.diff(dense[:, 2])]) * turn_equiv_m
-    return np.concatenate([[0.0], np.cumsum(np.maximum(d, t))])
-
-
 class _Placer:
     """State of one greedy placement (see :func:`place_steps`)."""
 
@@ -174,7 +148,7 @@ class _Placer:
             self.ul_tab = self.lad.feasible_width_table(fits_known, self.feas)  # the widest that leads on
         self.hl_opt, _ = self.lad.allow_tables(fits_opt)
         self.spread = env.feet_spread_m
-        self.s = _progress(dense, self.spread / 2)
+        self.s = progress_along(dense, self.spread / 2)
 
     def leads_on(self, i: int, h: float, ul: int, uc: int) -> bool:
         """Whether width ``uc`` (waist ``h``, from ``ul``) at dense pose ``i`` leads on (``self.feas``; kept or
@@ -376,7 +350,7 @@ MAX_IN_PLACE_STEPS = 12  # posture changes in place in a row before giving up
 def place_steps(dense: np.ndarray, fits_known: np.ndarray, fits_opt: np.ndarray, body: BodyModel, env,
                 lim: StepLimits, rules: PostureRules, feet: dict, swing: str, waist_m: float, u_level: int,
                 max_steps: int, checker: PoseChecker | None = None,
-                target_cls: np.ndarray | None = None) -> Placement:
+                target_cls: np.ndarray | None = None, left_in_place=()) -> Placement:
     """Greedy footstep placement along ``dense`` (see the module docstring). ``feet``: the current
     'left'/'right' :class:`Pose2D`; ``swing``: the next swing foot; ``waist_m``/``u_level``: the
     current posture. The body starts at dense[0]. ``target_cls`` (M,): the search's cheapest
@@ -385,13 +359,16 @@ def place_steps(dense: np.ndarray, fits_known: np.ndarray, fits_opt: np.ndarray,
     the placement is redone (``PLACEMENT_ATTEMPTS``) with the width changes started earlier, then
     with the postures in between a change checked with the body's own margin only, and last (with
     ``rules.changes_through_unobserved``) in space not observed occupied: the classes themselves,
-    at both ends of a change, keep their sway margins and observed free space."""
+    at both ends of a change, keep their sway margins and observed free space. ``left_in_place``:
+    the postures (:func:`posture_key`) the robot already changed from in place where its feet stand
+    (``NavState.left_in_place``); no change in place goes back to one of them, nor to one this
+    placement left before its feet move (changes in place that undo each other, view after view)."""
     for k, (lead, check) in enumerate(PLACEMENT_ATTEMPTS):
         if (check != CHANGE_FULL and checker is None) or (check == CHANGE_NOT_OCCUPIED and not
                                                           rules.changes_through_unobserved):
             break  # nothing else to try
         pl = _place_once(dense, fits_known, fits_opt, body, env, lim, dataclasses.replace(rules, width_lead=lead),
-                         dict(feet), swing, waist_m, u_level, max_steps, checker, target_cls, check)
+                         dict(feet), swing, waist_m, u_level, max_steps, checker, target_cls, check, left_in_place)
         pl.attempt = k
         if pl.stop_kind != StopKind.KINEMATICS and STALL_MARK not in pl.stop_reason:
             break
@@ -400,13 +377,14 @@ def place_steps(dense: np.ndarray, fits_known: np.ndarray, fits_opt: np.ndarray,
 
 def _place_once(dense, fits_known, fits_opt, body: BodyModel, env, lim: StepLimits, rules: PostureRules, feet: dict,
                 swing: str, waist_m: float, u_level: int, max_steps: int, checker, target_cls,
-                change_check: int) -> Placement:
+                change_check: int, left_in_place=()) -> Placement:
     P = _Placer(dense, fits_known, fits_opt, body, env, lim, rules, checker, target_cls, change_check)
     N = P.N
-    idx = {"left": 0, "right": 0}
+    idx = {k: foot_index(dense, feet[k], k, P.spread) for k in ("left", "right")}
     b, h, ul = 0, float(waist_m), int(u_level)
     out: list[PlacedStep] = []
     in_place = 0  # steps in place in a row at the end of ``out``
+    held = set(left_in_place) | {posture_key(h, ul)}  # postures held where the feet stand now
     for _ in range(max_steps):
         if idx["left"] == N - 1 and idx["right"] == N - 1:
             return Placement(out, None, "", b, dict(feet))
@@ -423,7 +401,7 @@ def _place_once(dense, fits_known, fits_opt, body: BodyModel, env, lim: StepLimi
             # current posture does not fit
             for hc, uc in P.in_place_order(b, h, ul, P.towards_target(b, h, ul) +
                                            P.candidates(h, ul, h_pref, ul_pref)):
-                if abs(hc - h) < 1e-6 and uc == ul:
+                if posture_key(hc, uc) in held:
                     continue
                 placed = P.in_place(feet, idx, swing, b, h, ul, hc, uc)
                 if placed is not None:
@@ -440,9 +418,10 @@ def _place_once(dense, fits_known, fits_opt, body: BodyModel, env, lim: StepLimi
         in_place = 0 if progress else in_place + 1
         j, land, bp, b_new, cls = placed
         h, ul = round(post[0], 6), post[1]
+        held = (held if not progress else set()) | {posture_key(h, ul)}
         sup = feet["right" if swing == "left" else "left"]
         ahead = math.cos(sup.yaw_rad) * (land.x_m - sup.x_m) + math.sin(sup.yaw_rad) * (land.y_m - sup.y_m)
-        out.append(PlacedStep(swing, land, h, ul, cls, bp, round(ahead, 6)))
+        out.append(PlacedStep(swing, land, h, ul, cls, bp, round(ahead, 6), not progress))
         feet[swing] = land
         idx[swing] = j
         b = b_new

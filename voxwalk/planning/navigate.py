@@ -33,11 +33,12 @@ from ..formats.plan import FINAL_STOP_KINDS, Plan, Pose2D, Step, Stop, StopKind
 from ..mapping.grid import GridMap
 from ..robot.envelope import Envelope
 from .body import CORE_BODY, BodyConfig, BodyModel, body_model
-from .footsteps import (PostureRules, StepLimits, densify, foot_at, mid_pose, place_steps,
-                        spread_fits)
+from .dense_path import densify, spread_fits
+from .footsteps import PostureRules, StepLimits, foot_at, mid_pose, place_steps
 from .freespace import FreeSpace, confirmed_space, free_space
-from .ladder import PostureLadder
+from .ladder import PostureLadder, left_in_place_after
 from .movable import MovableConfig
+from .nav_state import NavState
 from .reuse import reuse_path
 from .search import PoseChecker, SearchParams, search, wrap
 from .view import neck_pitch_rad
@@ -156,44 +157,6 @@ class Goal:
             v = getattr(self, k)
             if not isinstance(v, (int, float)) or not math.isfinite(v):
                 raise VoxwalkError(f"goal {k}: expected a finite number, got {v!r}")
-
-
-@dataclass(frozen=True)
-class NavState:
-    """The robot between two steps: both feet, the next swing foot, the waist height and the
-    width level of the posture ladder (0 = standard)."""
-
-    left: Pose2D
-    right: Pose2D
-    next_swing: str = "left"
-    waist_height_m: float | None = None
-    u_level: int = 0
-
-    @classmethod
-    def standing(cls, x_m: float, y_m: float, yaw_rad: float, spread_m: float, waist_height_m: float | None = None):
-        p = (x_m, y_m, yaw_rad)
-        return cls(foot_at(p, "left", spread_m), foot_at(p, "right", spread_m), "left", waist_height_m, 0)
-
-    @property
-    def body_pose(self) -> tuple[float, float, float]:
-        return mid_pose(self.left, self.right)
-
-    def feet_together(self, tol_m: float = 1e-4) -> bool:
-        c, s = math.cos(self.left.yaw_rad), math.sin(self.left.yaw_rad)
-        dx, dy = self.left.x_m - self.right.x_m, self.left.y_m - self.right.y_m
-        return abs(c * dx + s * dy) < tol_m and abs(wrap(self.left.yaw_rad - self.right.yaw_rad)) < 1e-4
-
-    def to_json(self) -> dict:
-        return {"left": asdict(self.left), "right": asdict(self.right), "next_swing": self.next_swing,
-                "waist_height_m": self.waist_height_m, "u_level": self.u_level}
-
-    @classmethod
-    def from_json(cls, d: dict) -> "NavState":
-        try:
-            return cls(Pose2D(**d["left"]), Pose2D(**d["right"]), str(d["next_swing"]),
-                       None if d.get("waist_height_m") is None else float(d["waist_height_m"]), int(d["u_level"]))
-        except (KeyError, TypeError, ValueError) as e:
-            raise VoxwalkError(f"nav_state: expected left/right feet, next_swing, waist_height_m, u_level ({e})") from None
 
 
 def navigator(robot, env: Envelope, res_m: float, cfg: NavConfig = NavConfig(), env_cfg=None) -> "Navigator":
@@ -323,9 +286,12 @@ class Navigator:
         feet = {"left": state.left, "right": state.right}
         ul = min(max(int(state.u_level), 0), len(self.body.u_levels) - 1)
         pl = place_steps(dense, fk, fo, self.body, env, self.limits, self.rules, feet, state.next_swing, h, ul,
-                         cfg.max_steps, checker, target)
+                         cfg.max_steps, checker, target, state.left_in_place)
         steps = [self._step(k, ps, fs, checker) for k, ps in enumerate(pl.steps)]
         extra["u_levels"] = [int(ps.u_level) for ps in pl.steps]
+        # per step, NavState.left_in_place once it is made (nav_state_after)
+        extra["left_in_place"] = [[list(p) for p in t] for t in left_in_place_after(pl.steps, h, ul,
+                                                                                   state.left_in_place)]
         extra["placement_attempt"] = pl.attempt
         last_h = pl.steps[-1].waist_height_m if pl.steps else h
         last_ul = pl.steps[-1].u_level if pl.steps else ul
@@ -338,6 +304,7 @@ class Navigator:
             if close is not None:
                 steps.append(close)
                 extra["u_levels"].append(st.u_level)
+                extra["left_in_place"].append([])
         if pl.stop_kind is None:
             bx, by, _ = st.body_pose
             stop = Stop(round(bx, 4), "goal reached", StopKind.GOAL_REACHED, round(by, 4)) if partial is None \

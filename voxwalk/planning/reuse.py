@@ -8,7 +8,7 @@ import math
 
 import numpy as np
 
-from .footsteps import densify
+from .dense_path import densify
 from .search import PoseChecker, wrap
 
 REUSE_TOL_M, REUSE_TOL_RAD = 0.10, 0.30  # the robot is on a previous path this close to one of its poses
