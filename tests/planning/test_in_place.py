@@ -148,6 +148,13 @@ def test_a_landing_of_the_front_foot_lies_beyond_where_it_stands(nav):
     assert foot_index(dense, left, "left", env.feet_spread_m) == 0
     assert foot_index(dense, right, "right", env.feet_spread_m) == 20
     assert foot_index(dense, foot_at(dense[-1], "left", env.feet_spread_m), "left", env.feet_spread_m) == n - 1
+    # paths that start sideways or turning in place: the feet standing together stand on the first pose
+    # (the landings' progress is not measured along the heading alone)
+    side = np.column_stack([np.zeros(n), np.linspace(0.0, -1.5, n), np.zeros(n)])
+    turn = np.column_stack([np.zeros(n), np.zeros(n), np.linspace(0.0, 1.5, n)])
+    for path in (side, turn):
+        for k in ("left", "right"):
+            assert foot_index(path, foot_at(path[0], k, env.feet_spread_m), k, env.feet_spread_m) == 0
     args, ul, low = _ducking_case(nav)
     pl = place_steps(*args)
     assert pl.stop_kind is None, pl.stop_reason

@@ -98,15 +98,19 @@ def foot_at(pose, side: str, spread_m: float) -> Pose2D:
     return Pose2D(float(x - math.sin(yaw) * o), float(y + math.cos(yaw) * o), float(wrap(yaw)))
 
 
+FOOT_ON_PATH_M = 0.03  # a foot this near (+ its yaw error x half the spread) a dense pose's foot place stands on it
+
+
 def foot_index(dense: np.ndarray, foot: Pose2D, side: str, spread_m: float) -> int:
-    """The last dense pose, from the first on, whose ``side`` foot place ``foot`` is already at or ahead
-    of (along the pose's heading, to half a landing spacing): a landing of that foot lies beyond it
-    (a front foot half a stride ahead of the body does not "land" a few millimetres from where it stands)."""
+    """The dense pose whose ``side`` foot place ``foot`` stands on (the nearest, the first of equals, within
+    ``FOOT_ON_PATH_M``; else 0): that foot's landings lie beyond it (a front foot half a stride ahead of
+    the body does not "land" a few millimetres behind where it stands)."""
     o = spread_m / 2 if side == "left" else -spread_m / 2
     c, s = np.cos(dense[:, 2]), np.sin(dense[:, 2])
-    ahead = c * (foot.x_m - (dense[:, 0] - s * o)) + s * (foot.y_m - (dense[:, 1] + c * o))
-    behind = np.nonzero(ahead < -LANDING_STEP_M / 2)[0]
-    return int(len(dense) - 1 if not len(behind) else max(behind[0] - 1, 0))
+    d = np.hypot(foot.x_m - (dense[:, 0] - s * o), foot.y_m - (dense[:, 1] + c * o)) + \
+        abs(o) * np.abs(np.angle(np.exp(1j * (dense[:, 2] - foot.yaw_rad))))
+    k = int(np.argmin(d))
+    return k if d[k] <= FOOT_ON_PATH_M else 0
 
 
 def mid_pose(a: Pose2D, b: Pose2D) -> tuple[float, float, float]:
