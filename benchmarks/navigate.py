@@ -7,7 +7,10 @@ scene's exact geometry (an ideal-sensor map: the baseline measured in the same r
 time and the real-time factor. A table, then one JSON line.
 
     .venv/bin/python benchmarks/navigate.py [--depth gt|stereo] [--scenes l_corridor beam_room ...]
-                                            [--open-loop] [--out runs/navigate]
+                                            [--open-loop] [--config run.yaml] [--out runs/navigate]
+
+``--config``: a run config YAML (as ``voxwalk run --config``) under the suite's depth, loop and goals,
+e.g. ``nav: {planner: {feasible_widths: true}}`` to run the suite with an option.
 """
 
 from __future__ import annotations
@@ -24,6 +27,7 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+from voxwalk.config import resolve  # noqa: E402
 from voxwalk.formats.plan import StopKind  # noqa: E402
 from voxwalk.mapping.grid import GridSpec  # noqa: E402
 from voxwalk.online.navigation import nav_map_config  # noqa: E402
@@ -55,8 +59,8 @@ def run_scene(name: str, args) -> dict:
     scene = load_scene(name)
     robot = load_robot("talos")
     nv = scene.navigation
-    cfg = RunConfig(depth=args.depth, closed_loop=not args.open_loop, goal_xy_m=tuple(nv.goal_xy_m),
-                    goal_yaw_rad=nv.goal_yaw_rad)
+    cfg = resolve(RunConfig, args.config, {"depth": args.depth, "closed_loop": not args.open_loop,
+                                           "goal_xy_m": list(nv.goal_xy_m), "goal_yaw_rad": nv.goal_yaw_rad})
     t0 = time.perf_counter()
     s = run_online(scene, robot, cfg, Path(args.out) / name.replace("/", "_"), overwrite=True, progress=False)
     wall = time.perf_counter() - t0
@@ -78,6 +82,7 @@ def main(argv=None) -> None:
     ap.add_argument("--depth", choices=["gt", "stereo"], default="stereo")
     ap.add_argument("--scenes", nargs="*", default=None, help="scene names without the nav/ prefix")
     ap.add_argument("--open-loop", action="store_true", help="cameras from the planned posture, no simulation")
+    ap.add_argument("--config", default=None, help="run config YAML (as voxwalk run --config)")
     ap.add_argument("--out", default=str(ROOT / "runs" / "navigate"))
     args = ap.parse_args(argv)
     names = [f"nav/{n}" for n in args.scenes] if args.scenes else nav_scene_names()
@@ -90,7 +95,7 @@ def main(argv=None) -> None:
         print(fmt.format(r["scene"].removeprefix("nav/"), r["expect"], r["stop"], str(r["pass"]), str(r["fell"]),
                          r["contacts"], f(r["min_clearance_m"], 3), f(r["path_m"]), f(r["exact_path_m"]), r["views"],
                          f(r["wall_s"], 1), f(r["real_time_factor"])))
-    print(json.dumps({"benchmark": "navigate", "depth": args.depth, "closed_loop": not args.open_loop,
+    print(json.dumps({"benchmark": "navigate", "depth": args.depth, "closed_loop": not args.open_loop, "config": args.config,
                       "passed": sum(r["pass"] for r in rows), "scenes": len(rows), "rows": rows}))
 
 
