@@ -1,15 +1,14 @@
-"""Posture changes in place that undo each other: the placement does not change back, in place, to
-a posture the robot already left where its feet stand (``NavState.left_in_place``), within one
-placement nor across replans (before, nav/duck_twist_fold with ``feasible_widths`` stepped in place
-view after view, each plan's first change undoing the last one's)."""
+"""Footstep placement where the feet stand apart: each foot's landings lie beyond the dense pose whose
+foot place it stands on (``footsteps.foot_index``), and no change in place within one placement goes
+back to a posture it held where the feet stand (before, nav/duck_twist_fold with ``feasible_widths``
+stepped 4 mm back and forth between two waist heights view after view)."""
 
 import numpy as np
 import pytest
 
-from voxwalk.formats.plan import Pose2D, StopKind
-from voxwalk.planning.footsteps import PlacedStep, foot_at, place_steps
-from voxwalk.planning.ladder import left_in_place_after, posture_key
-from voxwalk.planning.navigate import NavConfig, NavState, navigator
+from voxwalk.planning.footsteps import foot_at, place_steps
+from voxwalk.planning.ladder import posture_key
+from voxwalk.planning.navigate import NavConfig, navigator
 from voxwalk.robot.config import load_robot
 from voxwalk.robot.envelope import robot_envelope
 
@@ -20,29 +19,6 @@ RES = 0.02
 def nav():
     robot = load_robot("talos")
     return navigator(robot, robot_envelope(robot), RES, NavConfig())
-
-
-def _step(h, u, in_place):
-    return PlacedStep("left", Pose2D(0.0, 0.1, 0.0), h, u, 0, (0.0, 0.0, 0.0), 0.0, in_place)
-
-
-def test_left_in_place_grows_at_changes_in_place_and_empties_when_the_feet_move():
-    steps = [_step(0.99, 0, True), _step(0.96, 1, True), _step(0.99, 0, True), _step(0.96, 0, False),
-             _step(0.93, 0, True)]
-    after = left_in_place_after(steps, 1.02, 0, ((1.05, 2),))
-    assert after[0] == ((1.05, 2), (1.02, 0))
-    assert after[1] == ((1.05, 2), (1.02, 0), (0.99, 0))
-    assert after[2] == ((1.05, 2), (1.02, 0), (0.96, 1))  # back in (0.99, 0): no longer among those left
-    assert after[3] == ()  # a step that moves
-    assert after[4] == ((0.96, 0),)
-
-
-def test_nav_state_json_keeps_the_postures_left_in_place_and_reads_older_states():
-    st = NavState(Pose2D(0.0, 0.1, 0.0), Pose2D(0.0, -0.1, 0.0), "left", 0.99, 1, ((1.02, 0), (0.99, 0)))
-    assert NavState.from_json(st.to_json()) == st
-    old = st.to_json()
-    del old["left_in_place"]
-    assert NavState.from_json(old).left_in_place == ()
 
 
 def _ducking_case(nav):
@@ -91,41 +67,31 @@ def _in_place_runs(steps, h0, u0):
     return runs + ([cur] if cur else [])
 
 
-def test_changes_in_place_never_go_back_to_a_posture_left_there(nav):
+def test_changes_in_place_never_go_back_to_a_posture_held_there(nav):
     args, ul, low = _ducking_case(nav)
     h0 = nav.env.standard_waist_height_m
-    free = place_steps(*args)
-    assert free.stop_kind is None, free.stop_reason
-    runs = _in_place_runs(free.steps, h0, ul)
-    assert runs and all(len(set(r)) == len(r) for r in runs)
-    first = posture_key(free.steps[0].waist_height_m, free.steps[0].u_level)
-    assert free.steps[0].in_place and first[0] < h0  # it lowers the waist in place first
-    # the same, with that first posture already left in place here: the placement does not go there in
-    # place, and here no other change leads on: a typed stop, not a change back and forth
-    kept = place_steps(*args, (first,))
-    for r in _in_place_runs(kept.steps, h0, ul):
-        assert first not in r[1:] and len(set(r)) == len(r), r
-    assert kept.stop_kind is StopKind.KINEMATICS and not kept.steps
+    pl = place_steps(*args)
+    assert pl.stop_kind is None, pl.stop_reason
+    runs = _in_place_runs(pl.steps, h0, ul)
+    assert runs and all(len(set(r)) == len(r) for r in runs), runs
+    first = posture_key(pl.steps[0].waist_height_m, pl.steps[0].u_level)
+    assert pl.steps[0].in_place and first[0] < h0  # it lowers the waist in place first
 
 
 def test_replans_from_each_executed_step_go_on_without_undoing_a_change_in_place(nav):
     """The loop's way: execute the first step, replan from the state it leaves (the path from the body's
-    pose on, the postures left in place included): no change in place goes back to a posture left
-    there, and the body gets past the place where the waist must be low."""
+    pose on): the waist goes down in place and the body gets past the place where it must be low."""
     args, ul, low = _ducking_case(nav)
     dense, fk, fo, body, env, lim, rules, feet, swing, h, u, max_steps, checker, target = args
-    left, x = (), 0.0
+    x = 0.0
     for _ in range(16):
         i0 = int(round(x / 0.01))
         fk_i = fk[i0:].copy()
         fk_i[0] = True  # the body stands where it stands
         pl = place_steps(dense[i0:], fk_i, fk_i.copy(), body, env, lim, rules, dict(feet), swing, h, u, max_steps,
-                         checker, target[i0:], left)
+                         checker, target[i0:])
         assert pl.steps, pl.stop_reason
         s = pl.steps[0]
-        if s.in_place:
-            assert posture_key(s.waist_height_m, s.u_level) not in left, (left, s)
-        left = left_in_place_after(pl.steps[:1], h, u, left)[0]
         h, u, x = s.waist_height_m, s.u_level, s.body_pose[0]
         feet[s.swing] = s.foot
         swing = "right" if s.swing == "left" else "left"

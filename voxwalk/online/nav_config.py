@@ -180,9 +180,7 @@ def nav_state_after(plan: Plan, n: int) -> NavState:
         h = s.waist_height_m
         u = ul[k] if k < len(ul) else u
         swing = "right" if s.swing_foot == "left" else "left"
-    left = plan.extra.get("left_in_place")  # without it (a turn to look): the feet moved
-    left = tuple(tuple(p) for p in left[n - 1]) if left and n > 0 else st.left_in_place if n == 0 else ()
-    return NavState(feet["left"], feet["right"], swing, h, u, left)
+    return NavState(feet["left"], feet["right"], swing, h, u)
 
 
 def mean_target(plan: Plan) -> list[float] | None:

@@ -354,7 +354,7 @@ MAX_IN_PLACE_STEPS = 12  # posture changes in place in a row before giving up
 def place_steps(dense: np.ndarray, fits_known: np.ndarray, fits_opt: np.ndarray, body: BodyModel, env,
                 lim: StepLimits, rules: PostureRules, feet: dict, swing: str, waist_m: float, u_level: int,
                 max_steps: int, checker: PoseChecker | None = None,
-                target_cls: np.ndarray | None = None, left_in_place=()) -> Placement:
+                target_cls: np.ndarray | None = None) -> Placement:
     """Greedy footstep placement along ``dense`` (see the module docstring). ``feet``: the current
     'left'/'right' :class:`Pose2D`; ``swing``: the next swing foot; ``waist_m``/``u_level``: the
     current posture. The body starts at dense[0]. ``target_cls`` (M,): the search's cheapest
@@ -363,16 +363,14 @@ def place_steps(dense: np.ndarray, fits_known: np.ndarray, fits_opt: np.ndarray,
     the placement is redone (``PLACEMENT_ATTEMPTS``) with the width changes started earlier, then
     with the postures in between a change checked with the body's own margin only, and last (with
     ``rules.changes_through_unobserved``) in space not observed occupied: the classes themselves,
-    at both ends of a change, keep their sway margins and observed free space. ``left_in_place``:
-    the postures (:func:`posture_key`) the robot already changed from in place where its feet stand
-    (``NavState.left_in_place``); no change in place goes back to one of them, nor to one this
-    placement left before its feet move (changes in place that undo each other, view after view)."""
+    at both ends of a change, keep their sway margins and observed free space. No change in place goes
+    back to a posture this placement held where the feet stand (:func:`posture_key`: a cycle on one map)."""
     for k, (lead, check) in enumerate(PLACEMENT_ATTEMPTS):
         if (check != CHANGE_FULL and checker is None) or (check == CHANGE_NOT_OCCUPIED and not
                                                           rules.changes_through_unobserved):
             break  # nothing else to try
         pl = _place_once(dense, fits_known, fits_opt, body, env, lim, dataclasses.replace(rules, width_lead=lead),
-                         dict(feet), swing, waist_m, u_level, max_steps, checker, target_cls, check, left_in_place)
+                         dict(feet), swing, waist_m, u_level, max_steps, checker, target_cls, check)
         pl.attempt = k
         if pl.stop_kind != StopKind.KINEMATICS and STALL_MARK not in pl.stop_reason:
             break
@@ -381,14 +379,14 @@ def place_steps(dense: np.ndarray, fits_known: np.ndarray, fits_opt: np.ndarray,
 
 def _place_once(dense, fits_known, fits_opt, body: BodyModel, env, lim: StepLimits, rules: PostureRules, feet: dict,
                 swing: str, waist_m: float, u_level: int, max_steps: int, checker, target_cls,
-                change_check: int, left_in_place=()) -> Placement:
+                change_check: int) -> Placement:
     P = _Placer(dense, fits_known, fits_opt, body, env, lim, rules, checker, target_cls, change_check)
     N = P.N
     idx = {k: foot_index(dense, feet[k], k, P.spread) for k in ("left", "right")}
     b, h, ul = 0, float(waist_m), int(u_level)
     out: list[PlacedStep] = []
     in_place = 0  # steps in place in a row at the end of ``out``
-    held = set(left_in_place) | {posture_key(h, ul)}  # postures held where the feet stand now
+    held = {posture_key(h, ul)}  # postures held where the feet stand now
     for _ in range(max_steps):
         if idx["left"] == N - 1 and idx["right"] == N - 1:
             return Placement(out, None, "", b, dict(feet))

@@ -14,20 +14,6 @@ def posture_key(waist_m: float, u_level: int) -> tuple[float, int]:
     return round(float(waist_m), 4), int(u_level)
 
 
-def left_in_place_after(steps, waist_m: float, u_level: int, left=()) -> list[tuple[tuple[float, int], ...]]:
-    """Per placed step (``footsteps.PlacedStep``: waist_height_m, u_level, in_place), the postures
-    changed from in place since the feet last moved, once it is made: ``left`` (before the first
-    step, in posture (``waist_m``, ``u_level``)) grows by the posture before each change in place
-    and empties at a step that moves; the posture the step ends in is not among them."""
-    out, held, prev = [], list(left), posture_key(waist_m, u_level)
-    for ps in steps:
-        now = posture_key(ps.waist_height_m, ps.u_level)
-        held = [p for p in held + [prev] if p != now] if ps.in_place else []
-        out.append(tuple(dict.fromkeys(held)))
-        prev = now
-    return out
-
-
 class PostureLadder:
     """Waist levels (0 = standard, increasing = lower) and width levels of a body model."""
 

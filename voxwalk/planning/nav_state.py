@@ -8,23 +8,19 @@ from dataclasses import asdict, dataclass
 from ..errors import VoxwalkError
 from ..formats.plan import Pose2D
 from .footsteps import foot_at, mid_pose
-from .ladder import posture_key
 from .search import wrap
 
 
 @dataclass(frozen=True)
 class NavState:
     """The robot between two steps: both feet, the next swing foot, the waist height and the
-    width level of the posture ladder (0 = standard), and the postures it changed from in place
-    since its feet last moved (``footsteps.posture_key``: waist, width level; the placement does
-    not change back to them in place)."""
+    width level of the posture ladder (0 = standard)."""
 
     left: Pose2D
     right: Pose2D
     next_swing: str = "left"
     waist_height_m: float | None = None
     u_level: int = 0
-    left_in_place: tuple[tuple[float, int], ...] = ()
 
     @classmethod
     def standing(cls, x_m: float, y_m: float, yaw_rad: float, spread_m: float, waist_height_m: float | None = None):
@@ -42,15 +38,12 @@ class NavState:
 
     def to_json(self) -> dict:
         return {"left": asdict(self.left), "right": asdict(self.right), "next_swing": self.next_swing,
-                "waist_height_m": self.waist_height_m, "u_level": self.u_level,
-                "left_in_place": [list(p) for p in self.left_in_place]}
+                "waist_height_m": self.waist_height_m, "u_level": self.u_level}
 
     @classmethod
     def from_json(cls, d: dict) -> "NavState":
         try:
             return cls(Pose2D(**d["left"]), Pose2D(**d["right"]), str(d["next_swing"]),
-                       None if d.get("waist_height_m") is None else float(d["waist_height_m"]), int(d["u_level"]),
-                       tuple(posture_key(h, u) for h, u in d.get("left_in_place", ())))
+                       None if d.get("waist_height_m") is None else float(d["waist_height_m"]), int(d["u_level"]))
         except (KeyError, TypeError, ValueError) as e:
-            raise VoxwalkError(f"nav_state: expected left/right feet, next_swing, waist_height_m, u_level, "
-                               f"left_in_place [[waist, level], ...] ({e})") from None
+            raise VoxwalkError(f"nav_state: expected left/right feet, next_swing, waist_height_m, u_level ({e})") from None

@@ -36,7 +36,7 @@ from .body import CORE_BODY, BodyConfig, BodyModel, body_model
 from .dense_path import densify, spread_fits
 from .footsteps import PostureRules, StepLimits, foot_at, mid_pose, place_steps
 from .freespace import FreeSpace, confirmed_space, free_space
-from .ladder import PostureLadder, left_in_place_after
+from .ladder import PostureLadder
 from .movable import MovableConfig
 from .nav_state import NavState
 from .reuse import reuse_path
@@ -286,12 +286,9 @@ class Navigator:
         feet = {"left": state.left, "right": state.right}
         ul = min(max(int(state.u_level), 0), len(self.body.u_levels) - 1)
         pl = place_steps(dense, fk, fo, self.body, env, self.limits, self.rules, feet, state.next_swing, h, ul,
-                         cfg.max_steps, checker, target, state.left_in_place)
+                         cfg.max_steps, checker, target)
         steps = [self._step(k, ps, fs, checker) for k, ps in enumerate(pl.steps)]
         extra["u_levels"] = [int(ps.u_level) for ps in pl.steps]
-        # per step, NavState.left_in_place once it is made (nav_state_after)
-        extra["left_in_place"] = [[list(p) for p in t] for t in left_in_place_after(pl.steps, h, ul,
-                                                                                   state.left_in_place)]
         extra["placement_attempt"] = pl.attempt
         last_h = pl.steps[-1].waist_height_m if pl.steps else h
         last_ul = pl.steps[-1].u_level if pl.steps else ul
@@ -304,7 +301,6 @@ class Navigator:
             if close is not None:
                 steps.append(close)
                 extra["u_levels"].append(st.u_level)
-                extra["left_in_place"].append([])
         if pl.stop_kind is None:
             bx, by, _ = st.body_pose
             stop = Stop(round(bx, 4), "goal reached", StopKind.GOAL_REACHED, round(by, 4)) if partial is None \
