@@ -1,18 +1,20 @@
 """Footstep placement where the feet stand apart: each foot's landings lie beyond the dense pose whose
-foot place it stands on (``footsteps.foot_index``), and no change in place within one placement goes
-back to a posture it held where the feet stand (before, nav/duck_twist_fold with ``feasible_widths``
+foot place it stands on (``footsteps.foot_index``; before, nav/duck_twist_fold with ``feasible_widths``
 stepped 4 mm back and forth between two waist heights view after view)."""
 
 import numpy as np
 import pytest
 
 from voxwalk.planning.footsteps import foot_at, place_steps
-from voxwalk.planning.ladder import posture_key
 from voxwalk.planning.navigate import NavConfig, navigator
 from voxwalk.robot.config import load_robot
 from voxwalk.robot.envelope import robot_envelope
 
 RES = 0.02
+
+
+def posture_key(waist_m, u_level):
+    return round(float(waist_m), 4), int(u_level)
 
 
 @pytest.fixture(scope="module")
@@ -67,7 +69,7 @@ def _in_place_runs(steps, h0, u0):
     return runs + ([cur] if cur else [])
 
 
-def test_changes_in_place_never_go_back_to_a_posture_held_there(nav):
+def test_mid_stride_the_waist_goes_down_in_place_without_backing_up(nav):
     args, ul, low = _ducking_case(nav)
     h0 = nav.env.standard_waist_height_m
     pl = place_steps(*args)

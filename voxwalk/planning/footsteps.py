@@ -34,7 +34,7 @@ import numpy as np
 from ..formats.plan import Pose2D, StopKind
 from .body import BodyModel
 from .dense_path import LANDING_STEP_M, progress_along
-from .ladder import PostureLadder, posture_key
+from .ladder import PostureLadder
 from .search import CHANGE_CORE, CHANGE_FULL, CHANGE_NOT_OCCUPIED, PoseChecker, change_possible, wrap
 
 
@@ -363,8 +363,7 @@ def place_steps(dense: np.ndarray, fits_known: np.ndarray, fits_opt: np.ndarray,
     the placement is redone (``PLACEMENT_ATTEMPTS``) with the width changes started earlier, then
     with the postures in between a change checked with the body's own margin only, and last (with
     ``rules.changes_through_unobserved``) in space not observed occupied: the classes themselves,
-    at both ends of a change, keep their sway margins and observed free space. No change in place goes
-    back to a posture this placement held where the feet stand (:func:`posture_key`: a cycle on one map)."""
+    at both ends of a change, keep their sway margins and observed free space."""
     for k, (lead, check) in enumerate(PLACEMENT_ATTEMPTS):
         if (check != CHANGE_FULL and checker is None) or (check == CHANGE_NOT_OCCUPIED and not
                                                           rules.changes_through_unobserved):
@@ -386,7 +385,6 @@ def _place_once(dense, fits_known, fits_opt, body: BodyModel, env, lim: StepLimi
     b, h, ul = 0, float(waist_m), int(u_level)
     out: list[PlacedStep] = []
     in_place = 0  # steps in place in a row at the end of ``out``
-    held = {posture_key(h, ul)}  # postures held where the feet stand now
     for _ in range(max_steps):
         if idx["left"] == N - 1 and idx["right"] == N - 1:
             return Placement(out, None, "", b, dict(feet))
@@ -403,7 +401,7 @@ def _place_once(dense, fits_known, fits_opt, body: BodyModel, env, lim: StepLimi
             # current posture does not fit
             for hc, uc in P.in_place_order(b, h, ul, P.towards_target(b, h, ul) +
                                            P.candidates(h, ul, h_pref, ul_pref)):
-                if posture_key(hc, uc) in held:
+                if abs(hc - h) < 1e-6 and uc == ul:
                     continue
                 placed = P.in_place(feet, idx, swing, b, h, ul, hc, uc)
                 if placed is not None:
@@ -420,7 +418,6 @@ def _place_once(dense, fits_known, fits_opt, body: BodyModel, env, lim: StepLimi
         in_place = 0 if progress else in_place + 1
         j, land, bp, b_new, cls = placed
         h, ul = round(post[0], 6), post[1]
-        held = (held if not progress else set()) | {posture_key(h, ul)}
         sup = feet["right" if swing == "left" else "left"]
         ahead = math.cos(sup.yaw_rad) * (land.x_m - sup.x_m) + math.sin(sup.yaw_rad) * (land.y_m - sup.y_m)
         out.append(PlacedStep(swing, land, h, ul, cls, bp, round(ahead, 6), not progress))

@@ -9,11 +9,6 @@ import numpy as np
 from .body import BodyModel
 
 
-def posture_key(waist_m: float, u_level: int) -> tuple[float, int]:
-    """A posture as the placement's changes in place compare it (waist to 0.1 mm, width level)."""
-    return round(float(waist_m), 4), int(u_level)
-
-
 class PostureLadder:
     """Waist levels (0 = standard, increasing = lower) and width levels of a body model."""
 
