@@ -95,7 +95,8 @@ def main(argv=None) -> None:
         print(fmt.format(r["scene"].removeprefix("nav/"), r["expect"], r["stop"], str(r["pass"]), str(r["fell"]),
                          r["contacts"], f(r["min_clearance_m"], 3), f(r["path_m"]), f(r["exact_path_m"]), r["views"],
                          f(r["wall_s"], 1), f(r["real_time_factor"])))
-    print(json.dumps({"benchmark": "navigate", "depth": args.depth, "closed_loop": not args.open_loop, "config": args.config,
+    print(json.dumps({"benchmark": "navigate", "depth": args.depth, "closed_loop": not args.open_loop,
+                      "config": args.config,
                       "passed": sum(r["pass"] for r in rows), "scenes": len(rows), "rows": rows}))
 
 

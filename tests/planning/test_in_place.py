@@ -47,7 +47,8 @@ def _ducking_case(nav):
             return False
 
     # mid-stride, the right foot 0.2 m ahead: the waist goes down in place first
-    feet = {"left": foot_at(dense[0], "left", env.feet_spread_m), "right": foot_at(dense[20], "right", env.feet_spread_m)}
+    feet = {"left": foot_at(dense[0], "left", env.feet_spread_m),
+            "right": foot_at(dense[20], "right", env.feet_spread_m)}
     target = np.full(n, twisted[0].index, int)
     args = (dense, fk, fk.copy(), body, env, nav.limits, nav.rules, feet, "left", env.standard_waist_height_m, ul,
             60, Checker(), target)

@@ -108,7 +108,7 @@ def foot_index(dense: np.ndarray, foot: Pose2D, side: str, spread_m: float) -> i
     o = spread_m / 2 if side == "left" else -spread_m / 2
     c, s = np.cos(dense[:, 2]), np.sin(dense[:, 2])
     d = np.hypot(foot.x_m - (dense[:, 0] - s * o), foot.y_m - (dense[:, 1] + c * o)) + \
-        abs(o) * np.abs(np.angle(np.exp(1j * (dense[:, 2] - foot.yaw_rad))))
+        abs(o) * np.abs(wrap(dense[:, 2] - foot.yaw_rad))
     k = int(np.argmin(d))
     return k if d[k] <= FOOT_ON_PATH_M else 0
 
